@@ -1,0 +1,72 @@
+cmake_minimum_required(VERSION 3.25)
+project(a1slam VERSION 0.1.0 LANGUAGES CXX)
+
+option(A1SLAM_WITH_ROS "Build the ROS1 bag reader and node (needs Debian's ROS1 packages)" ON)
+option(A1SLAM_BUILD_TESTS "Build the unit and end-to-end tests" ON)
+option(A1SLAM_BUILD_BENCH "Build the benchmarks in bench/" ON)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_POSITION_INDEPENDENT_CODE ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(TBB REQUIRED)
+find_package(nanoflann REQUIRED)
+find_package(yaml-cpp REQUIRED)
+find_package(CLI11 REQUIRED)
+find_package(fmt REQUIRED)
+find_package(nlohmann_json REQUIRED)
+find_package(ZLIB REQUIRED)
+find_package(PNG REQUIRED)
+
+add_library(a1slam_warnings INTERFACE)
+target_compile_options(a1slam_warnings INTERFACE -Wall -Wextra -Wpedantic)
+
+# The pure core: geometry, scans, registration, graph, solver, map, simulator and evaluator.
+# No file formats, no YAML, no ROS, no printing.
+add_library(a1slam_core
+  src/se2.cpp src/scan.cpp src/trajectory.cpp)
+add_library(a1slam::core ALIAS a1slam_core)
+target_include_directories(a1slam_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_link_libraries(a1slam_core PUBLIC Eigen3::Eigen TBB::tbb PRIVATE $<BUILD_INTERFACE:nanoflann::nanoflann> $<BUILD_INTERFACE:a1slam_warnings>)
+set_target_properties(a1slam_core PROPERTIES OUTPUT_NAME a1slam_core EXPORT_NAME core)
+
+# Readers and writers for files: CARMEN, TUM, g2o, YAML config, map_server, PNG, JSON stats.
+add_library(a1slam_io
+  src/io/atomic_file.cpp src/io/carmen.cpp src/io/tum.cpp)
+add_library(a1slam::io ALIAS a1slam_io)
+target_link_libraries(a1slam_io PUBLIC a1slam_core PRIVATE yaml-cpp ZLIB::ZLIB PNG::PNG
+  $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> fmt::fmt $<BUILD_INTERFACE:a1slam_warnings>)
+set_target_properties(a1slam_io PROPERTIES EXPORT_NAME io)
+
+set(A1SLAM_HAVE_ROS OFF)
+if(A1SLAM_WITH_ROS)
+  include(cmake/ros.cmake)
+endif()
+
+add_subdirectory(apps)
+if(A1SLAM_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(A1SLAM_BUILD_BENCH AND EXISTS ${PROJECT_SOURCE_DIR}/bench/CMakeLists.txt)
+  add_subdirectory(bench)
+endif()
+
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(TARGETS a1slam_core a1slam_io EXPORT a1slamTargets)
+install(DIRECTORY include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+install(EXPORT a1slamTargets NAMESPACE a1slam:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/a1slam)
+configure_package_config_file(cmake/a1slamConfig.cmake.in
+  ${CMAKE_CURRENT_BINARY_DIR}/a1slamConfig.cmake INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/a1slam)
+write_basic_package_version_file(${CMAKE_CURRENT_BINARY_DIR}/a1slamConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_CURRENT_BINARY_DIR}/a1slamConfig.cmake
+  ${CMAKE_CURRENT_BINARY_DIR}/a1slamConfigVersion.cmake DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/a1slam)

@@ -1,0 +1,31 @@
+# The two entry points of the README, and a few conveniences. Everything installs what it
+# needs first (scripts/install-deps.sh is a no-op when all is there).
+BUILD ?= build
+JOBS ?= $(shell nproc)
+CMAKE_FLAGS ?=
+
+.PHONY: deps configure build demo test bench bench-deps clean
+
+deps:
+	@bash scripts/install-deps.sh
+
+configure: deps
+	@cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release $(CMAKE_FLAGS) >/dev/null
+
+build: configure
+	@cmake --build $(BUILD) -j $(JOBS)
+
+demo: build
+	@bash tools/demo.sh $(BUILD)
+
+test: build
+	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+bench: build
+	@bash tools/bench.sh $(BUILD)
+
+bench-deps:
+	@bash scripts/install-deps.sh --bench
+
+clean:
+	@rm -rf $(BUILD)

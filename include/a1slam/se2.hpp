@@ -1,0 +1,67 @@
+// se2.hpp — rigid motions of the plane: (x, y, θ) poses, composition, exp/log and Jacobians.
+//
+// A pose T_a_b maps points from frame b into frame a: p_a = R(θ) p_b + t. Angles are always
+// kept in (-π, π]. Jacobians are with respect to the additive parameterisation (x, y, θ) that
+// the solvers update, in that order.
+#pragma once
+
+#include <Eigen/Core>
+
+namespace a1slam {
+
+/// Wraps an angle (rad) into (-π, π].
+double normalize_angle(double angle);
+
+class SE2 {
+ public:
+  using Vector3 = Eigen::Vector3d;
+  using Matrix3 = Eigen::Matrix3d;
+
+  SE2() = default;
+  SE2(double x, double y, double theta);
+  /// From (x, y, θ).
+  explicit SE2(const Vector3& xytheta) : SE2(xytheta.x(), xytheta.y(), xytheta.z()) {}
+
+  double x() const { return x_; }
+  double y() const { return y_; }
+  double theta() const { return theta_; }
+  Eigen::Vector2d translation() const { return {x_, y_}; }
+  Eigen::Matrix2d rotation() const;
+  /// (x, y, θ).
+  Vector3 vector() const { return {x_, y_, theta_}; }
+  /// Homogeneous 3×3 matrix.
+  Matrix3 matrix() const;
+
+  /// this ∘ other: T_a_c = T_a_b * T_b_c.
+  SE2 operator*(const SE2& other) const;
+  SE2 inverse() const;
+  /// this⁻¹ ∘ other: the pose of `other` seen from this pose.
+  SE2 between(const SE2& other) const { return inverse() * other; }
+  /// Maps a point from this pose's child frame into its parent frame.
+  Eigen::Vector2d operator*(const Eigen::Vector2d& point) const;
+
+  /// Group exponential of the twist (v_x, v_y, ω): the pose reached after one unit of time at
+  /// that constant body-frame velocity.
+  static SE2 exp(const Vector3& twist);
+  /// Inverse of exp: the constant body-frame twist that reaches this pose in unit time.
+  Vector3 log() const;
+  /// Adjoint: maps a body-frame twist of the child to the parent frame.
+  Matrix3 adjoint() const;
+
+  /// Jacobians of a ∘ b with respect to (x, y, θ) of a and of b.
+  static void compose_jacobians(const SE2& a, const SE2& b, Matrix3* d_a, Matrix3* d_b);
+  /// Jacobians of a⁻¹ ∘ b with respect to (x, y, θ) of a and of b.
+  static void between_jacobians(const SE2& a, const SE2& b, Matrix3* d_a, Matrix3* d_b);
+
+  /// Interpolates along the geodesic: s = 0 gives a, s = 1 gives b.
+  static SE2 interpolate(const SE2& a, const SE2& b, double s);
+
+  bool is_finite() const;
+
+ private:
+  double x_ = 0.0;
+  double y_ = 0.0;
+  double theta_ = 0.0;
+};
+
+}  // namespace a1slam

@@ -1,0 +1,29 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages a1slam needs to build, test and run (ROS1 included).
+# Idempotent and quiet: does nothing when everything is already installed. Run as root.
+set -euo pipefail
+
+packages=(
+  build-essential cmake ninja-build pkg-config
+  libeigen3-dev libnanoflann-dev libtbb-dev libyaml-cpp-dev libcli11-dev libfmt-dev
+  nlohmann-json3-dev zlib1g-dev libpng-dev libgtest-dev libgmock-dev libbenchmark-dev
+  # ROS1 (Debian's own packages): node, bag reading and the end-to-end test.
+  ros-core libroscpp-dev librosbag-storage-dev libsensor-msgs-dev libnav-msgs-dev
+  libgeometry-msgs-dev libtf2-ros-dev libtf2-msgs-dev libstd-srvs-dev
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+[ ${#missing[@]} -eq 0 ] && exit 0
+
+if [ "$(id -u)" -ne 0 ]; then
+  echo "install-deps: missing packages: ${missing[*]}" >&2
+  echo "install-deps: run as root (or: sudo $0)" >&2
+  exit 1
+fi
+echo "install-deps: installing ${#missing[@]} packages: ${missing[*]}"
+export DEBIAN_FRONTEND=noninteractive
+apt-get update -qq
+apt-get install -y -qq --no-install-recommends "${missing[@]}" >/dev/null

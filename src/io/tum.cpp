@@ -1,0 +1,66 @@
+#include "a1slam/io/tum.hpp"
+
+#include <charconv>
+#include <cmath>
+#include <fmt/format.h>
+#include <sstream>
+#include <vector>
+
+#include "a1slam/io/atomic_file.hpp"
+#include "a1slam/io/text_fields.hpp"
+
+namespace a1slam::io {
+
+std::string format_tum(const Trajectory& trajectory) {
+  std::string out;
+  for (const auto& p : trajectory.poses()) {
+    const double half = 0.5 * p.pose.theta();
+    fmt::format_to(std::back_inserter(out), "{:.9f} {:.9g} {:.9g} 0 0 0 {:.12g} {:.12g}\n", p.time,
+                   p.pose.x(), p.pose.y(), std::sin(half), std::cos(half));
+  }
+  return out;
+}
+
+void write_tum(const std::filesystem::path& path, const Trajectory& trajectory) {
+  write_file_atomic(path, format_tum(trajectory));
+}
+
+Trajectory parse_tum(const std::string& text, const std::string& name) {
+  Trajectory trajectory;
+  std::istringstream lines(text);
+  std::string line;
+  std::size_t line_number = 0;
+  while (std::getline(lines, line)) {
+    ++line_number;
+    FieldCursor fields(line);
+    if (fields.empty() || line.front() == '#') continue;
+    const auto where = [&] { return name + ":" + std::to_string(line_number) + ": "; };
+    std::vector<double> v;
+    try {
+      while (!fields.done()) v.push_back(fields.number());
+    } catch (const std::invalid_argument& e) {
+      throw InputError(where() + e.what());
+    }
+    if (v.size() != 8) {
+      throw InputError(where() + "expected 8 numbers (t x y z qx qy qz qw), found " +
+                       std::to_string(v.size()));
+    }
+    for (double x : v) {
+      if (!std::isfinite(x)) throw InputError(where() + "non-finite value");
+    }
+    const double qx = v[4], qy = v[5], qz = v[6], qw = v[7];
+    const double yaw = std::atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz));
+    if (!trajectory.empty() && !(v[0] > trajectory.end_time())) {
+      throw InputError(where() + fmt::format("time {} is not after the previous {}", v[0],
+                                             trajectory.end_time()));
+    }
+    trajectory.push_back(v[0], SE2(v[1], v[2], yaw));
+  }
+  return trajectory;
+}
+
+Trajectory read_tum(const std::filesystem::path& path) {
+  return parse_tum(read_file(path), path.string());
+}
+
+}  // namespace a1slam::io

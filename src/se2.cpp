@@ -1,0 +1,122 @@
+#include "a1slam/se2.hpp"
+
+#include <cmath>
+#include <numbers>
+
+namespace a1slam {
+
+double normalize_angle(double angle) {
+  if (angle > -std::numbers::pi && angle <= std::numbers::pi) return angle;
+  double wrapped = std::remainder(angle, 2.0 * std::numbers::pi);  // in [-π, π]
+  if (wrapped <= -std::numbers::pi) wrapped += 2.0 * std::numbers::pi;
+  return wrapped;
+}
+
+SE2::SE2(double x, double y, double theta) : x_(x), y_(y), theta_(normalize_angle(theta)) {}
+
+Eigen::Matrix2d SE2::rotation() const {
+  const double c = std::cos(theta_), s = std::sin(theta_);
+  Eigen::Matrix2d r;
+  r << c, -s, s, c;
+  return r;
+}
+
+SE2::Matrix3 SE2::matrix() const {
+  Matrix3 m = Matrix3::Identity();
+  m.topLeftCorner<2, 2>() = rotation();
+  m.topRightCorner<2, 1>() = translation();
+  return m;
+}
+
+SE2 SE2::operator*(const SE2& other) const {
+  const double c = std::cos(theta_), s = std::sin(theta_);
+  return {x_ + c * other.x_ - s * other.y_, y_ + s * other.x_ + c * other.y_,
+          theta_ + other.theta_};
+}
+
+SE2 SE2::inverse() const {
+  const double c = std::cos(theta_), s = std::sin(theta_);
+  return {-c * x_ - s * y_, s * x_ - c * y_, -theta_};
+}
+
+Eigen::Vector2d SE2::operator*(const Eigen::Vector2d& point) const {
+  const double c = std::cos(theta_), s = std::sin(theta_);
+  return {x_ + c * point.x() - s * point.y(), y_ + s * point.x() + c * point.y()};
+}
+
+namespace {
+// Coefficients of the SE(2) left Jacobian V(ω) = [[a, -b], [b, a]] with a = sin ω / ω and
+// b = (1 - cos ω) / ω, by Taylor series near ω = 0 where the closed forms lose precision.
+void v_coefficients(double omega, double* a, double* b) {
+  if (std::abs(omega) < 1e-6) {
+    *a = 1.0 - omega * omega / 6.0;
+    *b = omega / 2.0;
+  } else {
+    *a = std::sin(omega) / omega;
+    *b = (1.0 - std::cos(omega)) / omega;
+  }
+}
+}  // namespace
+
+SE2 SE2::exp(const Vector3& twist) {
+  double a = 0.0, b = 0.0;
+  v_coefficients(twist.z(), &a, &b);
+  return {a * twist.x() - b * twist.y(), b * twist.x() + a * twist.y(), twist.z()};
+}
+
+SE2::Vector3 SE2::log() const {
+  double a = 0.0, b = 0.0;
+  v_coefficients(theta_, &a, &b);
+  // V⁻¹ = 1/(a² + b²) [[a, b], [-b, a]].
+  const double det = a * a + b * b;
+  return {(a * x_ + b * y_) / det, (-b * x_ + a * y_) / det, theta_};
+}
+
+SE2::Matrix3 SE2::adjoint() const {
+  Matrix3 adj = Matrix3::Identity();
+  adj.topLeftCorner<2, 2>() = rotation();
+  adj(0, 2) = y_;
+  adj(1, 2) = -x_;
+  return adj;
+}
+
+void SE2::compose_jacobians(const SE2& a, const SE2& b, Matrix3* d_a, Matrix3* d_b) {
+  const double c = std::cos(a.theta_), s = std::sin(a.theta_);
+  if (d_a != nullptr) {
+    *d_a = Matrix3::Identity();
+    (*d_a)(0, 2) = -s * b.x_ - c * b.y_;
+    (*d_a)(1, 2) = c * b.x_ - s * b.y_;
+  }
+  if (d_b != nullptr) {
+    *d_b = Matrix3::Identity();
+    d_b->topLeftCorner<2, 2>() = a.rotation();
+  }
+}
+
+void SE2::between_jacobians(const SE2& a, const SE2& b, Matrix3* d_a, Matrix3* d_b) {
+  // a⁻¹ ∘ b = (Rᵀ (t_b - t_a), θ_b - θ_a).
+  const Eigen::Matrix2d rt = a.rotation().transpose();
+  const Eigen::Vector2d delta = b.translation() - a.translation();
+  if (d_a != nullptr) {
+    *d_a = -Matrix3::Identity();
+    d_a->topLeftCorner<2, 2>() = -rt;
+    // d(Rᵀ)/dθ · delta = [[-s, c], [-c, -s]] delta.
+    const double c = std::cos(a.theta_), s = std::sin(a.theta_);
+    (*d_a)(0, 2) = -s * delta.x() + c * delta.y();
+    (*d_a)(1, 2) = -c * delta.x() - s * delta.y();
+  }
+  if (d_b != nullptr) {
+    *d_b = Matrix3::Identity();
+    d_b->topLeftCorner<2, 2>() = rt;
+  }
+}
+
+SE2 SE2::interpolate(const SE2& a, const SE2& b, double s) {
+  return a * SE2::exp(s * a.between(b).log());
+}
+
+bool SE2::is_finite() const {
+  return std::isfinite(x_) && std::isfinite(y_) && std::isfinite(theta_);
+}
+
+}  // namespace a1slam

@@ -1,0 +1,11 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+# One executable, one file per concept; ctest runs the cases in parallel.
+add_executable(a1slam_tests
+  test_se2.cpp test_scan.cpp test_trajectory.cpp test_tum.cpp test_carmen.cpp)
+target_link_libraries(a1slam_tests PRIVATE a1slam_io GTest::gtest_main fmt::fmt a1slam_warnings)
+target_compile_definitions(a1slam_tests PRIVATE
+  A1SLAM_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"
+  A1SLAM_CLI="$<TARGET_FILE:a1slam>")
+gtest_discover_tests(a1slam_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)

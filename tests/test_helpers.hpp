@@ -1,0 +1,39 @@
+// test_helpers.hpp — small helpers shared by the tests: temporary directories and shared data.
+#pragma once
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <random>
+#include <string>
+
+namespace a1slam::test {
+
+/// A fresh directory under the system temp dir, removed when the object goes away.
+class TempDir {
+ public:
+  TempDir() {
+    std::random_device rd;
+    path_ = std::filesystem::temp_directory_path() / ("a1slam-test-" + std::to_string(rd()));
+    std::filesystem::create_directories(path_);
+  }
+  ~TempDir() { std::filesystem::remove_all(path_); }
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+/// Path of a file in ../shared/data, or empty when the shared data is not there.
+inline std::filesystem::path shared_data(const std::string& relative) {
+  const std::filesystem::path p = std::filesystem::path(A1SLAM_SHARED_DATA) / relative;
+  return std::filesystem::exists(p) ? p : std::filesystem::path();
+}
+
+}  // namespace a1slam::test
+
+/// Skips the test, visibly, when a file of ../shared/data is absent (as in a user's clone).
+#define A1SLAM_REQUIRE_SHARED(var, relative)                                  \
+  const auto var = ::a1slam::test::shared_data(relative);                     \
+  if (var.empty()) GTEST_SKIP() << "shared data not found: " << (relative)
