@@ -30,7 +30,9 @@ target_compile_options(a1slam_warnings INTERFACE -Wall -Wextra -Wpedantic)
 # The pure core: geometry, scans, registration, graph, solver, map, simulator and evaluator.
 # No file formats, no YAML, no ROS, no printing.
 add_library(a1slam_core
-  src/se2.cpp src/scan.cpp src/trajectory.cpp)
+  src/se2.cpp src/scan.cpp src/trajectory.cpp
+  src/sim/world.cpp src/sim/motion.cpp src/sim/lidar.cpp src/sim/simulator.cpp
+  src/eval/metrics.cpp)
 add_library(a1slam::core ALIAS a1slam_core)
 target_include_directories(a1slam_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
@@ -39,7 +41,7 @@ set_target_properties(a1slam_core PROPERTIES OUTPUT_NAME a1slam_core EXPORT_NAME
 
 # Readers and writers for files: CARMEN, TUM, g2o, YAML config, map_server, PNG, JSON stats.
 add_library(a1slam_io
-  src/io/atomic_file.cpp src/io/carmen.cpp src/io/tum.cpp)
+  src/io/atomic_file.cpp src/io/carmen.cpp src/io/tum.cpp src/io/sim_files.cpp)
 add_library(a1slam::io ALIAS a1slam_io)
 target_link_libraries(a1slam_io PUBLIC a1slam_core PRIVATE yaml-cpp ZLIB::ZLIB PNG::PNG
   $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> fmt::fmt $<BUILD_INTERFACE:a1slam_warnings>)

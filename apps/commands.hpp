@@ -13,5 +13,7 @@ struct Command {
 };
 
 Command add_info_command(CLI::App& parent);
+Command add_simulate_command(CLI::App& parent);
+Command add_eval_command(CLI::App& parent);
 
 }  // namespace a1slam::app

@@ -1,0 +1,114 @@
+// a1slam eval ape|rpe|relations: trajectory errors, evo's definitions.
+#include <fmt/core.h>
+#include <nlohmann/json.hpp>
+
+#include "a1slam/eval/metrics.hpp"
+#include "a1slam/io/sim_files.hpp"
+#include "commands.hpp"
+
+namespace a1slam::app {
+
+namespace {
+
+struct EvalOptions {
+  std::string reference, estimate;
+  double max_dt = 0.01;
+  std::string align = "se2";
+  double delta = 1.0;
+  std::string unit = "frames";
+  bool json = false;
+};
+
+nlohmann::json to_json(const eval::ErrorStats& s) {
+  return {{"count", s.count}, {"rmse", s.rmse}, {"mean", s.mean}, {"median", s.median},
+          {"std", s.std},     {"min", s.min},   {"max", s.max}};
+}
+
+void print_stats(const char* what, const char* unit, const eval::ErrorStats& s) {
+  fmt::print("{:<12} rmse {:.4f} {}  mean {:.4f}  median {:.4f}  std {:.4f}  min {:.4f}  max {:.4f}  ({} poses)\n",
+             what, s.rmse, unit, s.mean, s.median, s.std, s.min, s.max, s.count);
+}
+
+int run_ape(const EvalOptions& o) {
+  if (o.align != "se2" && o.align != "none") throw std::invalid_argument("--align is se2 or none");
+  const auto result = eval::ape(io::read_trajectory(o.reference), io::read_trajectory(o.estimate),
+                                o.max_dt, o.align == "se2" ? eval::Alignment::se2 : eval::Alignment::none);
+  if (o.json) {
+    fmt::print("{}\n", nlohmann::json{{"metric", "ape"}, {"alignment", o.align},
+                                      {"translation_m", to_json(result.translation)},
+                                      {"rotation_deg", to_json(result.rotation)}}.dump(2));
+  } else {
+    fmt::print("APE (alignment: {})\n", o.align);
+    print_stats("translation", "m", result.translation);
+    print_stats("rotation", "deg", result.rotation);
+  }
+  return 0;
+}
+
+int run_rpe(const EvalOptions& o) {
+  if (o.unit != "frames" && o.unit != "m") throw std::invalid_argument("--unit is frames or m");
+  const auto result = eval::rpe(io::read_trajectory(o.reference), io::read_trajectory(o.estimate), o.delta,
+                                o.unit == "m" ? eval::DeltaUnit::meters : eval::DeltaUnit::frames, o.max_dt);
+  if (o.json) {
+    fmt::print("{}\n", nlohmann::json{{"metric", "rpe"}, {"delta", o.delta}, {"unit", o.unit},
+                                      {"translation_m", to_json(result.translation)},
+                                      {"rotation_deg", to_json(result.rotation)}}.dump(2));
+  } else {
+    fmt::print("RPE (delta {} {})\n", o.delta, o.unit);
+    print_stats("translation", "m", result.translation);
+    print_stats("rotation", "deg", result.rotation);
+  }
+  return 0;
+}
+
+int run_relations(const EvalOptions& o) {
+  const auto r = eval::relations(io::read_relations(o.reference), io::read_trajectory(o.estimate), o.max_dt);
+  if (r.used == 0) throw std::invalid_argument("no relation has estimate poses within --max-dt");
+  if (o.json) {
+    fmt::print("{}\n", nlohmann::json{{"metric", "relations"}, {"used", r.used}, {"missing", r.missing},
+                                      {"translation_mean_m", r.translation_mean}, {"translation_std_m", r.translation_std},
+                                      {"translation_sq_mean_m2", r.translation_sq_mean}, {"translation_sq_std_m2", r.translation_sq_std},
+                                      {"rotation_mean_deg", r.rotation_mean}, {"rotation_std_deg", r.rotation_std},
+                                      {"rotation_sq_mean_deg2", r.rotation_sq_mean}, {"rotation_sq_std_deg2", r.rotation_sq_std}}.dump(2));
+  } else {
+    fmt::print("relations: {} used, {} without estimate poses\n", r.used, r.missing);
+    fmt::print("translation  {:.4f} ± {:.4f} m    squared {:.5f} ± {:.5f} m²\n", r.translation_mean,
+               r.translation_std, r.translation_sq_mean, r.translation_sq_std);
+    fmt::print("rotation     {:.4f} ± {:.4f} deg  squared {:.5f} ± {:.5f} deg²\n", r.rotation_mean,
+               r.rotation_std, r.rotation_sq_mean, r.rotation_sq_std);
+  }
+  return 0;
+}
+
+CLI::App* add_pair(CLI::App* parent, const char* name, const char* help, EvalOptions& o, const char* first) {
+  CLI::App* sub = parent->add_subcommand(name, help);
+  sub->add_option("reference", o.reference, first)->required();
+  sub->add_option("estimate", o.estimate, "Estimated trajectory (TUM)")->required();
+  sub->add_option("--max-dt", o.max_dt, "Largest time difference when associating poses, s")->capture_default_str();
+  sub->add_flag("--json", o.json, "Print JSON instead of text");
+  return sub;
+}
+
+}  // namespace
+
+Command add_eval_command(CLI::App& parent) {
+  auto o = std::make_shared<EvalOptions>();
+  CLI::App* sub = parent.add_subcommand("eval", "Trajectory errors: ape, rpe, relations");
+  sub->require_subcommand(1);
+  const char* ref = "Reference trajectory (TUM, or a CARMEN log's poses)";
+  CLI::App* ape = add_pair(sub, "ape", "Absolute pose error after SE(2) alignment", *o, ref);
+  ape->add_option("--align", o->align, "se2 (Umeyama, no scale) or none")->capture_default_str();
+  CLI::App* rpe = add_pair(sub, "rpe", "Relative pose error over a fixed delta", *o, ref);
+  rpe->add_option("--delta", o->delta, "Distance between pose pairs")->capture_default_str();
+  rpe->add_option("--unit", o->unit, "frames or m")->capture_default_str();
+  CLI::App* rel = add_pair(sub, "relations", "Kümmerle et al. 2009 relation metric", *o,
+                           "Relation file: t1 t2 x y z roll pitch yaw");
+  return {sub, [o, ape, rpe, rel] {
+            if (ape->parsed()) return run_ape(*o);
+            if (rpe->parsed()) return run_rpe(*o);
+            (void)rel;
+            return run_relations(*o);
+          }};
+}
+
+}  // namespace a1slam::app

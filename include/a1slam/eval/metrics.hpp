@@ -1,0 +1,76 @@
+// eval/metrics.hpp — trajectory error metrics as evo and the SLAM benchmark define them:
+// timestamp association, SE(2) alignment, absolute and relative pose error, and the
+// relative-relation metric of Kümmerle et al. (2009).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "a1slam/trajectory.hpp"
+
+namespace a1slam::eval {
+
+/// Summary statistics of a set of errors (units of the errors).
+struct ErrorStats {
+  std::size_t count = 0;
+  double rmse = 0.0, mean = 0.0, median = 0.0, std = 0.0, min = 0.0, max = 0.0;
+};
+ErrorStats summarize(std::vector<double> errors);
+
+/// Index pairs (reference, estimate) whose timestamps differ by at most max_dt (s): each
+/// estimate pose takes the nearest reference pose in time, each used at most once.
+std::vector<std::pair<std::size_t, std::size_t>> associate(const Trajectory& reference,
+                                                           const Trajectory& estimate,
+                                                           double max_dt);
+
+/// The rigid motion T that best maps `from` onto `to` in the least-squares sense (Umeyama,
+/// no scale): minimises Σ |T·from_i − to_i|². Throws std::invalid_argument when sizes differ
+/// or there are no points.
+SE2 align_points(const std::vector<Eigen::Vector2d>& from, const std::vector<Eigen::Vector2d>& to);
+
+enum class Alignment { none, se2 };
+
+struct ApeResult {
+  ErrorStats translation;  ///< m
+  ErrorStats rotation;     ///< deg
+  SE2 alignment;           ///< T_reference_estimate applied to the estimate
+  std::vector<double> times;               ///< of the associated estimate poses
+  std::vector<double> translation_errors;  ///< m, per associated pose
+};
+
+/// Absolute pose error after alignment. Throws std::invalid_argument when nothing associates.
+ApeResult ape(const Trajectory& reference, const Trajectory& estimate, double max_dt = 0.01,
+              Alignment alignment = Alignment::se2);
+
+enum class DeltaUnit { frames, meters };
+
+struct RpeResult {
+  ErrorStats translation;  ///< m
+  ErrorStats rotation;     ///< deg
+};
+
+/// Relative pose error over pose pairs `delta` apart (frames, or metres of reference path),
+/// evo's definition: E = (ref_i⁻¹ ref_j)⁻¹ (est_i⁻¹ est_j).
+RpeResult rpe(const Trajectory& reference, const Trajectory& estimate, double delta,
+              DeltaUnit unit, double max_dt = 0.01);
+
+/// A reference relation: the motion from time t1 to time t2.
+struct Relation {
+  double t1 = 0.0, t2 = 0.0;
+  SE2 motion;
+};
+
+struct RelationResult {
+  std::size_t used = 0, missing = 0;  ///< relations evaluated / without estimate poses
+  double translation_mean = 0.0, translation_std = 0.0;      ///< m
+  double translation_sq_mean = 0.0, translation_sq_std = 0.0;  ///< m²
+  double rotation_mean = 0.0, rotation_std = 0.0;            ///< deg
+  double rotation_sq_mean = 0.0, rotation_sq_std = 0.0;      ///< deg²
+};
+
+/// Kümmerle et al.'s metric: for each relation, the estimate's motion between the poses at
+/// t1 and t2 (nearest within max_dt) against the relation.
+RelationResult relations(const std::vector<Relation>& relations, const Trajectory& estimate,
+                         double max_dt = 0.01);
+
+}  // namespace a1slam::eval

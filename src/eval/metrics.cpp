@@ -1,0 +1,192 @@
+#include "a1slam/eval/metrics.hpp"
+
+#include <Eigen/LU>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <numeric>
+#include <optional>
+#include <stdexcept>
+
+namespace a1slam::eval {
+
+namespace {
+
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+void mean_std(const std::vector<double>& v, double* mean, double* std_dev) {
+  *mean = *std_dev = 0.0;
+  if (v.empty()) return;
+  const double n = static_cast<double>(v.size());
+  *mean = std::accumulate(v.begin(), v.end(), 0.0) / n;
+  double sq = 0.0;
+  for (double x : v) sq += (x - *mean) * (x - *mean);
+  *std_dev = std::sqrt(sq / n);
+}
+
+// Index of the pose nearest in time to t, if within max_dt.
+std::optional<std::size_t> nearest(const Trajectory& trajectory, double t, double max_dt) {
+  const auto& poses = trajectory.poses();
+  auto it = std::lower_bound(poses.begin(), poses.end(), t,
+                             [](const StampedPose& p, double time) { return p.time < time; });
+  std::optional<std::size_t> best;
+  double best_dt = max_dt;
+  for (auto candidate : {it, it == poses.begin() ? poses.end() : std::prev(it)}) {
+    if (candidate == poses.end()) continue;
+    const double dt = std::abs(candidate->time - t);
+    if (dt <= best_dt) {
+      best_dt = dt;
+      best = static_cast<std::size_t>(candidate - poses.begin());
+    }
+  }
+  return best;
+}
+
+}  // namespace
+
+ErrorStats summarize(std::vector<double> errors) {
+  ErrorStats s;
+  s.count = errors.size();
+  if (errors.empty()) return s;
+  std::sort(errors.begin(), errors.end());
+  mean_std(errors, &s.mean, &s.std);
+  double sq = 0.0;
+  for (double e : errors) sq += e * e;
+  s.rmse = std::sqrt(sq / static_cast<double>(errors.size()));
+  const std::size_t n = errors.size();
+  s.median = n % 2 == 1 ? errors[n / 2] : 0.5 * (errors[n / 2 - 1] + errors[n / 2]);
+  s.min = errors.front();
+  s.max = errors.back();
+  return s;
+}
+
+std::vector<std::pair<std::size_t, std::size_t>> associate(const Trajectory& reference,
+                                                           const Trajectory& estimate,
+                                                           double max_dt) {
+  std::vector<std::pair<std::size_t, std::size_t>> pairs;
+  std::vector<bool> used(reference.size(), false);
+  for (std::size_t j = 0; j < estimate.size(); ++j) {
+    const auto i = nearest(reference, estimate[j].time, max_dt);
+    if (i && !used[*i]) {
+      used[*i] = true;
+      pairs.emplace_back(*i, j);
+    }
+  }
+  return pairs;
+}
+
+SE2 align_points(const std::vector<Eigen::Vector2d>& from, const std::vector<Eigen::Vector2d>& to) {
+  if (from.size() != to.size() || from.empty()) {
+    throw std::invalid_argument("align_points: need equal, non-zero numbers of points");
+  }
+  Eigen::Vector2d mean_from = Eigen::Vector2d::Zero(), mean_to = Eigen::Vector2d::Zero();
+  for (std::size_t i = 0; i < from.size(); ++i) {
+    mean_from += from[i];
+    mean_to += to[i];
+  }
+  mean_from /= static_cast<double>(from.size());
+  mean_to /= static_cast<double>(to.size());
+  Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  for (std::size_t i = 0; i < from.size(); ++i) {
+    cov += (to[i] - mean_to) * (from[i] - mean_from).transpose();
+  }
+  // Umeyama (1991), eq. 39-40 without scale: R = U S Vᵀ with S fixing a reflection.
+  const Eigen::JacobiSVD<Eigen::Matrix2d> svd(cov, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::Matrix2d s = Eigen::Matrix2d::Identity();
+  if (svd.matrixU().determinant() * svd.matrixV().determinant() < 0.0) s(1, 1) = -1.0;
+  const Eigen::Matrix2d r = svd.matrixU() * s * svd.matrixV().transpose();
+  const Eigen::Vector2d t = mean_to - r * mean_from;
+  return {t.x(), t.y(), std::atan2(r(1, 0), r(0, 0))};
+}
+
+ApeResult ape(const Trajectory& reference, const Trajectory& estimate, double max_dt,
+              Alignment alignment) {
+  const auto pairs = associate(reference, estimate, max_dt);
+  if (pairs.empty()) {
+    throw std::invalid_argument("ape: no poses associate within " + std::to_string(max_dt) +
+                                " s (reference " + std::to_string(reference.size()) +
+                                " poses, estimate " + std::to_string(estimate.size()) + ")");
+  }
+  ApeResult result;
+  if (alignment == Alignment::se2) {
+    std::vector<Eigen::Vector2d> from, to;
+    for (const auto& [i, j] : pairs) {
+      from.push_back(estimate[j].pose.translation());
+      to.push_back(reference[i].pose.translation());
+    }
+    result.alignment = align_points(from, to);
+  }
+  std::vector<double> rotation_errors;
+  for (const auto& [i, j] : pairs) {
+    const SE2 aligned = result.alignment * estimate[j].pose;
+    const SE2 error = reference[i].pose.between(aligned);
+    result.times.push_back(estimate[j].time);
+    result.translation_errors.push_back(error.translation().norm());
+    rotation_errors.push_back(std::abs(error.theta()) * kDeg);
+  }
+  result.translation = summarize(result.translation_errors);
+  result.rotation = summarize(rotation_errors);
+  return result;
+}
+
+RpeResult rpe(const Trajectory& reference, const Trajectory& estimate, double delta,
+              DeltaUnit unit, double max_dt) {
+  if (!(delta > 0.0)) throw std::invalid_argument("rpe: delta must be positive");
+  const auto pairs = associate(reference, estimate, max_dt);
+  std::vector<double> distance(pairs.size(), 0.0);
+  for (std::size_t k = 1; k < pairs.size(); ++k) {
+    distance[k] = distance[k - 1] + (reference[pairs[k].first].pose.translation() -
+                                     reference[pairs[k - 1].first].pose.translation()).norm();
+  }
+  std::vector<double> translation, rotation;
+  for (std::size_t a = 0; a < pairs.size(); ++a) {
+    std::size_t b = a;
+    if (unit == DeltaUnit::frames) {
+      b = a + static_cast<std::size_t>(std::llround(delta));
+    } else {
+      // evo: the first pose at least `delta` metres further along the reference path.
+      b = static_cast<std::size_t>(std::lower_bound(distance.begin() + a, distance.end(),
+                                                     distance[a] + delta) - distance.begin());
+    }
+    if (b >= pairs.size() || b == a) continue;
+    const SE2 ref_motion = reference[pairs[a].first].pose.between(reference[pairs[b].first].pose);
+    const SE2 est_motion = estimate[pairs[a].second].pose.between(estimate[pairs[b].second].pose);
+    const SE2 error = ref_motion.between(est_motion);
+    translation.push_back(error.translation().norm());
+    rotation.push_back(std::abs(error.theta()) * kDeg);
+  }
+  if (translation.empty()) {
+    throw std::invalid_argument("rpe: no pose pairs " + std::to_string(delta) + " apart");
+  }
+  return {summarize(translation), summarize(rotation)};
+}
+
+RelationResult relations(const std::vector<Relation>& relations, const Trajectory& estimate,
+                         double max_dt) {
+  RelationResult r;
+  std::vector<double> t, t2, rot, rot2;
+  for (const auto& relation : relations) {
+    const auto i = nearest(estimate, relation.t1, max_dt);
+    const auto j = nearest(estimate, relation.t2, max_dt);
+    if (!i || !j) {
+      ++r.missing;
+      continue;
+    }
+    const SE2 error = relation.motion.between(estimate[*i].pose.between(estimate[*j].pose));
+    const double et = error.translation().norm();
+    const double er = std::abs(error.theta()) * kDeg;
+    t.push_back(et);
+    t2.push_back(et * et);
+    rot.push_back(er);
+    rot2.push_back(er * er);
+  }
+  r.used = t.size();
+  mean_std(t, &r.translation_mean, &r.translation_std);
+  mean_std(t2, &r.translation_sq_mean, &r.translation_sq_std);
+  mean_std(rot, &r.rotation_mean, &r.rotation_std);
+  mean_std(rot2, &r.rotation_sq_mean, &r.rotation_sq_std);
+  return r;
+}
+
+}  // namespace a1slam::eval

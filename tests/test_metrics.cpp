@@ -1,0 +1,106 @@
+#include "a1slam/eval/metrics.hpp"
+
+#include <gtest/gtest.h>
+
+#include <numbers>
+
+namespace a1slam::eval {
+namespace {
+
+Trajectory wavy(std::size_t n) {
+  Trajectory t;
+  for (std::size_t i = 0; i < n; ++i) {
+    const double s = static_cast<double>(i) * 0.1;
+    t.push_back(s, SE2(s, std::sin(s), 0.3 * s));
+  }
+  return t;
+}
+
+Trajectory transformed(const Trajectory& t, const SE2& motion, double time_offset = 0.0) {
+  Trajectory out;
+  for (const auto& p : t.poses()) out.push_back(p.time + time_offset, motion * p.pose);
+  return out;
+}
+
+TEST(Metrics, SummaryStatistics) {
+  const ErrorStats s = summarize({3.0, 1.0, 2.0, 4.0});
+  EXPECT_EQ(s.count, 4u);
+  EXPECT_DOUBLE_EQ(s.mean, 2.5);
+  EXPECT_DOUBLE_EQ(s.median, 2.5);
+  EXPECT_DOUBLE_EQ(s.rmse, std::sqrt(30.0 / 4));
+  EXPECT_DOUBLE_EQ(s.min, 1.0);
+  EXPECT_DOUBLE_EQ(s.max, 4.0);
+  EXPECT_NEAR(s.std, std::sqrt(1.25), 1e-12);
+}
+
+TEST(Metrics, IdenticalTrajectoriesHaveZeroError) {
+  const Trajectory t = wavy(50);
+  const ApeResult r = ape(t, t);
+  EXPECT_EQ(r.translation.count, 50u);
+  EXPECT_NEAR(r.translation.max, 0.0, 1e-12);
+  const RpeResult p = rpe(t, t, 1, DeltaUnit::frames);
+  EXPECT_NEAR(p.translation.max, 0.0, 1e-12);
+}
+
+TEST(Metrics, AlignmentRecoversAKnownRigidTransform) {
+  const Trajectory t = wavy(60);
+  const SE2 motion(3.0, -2.0, 1.1);
+  const ApeResult r = ape(t, transformed(t, motion));
+  EXPECT_NEAR(r.translation.max, 0.0, 1e-9);
+  EXPECT_NEAR(r.rotation.max, 0.0, 1e-7);
+  const SE2 expected = motion.inverse();
+  EXPECT_NEAR(r.alignment.x(), expected.x(), 1e-9);
+  EXPECT_NEAR(r.alignment.y(), expected.y(), 1e-9);
+  EXPECT_NEAR(r.alignment.theta(), expected.theta(), 1e-9);
+  // Relative errors do not depend on a global transform at all.
+  EXPECT_NEAR(rpe(t, transformed(t, motion), 5, DeltaUnit::frames).translation.max, 0.0, 1e-9);
+}
+
+TEST(Metrics, ShiftedCopyWithoutAlignmentHasTheShiftAsError) {
+  const Trajectory t = wavy(40);
+  const ApeResult r = ape(t, transformed(t, SE2(0.3, 0.4, 0.0)), 0.01, Alignment::none);
+  EXPECT_NEAR(r.translation.rmse, 0.5, 1e-12);
+  EXPECT_NEAR(r.translation.min, 0.5, 1e-12);
+}
+
+TEST(Metrics, HandComputedScaleErrorMatchesEvoDefinitions) {
+  // Reference walks x = i, the estimate x = 1.1 i (10 % scale error), heading 0.
+  Trajectory ref, est;
+  for (int i = 0; i < 11; ++i) {
+    ref.push_back(i, SE2(i, 0, 0));
+    est.push_back(i, SE2(1.1 * i, 0, 0));
+  }
+  // evo RPE: E = (Q_i⁻¹ Q_j)⁻¹ (P_i⁻¹ P_j): 0.1 m per frame, 0.2 m over two frames.
+  EXPECT_NEAR(rpe(ref, est, 1, DeltaUnit::frames).translation.mean, 0.1, 1e-12);
+  EXPECT_NEAR(rpe(ref, est, 2, DeltaUnit::frames).translation.mean, 0.2, 1e-12);
+  EXPECT_NEAR(rpe(ref, est, 3.0, DeltaUnit::meters).translation.mean, 0.3, 1e-12);
+  // evo APE without alignment: errors 0.1 i, i = 0..10 → rmse sqrt(0.01 · 385 / 11).
+  EXPECT_NEAR(ape(ref, est, 0.01, Alignment::none).translation.rmse, std::sqrt(0.35), 1e-12);
+}
+
+TEST(Metrics, AssociationRespectsMaxDt) {
+  const Trajectory t = wavy(30);
+  EXPECT_EQ(associate(t, transformed(t, SE2(), 0.004), 0.005).size(), 30u);
+  EXPECT_EQ(associate(t, transformed(t, SE2(), 0.02), 0.005).size(), 0u);
+  EXPECT_THROW(ape(t, transformed(t, SE2(), 0.05)), std::invalid_argument);
+}
+
+TEST(Metrics, RelationsKnownError) {
+  Trajectory est;
+  est.push_back(0.0, SE2(0, 0, 0));
+  est.push_back(1.0, SE2(1.0, 0.1, 0.0));
+  est.push_back(2.0, SE2(2.0, 0.1, std::numbers::pi / 180));
+  const std::vector<Relation> rel{{0.0, 1.0, SE2(1.0, 0.0, 0.0)},
+                                  {1.0, 2.0, SE2(1.0, 0.0, 0.0)},
+                                  {5.0, 6.0, SE2(1.0, 0.0, 0.0)}};
+  const RelationResult r = relations(rel, est);
+  EXPECT_EQ(r.used, 2u);
+  EXPECT_EQ(r.missing, 1u);
+  EXPECT_NEAR(r.translation_mean, 0.05, 1e-12);   // 0.1 and 0
+  EXPECT_NEAR(r.translation_sq_mean, 0.005, 1e-12);
+  EXPECT_NEAR(r.rotation_mean, 0.5, 1e-9);        // 0 and 1 deg
+  EXPECT_NEAR(r.rotation_std, 0.5, 1e-9);
+}
+
+}  // namespace
+}  // namespace a1slam::eval
