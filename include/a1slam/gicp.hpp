@@ -1,0 +1,66 @@
+// gicp.hpp — 2D Generalized-ICP (Segal et al. 2009, line-to-line in the plane) between two
+// prepared scans. Pure: (target, source, initial guess, settings) → result, no state, so
+// many registrations can run at once.
+#pragma once
+
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "a1slam/parallel.hpp"
+#include "a1slam/preprocess.hpp"
+#include "a1slam/se2.hpp"
+
+namespace a1slam {
+
+enum class RobustKernel { none, huber, cauchy };
+
+struct GicpSettings {
+  double max_correspondence_distance = 0.2;  ///< m, final search radius for correspondences
+  double coarse_correspondence_distance = 0.6;  ///< m, radius of a first coarse stage; 0 = none
+  int max_iterations = 30;          ///< per stage
+  double translation_tolerance = 1e-5;  ///< m; converged when an update is below both ...
+  double rotation_tolerance = 1e-5;     ///< rad; ... tolerances
+  RobustKernel kernel = RobustKernel::cauchy;
+  double kernel_width = 1.0;  ///< in Mahalanobis units (√(rᵀ W r)) of the regularised covariances
+  std::size_t min_points = 20;   ///< fewer points in either scan: too_few_points
+  double min_inlier_ratio = 0.3;  ///< fewer source points with a correspondence: failure
+  int threads = 1;  ///< for single registrations; register_many parallelises over targets instead
+};
+
+enum class RegistrationStatus { ok, too_few_points, too_few_correspondences, not_converged, non_finite };
+std::string to_string(RegistrationStatus status);
+
+struct RegistrationResult {
+  SE2 T_target_source;  ///< the source scan's pose in the target scan's frame
+  RegistrationStatus status = RegistrationStatus::too_few_points;
+  bool converged = false;
+  int iterations = 0;
+  std::size_t inliers = 0;     ///< source points with a correspondence at the solution
+  double inlier_ratio = 0.0;   ///< inliers / source points
+  double fitness = 0.0;        ///< m, mean distance of inlier correspondences
+  /// Information (GICP Hessian at the solution) over (x, y, θ) of T_target_source, with x, y
+  /// perturbed additively in the target frame; in the regularised covariances' units.
+  Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
+  /// Smallest / largest eigenvalue of the information with θ scaled by the points' RMS
+  /// radius: near 0 when a direction is unconstrained (corridor), up to 1.
+  double degeneracy = 0.0;
+  double min_eigenvalue = 0.0;  ///< smallest eigenvalue of that scaled information
+
+  bool ok() const { return status == RegistrationStatus::ok; }
+};
+
+/// Registers `source` onto `target` starting from `guess` = T_target_source. Throws
+/// std::invalid_argument only on misuse (non-positive distances or iteration counts); bad
+/// data comes back as a status.
+RegistrationResult register_scans(const PreparedScan& target, const PreparedScan& source,
+                                  const SE2& guess, const GicpSettings& settings);
+
+/// Registers one source against many targets (guess i for target i) on `parallel`'s threads;
+/// results are in target order and do not depend on the thread count.
+std::vector<RegistrationResult> register_many(const std::vector<const PreparedScan*>& targets,
+                                              const PreparedScan& source,
+                                              const std::vector<SE2>& guesses,
+                                              const GicpSettings& settings, const Parallel& parallel);
+
+}  // namespace a1slam

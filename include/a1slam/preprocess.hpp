@@ -1,0 +1,54 @@
+// preprocess.hpp — turning a raw scan into what registration needs, once per scan: gated,
+// deskewed, downsampled points with GICP covariances and a nearest-neighbour index. A
+// prepared scan is then reused by every registration it takes part in.
+#pragma once
+
+#include <Eigen/Core>
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "a1slam/scan.hpp"
+
+namespace a1slam {
+
+struct PreprocessSettings {
+  double range_min = 0.1;   ///< m; shorter beams are dropped (robot body, dust)
+  double range_max = 30.0;  ///< m; longer beams are dropped (on top of the scan's own limit)
+  double voxel_size = 0.02;  ///< m; points in one voxel are merged into their mean; 0 = off
+  int covariance_neighbors = 15;  ///< k nearest points for each point's covariance
+  double neighbor_radius = 0.5;   ///< m; neighbours farther than this are not used
+  double covariance_epsilon = 1e-3;  ///< GICP regularisation: eigenvalues become (1, ε)
+  bool deskew = true;  ///< undo motion during the sweep with the predicted velocity
+};
+
+struct NeighborIndex;  // KD-tree over the points, defined in preprocess.cpp
+
+/// A scan ready for registration. Points are in the sensor frame at the scan timestamp
+/// (the start of the sweep), in sweep order.
+struct PreparedScan {
+  double timestamp = 0.0;
+  std::vector<Eigen::Vector2d> points;       ///< m
+  std::vector<Eigen::Matrix2d> covariances;  ///< regularised, unitless (tangent 1, normal ε)
+  std::shared_ptr<const NeighborIndex> index;
+  std::size_t beams = 0;        ///< beams in the raw scan
+  std::size_t valid_beams = 0;  ///< beams that passed gating
+
+  std::size_t size() const { return points.size(); }
+  /// Index of the point nearest to `query` within `max_distance` (m), if any.
+  std::optional<std::size_t> nearest(const Eigen::Vector2d& query, double max_distance) const;
+};
+
+/// Prepares a scan. `twist` is the sensor's body-frame velocity (v_x, v_y, ω) in m/s and
+/// rad/s during the sweep, used for deskewing; zero leaves the beams as measured. Points
+/// without enough neighbours for a covariance are dropped. Never throws on bad ranges: an
+/// empty result is an empty scan.
+PreparedScan preprocess(const Scan& scan, const PreprocessSettings& settings,
+                        const Eigen::Vector3d& twist = Eigen::Vector3d::Zero());
+
+/// Points of a scan in the sensor frame at its start, each beam moved by the motion
+/// exp(τ·twist) the sensor made by the beam's time τ. Invalid beams are left out.
+std::vector<Eigen::Vector2d> deskewed_points(const Scan& scan, const Eigen::Vector3d& twist,
+                                             double range_min, double range_max);
+
+}  // namespace a1slam

@@ -1,0 +1,153 @@
+#include "a1slam/preprocess.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstdint>
+#include <nanoflann.hpp>
+
+#include "a1slam/se2.hpp"
+
+namespace a1slam {
+
+namespace {
+
+struct CloudAdaptor {
+  const std::vector<Eigen::Vector2d>* points;
+  std::size_t kdtree_get_point_count() const { return points->size(); }
+  double kdtree_get_pt(std::size_t i, std::size_t dim) const { return (*points)[i][static_cast<int>(dim)]; }
+  template <class BBox>
+  bool kdtree_get_bbox(BBox&) const { return false; }
+};
+
+using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, CloudAdaptor>,
+                                                   CloudAdaptor, 2, std::size_t>;
+
+// Merges points that share a voxel into their mean, keeping the sweep order of each voxel's
+// first point (neighbourhoods below come from that order). A small open-addressing table:
+// a scan has at most a few thousand points, and std::unordered_map costs more than the rest.
+std::vector<Eigen::Vector2d> voxel_downsample(const std::vector<Eigen::Vector2d>& in, double voxel) {
+  if (voxel <= 0.0 || in.size() < 2) return in;
+  std::size_t capacity = 16;
+  while (capacity < 2 * in.size()) capacity *= 2;
+  std::vector<std::uint64_t> keys(capacity, ~std::uint64_t{0});
+  std::vector<std::uint32_t> slots(capacity, 0);
+  std::vector<Eigen::Vector2d> sums;
+  std::vector<std::uint32_t> counts;
+  sums.reserve(in.size());
+  counts.reserve(in.size());
+  const double inv = 1.0 / voxel;
+  for (const auto& p : in) {
+    const auto ix = static_cast<std::int64_t>(std::floor(p.x() * inv));
+    const auto iy = static_cast<std::int64_t>(std::floor(p.y() * inv));
+    const std::uint64_t key = (static_cast<std::uint64_t>(ix) << 32) ^ (static_cast<std::uint64_t>(iy) & 0xffffffffu);
+    std::size_t h = (key * 0x9E3779B97F4A7C15ull) >> 20 & (capacity - 1);
+    while (keys[h] != ~std::uint64_t{0} && keys[h] != key) h = (h + 1) & (capacity - 1);
+    if (keys[h] == key) {
+      sums[slots[h]] += p;
+      ++counts[slots[h]];
+    } else {
+      keys[h] = key;
+      slots[h] = static_cast<std::uint32_t>(sums.size());
+      sums.push_back(p);
+      counts.push_back(1);
+    }
+  }
+  for (std::size_t i = 0; i < sums.size(); ++i) sums[i] /= static_cast<double>(counts[i]);
+  return sums;
+}
+
+// GICP's plane regularisation in 2D (Segal et al. 2009, sec. III-B): keep the local line's
+// direction, set the eigenvalues to 1 along it and ε across it.
+Eigen::Matrix2d regularized_covariance(const Eigen::Matrix2d& c, double epsilon) {
+  const double angle = 0.5 * std::atan2(2.0 * c(0, 1), c(0, 0) - c(1, 1));
+  const Eigen::Vector2d tangent(std::cos(angle), std::sin(angle));
+  const Eigen::Vector2d normal(-tangent.y(), tangent.x());
+  return tangent * tangent.transpose() + epsilon * normal * normal.transpose();
+}
+
+}  // namespace
+
+// Owns its copy of the points: a PreparedScan may be moved or copied while the index lives.
+struct NeighborIndex {
+  explicit NeighborIndex(std::vector<Eigen::Vector2d> cloud)
+      : points(std::move(cloud)), adaptor{&points}, tree(2, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(8)) {
+    tree.buildIndex();
+  }
+  NeighborIndex(const NeighborIndex&) = delete;
+  NeighborIndex& operator=(const NeighborIndex&) = delete;
+  std::vector<Eigen::Vector2d> points;
+  CloudAdaptor adaptor;
+  KdTree tree;
+};
+
+std::optional<std::size_t> PreparedScan::nearest(const Eigen::Vector2d& query, double max_distance) const {
+  if (!index || points.empty()) return std::nullopt;
+  std::size_t found = 0;
+  double distance_sq = 0.0;
+  nanoflann::KNNResultSet<double, std::size_t> result(1);
+  result.init(&found, &distance_sq);
+  index->tree.findNeighbors(result, query.data(), nanoflann::SearchParams());
+  if (result.size() == 0 || distance_sq > max_distance * max_distance) return std::nullopt;
+  return found;
+}
+
+std::vector<Eigen::Vector2d> deskewed_points(const Scan& scan, const Eigen::Vector3d& twist,
+                                             double range_min, double range_max) {
+  scan.check_consistent();
+  std::vector<Eigen::Vector2d> points;
+  points.reserve(scan.size());
+  const bool moving = twist.squaredNorm() > 0.0;
+  for (std::size_t i = 0; i < scan.size(); ++i) {
+    if (!scan.beam_valid(i) || !std::isfinite(scan.angles[i])) continue;
+    const double r = scan.ranges[i];
+    if (r < range_min || r > range_max) continue;
+    const Eigen::Vector2d p = r * Eigen::Vector2d(std::cos(scan.angles[i]), std::sin(scan.angles[i]));
+    const double tau = scan.relative_times[i];
+    points.push_back(moving && std::isfinite(tau) ? SE2::exp(tau * twist) * p : p);
+  }
+  return points;
+}
+
+PreparedScan preprocess(const Scan& scan, const PreprocessSettings& settings, const Eigen::Vector3d& twist) {
+  PreparedScan out;
+  out.timestamp = scan.timestamp;
+  out.beams = scan.size();
+  const std::vector<Eigen::Vector2d> gated = deskewed_points(
+      scan, settings.deskew ? twist : Eigen::Vector3d::Zero(), settings.range_min, settings.range_max);
+  out.valid_beams = gated.size();
+  const std::vector<Eigen::Vector2d> points = voxel_downsample(gated, settings.voxel_size);
+  const auto n = static_cast<std::ptrdiff_t>(points.size());
+  const int k = std::max(settings.covariance_neighbors, 3);
+  const double radius_sq = settings.neighbor_radius * settings.neighbor_radius;
+  out.points.reserve(points.size());
+  out.covariances.reserve(points.size());
+  // Points come in sweep order, so a point's nearest neighbours are almost always among the
+  // k points either side of it: take the k nearest of those 2k candidates.
+  std::array<std::pair<double, std::ptrdiff_t>, 128> candidates{};
+  const std::ptrdiff_t window = std::min<std::ptrdiff_t>(k, 63);
+  for (std::ptrdiff_t i = 0; i < n; ++i) {
+    std::size_t count = 0;
+    for (std::ptrdiff_t j = std::max<std::ptrdiff_t>(0, i - window); j <= std::min(n - 1, i + window); ++j) {
+      const double d = (points[j] - points[i]).squaredNorm();
+      if (d <= radius_sq) candidates[count++] = {d, j};
+    }
+    if (count < 3) continue;  // isolated point: no local line to speak of
+    const std::size_t used = std::min<std::size_t>(count, static_cast<std::size_t>(k));
+    std::nth_element(candidates.begin(), candidates.begin() + (used - 1), candidates.begin() + count);
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    for (std::size_t c = 0; c < used; ++c) mean += points[candidates[c].second];
+    mean /= static_cast<double>(used);
+    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+    for (std::size_t c = 0; c < used; ++c) {
+      const Eigen::Vector2d d = points[candidates[c].second] - mean;
+      cov += d * d.transpose();
+    }
+    out.points.push_back(points[i]);
+    out.covariances.push_back(regularized_covariance(cov, settings.covariance_epsilon));
+  }
+  if (!out.points.empty()) out.index = std::make_shared<NeighborIndex>(out.points);
+  return out;
+}
+
+}  // namespace a1slam

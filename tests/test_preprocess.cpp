@@ -1,0 +1,77 @@
+#include "a1slam/preprocess.hpp"
+
+#include <gtest/gtest.h>
+
+#include "a1slam/sim/simulator.hpp"
+#include "scan_factory.hpp"
+
+namespace a1slam {
+namespace {
+
+TEST(Preprocess, GatesInvalidBeamsAndBuildsLineCovariances) {
+  sim::World box;
+  box.add_box({-2, -2}, {2, 2});
+  Scan scan = test::static_scan(box, SE2(), 720);
+  scan.ranges[0] = std::nan("");
+  scan.ranges[1] = -1.0;
+  scan.ranges[2] = std::numeric_limits<double>::infinity();
+  scan.ranges[3] = 0.0;
+  PreprocessSettings settings;
+  settings.voxel_size = 0.0;
+  const PreparedScan p = preprocess(scan, settings);
+  EXPECT_EQ(p.beams, 720u);
+  EXPECT_EQ(p.valid_beams, 716u);
+  EXPECT_EQ(p.size(), 716u);
+  // On the wall x = 2 (the beam straight ahead), the covariance's small axis is the x axis.
+  const auto i = p.nearest({2.0, 0.0}, 0.05);
+  ASSERT_TRUE(i);
+  const Eigen::Matrix2d& c = p.covariances[*i];
+  EXPECT_NEAR(c(0, 0), 1e-3, 1e-4);
+  EXPECT_NEAR(c(1, 1), 1.0, 1e-3);
+  EXPECT_FALSE(p.nearest({0.0, 0.0}, 0.5));
+}
+
+TEST(Preprocess, VoxelGridMergesPoints) {
+  sim::World box;
+  box.add_box({-2, -2}, {2, 2});
+  const Scan scan = test::static_scan(box, SE2(), 1440);
+  PreprocessSettings settings;
+  settings.voxel_size = 0.1;
+  const PreparedScan p = preprocess(scan, settings);
+  EXPECT_LT(p.size(), 1440u / 2);
+  EXPECT_GT(p.size(), 150u);  // at least one voxel per 0.1 m along 16 m of walls
+}
+
+TEST(Preprocess, EmptyAndAllInvalidScansGiveEmptyResults) {
+  EXPECT_EQ(preprocess(Scan{}, PreprocessSettings{}).size(), 0u);
+  ScanMetadata m;
+  m.angle_increment = 0.01;
+  m.range_max = 10.0;
+  const PreparedScan p = preprocess(Scan::uniform(0, m, std::vector<double>(100, std::nan(""))), PreprocessSettings{});
+  EXPECT_EQ(p.size(), 0u);
+  EXPECT_FALSE(p.nearest({0, 0}, 1.0));
+}
+
+TEST(Preprocess, DeskewingUndoesMotionDuringTheSweep) {
+  sim::SimulationSettings s = sim::preset("a1_2");
+  s.gait.enabled = false;
+  s.lidar.noise_abs = s.lidar.noise_rel = 0.0;
+  s.lidar.dropout = 0.0;
+  s.path.duration = 4.0;
+  const sim::SimulatedRun run = sim::simulate(s);
+  const std::size_t k = run.scans.size() - 2;
+  const SE2 start = run.ground_truth[k].pose;
+  const Eigen::Vector3d twist = start.between(run.ground_truth[k + 1].pose).log() * s.lidar.rate;
+  const auto worst = [&](const std::vector<Eigen::Vector2d>& pts) {
+    double w = 0.0;
+    for (const auto& p : pts) w = std::max(w, s.world.clearance(start * p));
+    return w;
+  };
+  const double raw = worst(deskewed_points(run.scans[k], Eigen::Vector3d::Zero(), 0.1, 30));
+  const double fixed = worst(deskewed_points(run.scans[k], twist, 0.1, 30));
+  EXPECT_GT(raw, 0.02);
+  EXPECT_LT(fixed, 0.003);
+}
+
+}  // namespace
+}  // namespace a1slam
