@@ -3,6 +3,7 @@
 #include <Eigen/Cholesky>
 #include <Eigen/Eigenvalues>
 #include <cmath>
+#include <cstdint>
 #include <stdexcept>
 
 namespace a1slam {
@@ -42,19 +43,52 @@ double robust_weight(RobustKernel kernel, double width, double mahalanobis_sq) {
   return 1.0;
 }
 
+// How correspondences are found: a KD-tree query, or a walk along the target's sweep order
+// from the previous correspondence. Target points are in sweep order, so index neighbours are
+// surface neighbours, and once the pose moves by millimetres the nearest point is a step or
+// two away: the walk costs a few distance checks where the tree costs a full descent.
+enum class Search { tree, walk };
+constexpr std::int32_t kNoMatch = -1;
+
+std::int32_t walk_to_nearest(const PreparedScan& target, const Eigen::Vector2d& q, std::int32_t j) {
+  const auto last = static_cast<std::int32_t>(target.size()) - 1;
+  double best = (target.points[j] - q).squaredNorm();
+  for (int step = 0; step < 64; ++step) {
+    const double before = j > 0 ? (target.points[j - 1] - q).squaredNorm() : best;
+    const double after = j < last ? (target.points[j + 1] - q).squaredNorm() : best;
+    if (before < best && before <= after) {
+      best = before, --j;
+    } else if (after < best) {
+      best = after, ++j;
+    } else {
+      break;
+    }
+  }
+  return j;
+}
+
 // GICP linearisation (Segal et al. eq. 2 in 2D): residual r = q − (R p + t), weight
 // W = (C_q + R C_p Rᵀ)⁻¹, Jacobian J = −[I, (R p)⊥] over (x, y, θ).
 Normal linearize_range(const PreparedScan& target, const PreparedScan& source, const SE2& pose,
-                       double max_distance, const GicpSettings& s, std::size_t begin, std::size_t end) {
+                       double max_distance, const GicpSettings& s, Search search,
+                       std::vector<std::int32_t>& matches, std::size_t begin, std::size_t end) {
   Normal n;
   const Eigen::Matrix2d rot = pose.rotation();
   for (std::size_t i = begin; i < end; ++i) {
     const Eigen::Vector2d rp = rot * source.points[i];
     const Eigen::Vector2d q = rp + pose.translation();
-    const auto j = target.nearest(q, max_distance);
-    if (!j) continue;
-    const Eigen::Vector2d r = target.points[*j] - q;
-    const Eigen::Matrix2d w = (target.covariances[*j] + rot * source.covariances[i] * rot.transpose()).inverse();
+    std::int32_t& match = matches[i];
+    if (search == Search::tree) {
+      // Remember matches a little beyond the gate, so the walk can follow them in later.
+      const auto j = target.nearest(q, 2.0 * max_distance);
+      match = j ? static_cast<std::int32_t>(*j) : kNoMatch;
+    } else if (match != kNoMatch) {
+      match = walk_to_nearest(target, q, match);
+    }
+    if (match == kNoMatch) continue;
+    const Eigen::Vector2d r = target.points[match] - q;
+    if (r.squaredNorm() > max_distance * max_distance) continue;
+    const Eigen::Matrix2d w = (target.covariances[match] + rot * source.covariances[i] * rot.transpose()).inverse();
     Eigen::Matrix<double, 2, 3> jac;
     jac << -1.0, 0.0, rp.y(), 0.0, -1.0, -rp.x();
     const double weight = robust_weight(s.kernel, s.kernel_width, r.dot(w * r));
@@ -68,14 +102,22 @@ Normal linearize_range(const PreparedScan& target, const PreparedScan& source, c
   return n;
 }
 
-Normal linearize(const PreparedScan& target, const PreparedScan& source, const SE2& pose,
-                 double max_distance, const GicpSettings& s, const Parallel* parallel) {
-  const std::size_t chunks = (source.size() + kChunk - 1) / kChunk;
+struct Problem {
+  const PreparedScan& target;
+  const PreparedScan& source;
+  const GicpSettings& settings;
+  const Parallel* parallel;
+  std::vector<std::int32_t> matches;  // per source point: its target point, or kNoMatch
+};
+
+Normal linearize(Problem& p, const SE2& pose, double max_distance, Search search) {
+  const std::size_t chunks = (p.source.size() + kChunk - 1) / kChunk;
   std::vector<Normal> partial(chunks);
   const auto work = [&](std::size_t c) {
-    partial[c] = linearize_range(target, source, pose, max_distance, s, c * kChunk,
-                                 std::min(source.size(), (c + 1) * kChunk));
+    partial[c] = linearize_range(p.target, p.source, pose, max_distance, p.settings, search, p.matches,
+                                 c * kChunk, std::min(p.source.size(), (c + 1) * kChunk));
   };
+  const Parallel* parallel = p.parallel;
   if (parallel != nullptr) {
     parallel->for_each(chunks, work);
   } else {
@@ -101,19 +143,27 @@ void fill_quality(const Normal& n, std::size_t source_points, RegistrationResult
   r->degeneracy = ev(2) > 0.0 ? std::max(ev(0), 0.0) / ev(2) : 0.0;
 }
 
-// One Gauss-Newton stage at a fixed correspondence radius.
-bool solve_stage(const PreparedScan& target, const PreparedScan& source, double max_distance,
-                 const GicpSettings& s, const Parallel* parallel, SE2* pose, int* iterations) {
-  for (int it = 0; it < s.max_iterations; ++it) {
+// Updates larger than this move points far enough that correspondences are searched afresh.
+constexpr double kWalkLimit = 0.1;  // m and rad
+
+// The coarse stage only has to bring the pose into the fine stage's basin.
+constexpr double kCoarseTolerance = 1e-3;  // m and rad
+
+// One Gauss-Newton stage at a fixed correspondence radius, until the update is below
+// `tolerance` (m, rad). `search` is how the first iteration finds correspondences; it returns
+// how the next should. `last` gets the normal equations of the last iteration.
+bool solve_stage(Problem& p, double max_distance, const Eigen::Vector2d& tolerance, SE2* pose,
+                 int* iterations, Search* search, Normal* last) {
+  for (int it = 0; it < p.settings.max_iterations; ++it) {
     ++*iterations;
-    const Normal n = linearize(target, source, *pose, max_distance, s, parallel);
-    if (n.inliers < 3) return false;
-    const Eigen::Vector3d delta = n.h.ldlt().solve(-n.b);
+    *last = linearize(p, *pose, max_distance, *search);
+    if (last->inliers < 3) return false;
+    const Eigen::Vector3d delta = last->h.ldlt().solve(-last->b);
     if (!delta.allFinite()) return false;
     *pose = SE2(pose->x() + delta.x(), pose->y() + delta.y(), pose->theta() + delta.z());
-    if (delta.head<2>().norm() < s.translation_tolerance && std::abs(delta.z()) < s.rotation_tolerance) {
-      return true;
-    }
+    const bool small = delta.head<2>().norm() < kWalkLimit && std::abs(delta.z()) < kWalkLimit;
+    *search = small ? Search::walk : Search::tree;
+    if (delta.head<2>().norm() < tolerance.x() && std::abs(delta.z()) < tolerance.y()) return true;
   }
   return false;
 }
@@ -133,13 +183,21 @@ RegistrationResult register_impl(const PreparedScan& target, const PreparedScan&
     result.status = RegistrationStatus::too_few_points;
     return result;
   }
+  Problem problem{target, source, s, parallel, std::vector<std::int32_t>(source.size(), kNoMatch)};
   SE2 pose = guess;
+  Search search = Search::tree;
+  Normal last;
   if (s.coarse_correspondence_distance > s.max_correspondence_distance) {
-    solve_stage(target, source, s.coarse_correspondence_distance, s, parallel, &pose, &result.iterations);
+    solve_stage(problem, s.coarse_correspondence_distance, {kCoarseTolerance, kCoarseTolerance}, &pose,
+                &result.iterations, &search, &last);
   }
-  result.converged = solve_stage(target, source, s.max_correspondence_distance, s, parallel, &pose, &result.iterations);
+  result.converged = solve_stage(problem, s.max_correspondence_distance,
+                                 {s.translation_tolerance, s.rotation_tolerance}, &pose,
+                                 &result.iterations, &search, &last);
   result.T_target_source = pose;
-  fill_quality(linearize(target, source, pose, s.max_correspondence_distance, s, parallel), source.size(), &result);
+  // The last linearisation was taken before an update below tolerance: it is the Hessian at
+  // the solution to within that tolerance.
+  fill_quality(last, source.size(), &result);
   if (!pose.is_finite() || !result.information.allFinite()) {
     result.status = RegistrationStatus::non_finite;
   } else if (result.inlier_ratio < s.min_inlier_ratio) {
@@ -166,10 +224,8 @@ std::string to_string(RegistrationStatus status) {
 }
 
 RegistrationResult register_scans(const PreparedScan& target, const PreparedScan& source, const SE2& guess,
-                                  const GicpSettings& settings) {
-  if (settings.threads <= 1) return register_impl(target, source, guess, settings, nullptr);
-  const Parallel parallel(settings.threads);
-  return register_impl(target, source, guess, settings, &parallel);
+                                  const GicpSettings& settings, const Parallel* parallel) {
+  return register_impl(target, source, guess, settings, parallel != nullptr && parallel->threads() > 1 ? parallel : nullptr);
 }
 
 std::vector<RegistrationResult> register_many(const std::vector<const PreparedScan*>& targets,

@@ -1,7 +1,6 @@
 #include "a1slam/preprocess.hpp"
 
 #include <algorithm>
-#include <array>
 #include <cmath>
 #include <cstdint>
 #include <nanoflann.hpp>
@@ -59,19 +58,56 @@ std::vector<Eigen::Vector2d> voxel_downsample(const std::vector<Eigen::Vector2d>
 
 // GICP's plane regularisation in 2D (Segal et al. 2009, sec. III-B): keep the local line's
 // direction, set the eigenvalues to 1 along it and ε across it.
-Eigen::Matrix2d regularized_covariance(const Eigen::Matrix2d& c, double epsilon) {
-  const double angle = 0.5 * std::atan2(2.0 * c(0, 1), c(0, 0) - c(1, 1));
-  const Eigen::Vector2d tangent(std::cos(angle), std::sin(angle));
+// The principal axis of [[a, b], [b, c]] in closed form, without trigonometry.
+Eigen::Matrix2d regularized_covariance(const Eigen::Matrix2d& cov, double epsilon) {
+  const double a = cov(0, 0), b = cov(0, 1), c = cov(1, 1);
+  const double half = 0.5 * (a - c);
+  const double largest = 0.5 * (a + c) + std::sqrt(half * half + b * b);
+  // Two forms of the eigenvector of `largest`; take the better-conditioned one.
+  Eigen::Vector2d tangent = a >= c ? Eigen::Vector2d(largest - c, b) : Eigen::Vector2d(b, largest - a);
+  const double norm = tangent.norm();
+  tangent = norm > 0.0 ? Eigen::Vector2d(tangent / norm) : Eigen::Vector2d(1.0, 0.0);
   const Eigen::Vector2d normal(-tangent.y(), tangent.x());
   return tangent * tangent.transpose() + epsilon * normal * normal.transpose();
 }
+
+// Unit vectors of the beams in order. Evenly spaced beams (the usual case) are rotated by the
+// increment step by step, re-anchored every 64 beams so rounding cannot build up; other
+// layouts fall back to cos/sin per beam.
+class BeamDirections {
+ public:
+  explicit BeamDirections(const Scan& scan) : scan_(scan) {
+    const auto& a = scan.angles;
+    const double inc = scan.metadata.angle_increment;
+    uniform_ = !a.empty() && std::isfinite(inc) &&
+               std::abs(a.back() - (a.front() + inc * static_cast<double>(a.size() - 1))) < 1e-9 &&
+               std::abs(a[a.size() / 2] - (a.front() + inc * static_cast<double>(a.size() / 2))) < 1e-9;
+    step_ = Eigen::Vector2d(std::cos(inc), std::sin(inc));
+  }
+  Eigen::Vector2d next() {
+    const std::size_t i = i_++;
+    if (!uniform_ || i % 64 == 0) {
+      current_ = Eigen::Vector2d(std::cos(scan_.angles[i]), std::sin(scan_.angles[i]));
+    } else {
+      current_ = Eigen::Vector2d(current_.x() * step_.x() - current_.y() * step_.y(),
+                                 current_.x() * step_.y() + current_.y() * step_.x());
+    }
+    return current_;
+  }
+
+ private:
+  const Scan& scan_;
+  bool uniform_ = false;
+  Eigen::Vector2d step_, current_;
+  std::size_t i_ = 0;
+};
 
 }  // namespace
 
 // Owns its copy of the points: a PreparedScan may be moved or copied while the index lives.
 struct NeighborIndex {
   explicit NeighborIndex(std::vector<Eigen::Vector2d> cloud)
-      : points(std::move(cloud)), adaptor{&points}, tree(2, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(8)) {
+      : points(std::move(cloud)), adaptor{&points}, tree(2, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16)) {
     tree.buildIndex();
   }
   NeighborIndex(const NeighborIndex&) = delete;
@@ -98,11 +134,13 @@ std::vector<Eigen::Vector2d> deskewed_points(const Scan& scan, const Eigen::Vect
   std::vector<Eigen::Vector2d> points;
   points.reserve(scan.size());
   const bool moving = twist.squaredNorm() > 0.0;
+  BeamDirections directions(scan);
   for (std::size_t i = 0; i < scan.size(); ++i) {
+    const Eigen::Vector2d direction = directions.next();
     if (!scan.beam_valid(i) || !std::isfinite(scan.angles[i])) continue;
     const double r = scan.ranges[i];
     if (r < range_min || r > range_max) continue;
-    const Eigen::Vector2d p = r * Eigen::Vector2d(std::cos(scan.angles[i]), std::sin(scan.angles[i]));
+    const Eigen::Vector2d p = r * direction;
     const double tau = scan.relative_times[i];
     points.push_back(moving && std::isfinite(tau) ? SE2::exp(tau * twist) * p : p);
   }
@@ -118,31 +156,26 @@ PreparedScan preprocess(const Scan& scan, const PreprocessSettings& settings, co
   out.valid_beams = gated.size();
   const std::vector<Eigen::Vector2d> points = voxel_downsample(gated, settings.voxel_size);
   const auto n = static_cast<std::ptrdiff_t>(points.size());
-  const int k = std::max(settings.covariance_neighbors, 3);
+  const std::ptrdiff_t half = std::max(settings.covariance_neighbors, 3) / 2;
   const double radius_sq = settings.neighbor_radius * settings.neighbor_radius;
   out.points.reserve(points.size());
   out.covariances.reserve(points.size());
-  // Points come in sweep order, so a point's nearest neighbours are almost always among the
-  // k points either side of it: take the k nearest of those 2k candidates.
-  std::array<std::pair<double, std::ptrdiff_t>, 128> candidates{};
-  const std::ptrdiff_t window = std::min<std::ptrdiff_t>(k, 63);
+  // Points come in sweep order, so a point's neighbours on the surface are the points either
+  // side of it in that order: k of them, less those beyond the radius (depth jumps).
   for (std::ptrdiff_t i = 0; i < n; ++i) {
-    std::size_t count = 0;
-    for (std::ptrdiff_t j = std::max<std::ptrdiff_t>(0, i - window); j <= std::min(n - 1, i + window); ++j) {
-      const double d = (points[j] - points[i]).squaredNorm();
-      if (d <= radius_sq) candidates[count++] = {d, j};
+    Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+    Eigen::Matrix2d sum_sq = Eigen::Matrix2d::Zero();
+    int count = 0;
+    for (std::ptrdiff_t j = std::max<std::ptrdiff_t>(0, i - half); j <= std::min(n - 1, i + half); ++j) {
+      const Eigen::Vector2d d = points[j] - points[i];  // relative: no cancellation far away
+      if (d.squaredNorm() > radius_sq) continue;
+      sum += d;
+      sum_sq += d * d.transpose();
+      ++count;
     }
     if (count < 3) continue;  // isolated point: no local line to speak of
-    const std::size_t used = std::min<std::size_t>(count, static_cast<std::size_t>(k));
-    std::nth_element(candidates.begin(), candidates.begin() + (used - 1), candidates.begin() + count);
-    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
-    for (std::size_t c = 0; c < used; ++c) mean += points[candidates[c].second];
-    mean /= static_cast<double>(used);
-    Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
-    for (std::size_t c = 0; c < used; ++c) {
-      const Eigen::Vector2d d = points[candidates[c].second] - mean;
-      cov += d * d.transpose();
-    }
+    const Eigen::Vector2d mean = sum / count;
+    const Eigen::Matrix2d cov = sum_sq / count - mean * mean.transpose();
     out.points.push_back(points[i]);
     out.covariances.push_back(regularized_covariance(cov, settings.covariance_epsilon));
   }

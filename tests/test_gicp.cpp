@@ -121,9 +121,8 @@ TEST(Gicp, ManyTargetsInParallelMatchSingleRegistrations) {
     EXPECT_EQ(single.T_target_source.y(), serial[i].T_target_source.y());
     expect_pose_near(serial[i].T_target_source, poses[i].between(SE2(0.3, 0.2, 0.1)), 4e-3, 0.2 * kDeg);
   }
-  GicpSettings two_threads;
-  two_threads.threads = 2;
-  const auto split = register_scans(targets[0], source, guesses[0], two_threads);
+  const Parallel two_threads(2);
+  const auto split = register_scans(targets[0], source, guesses[0], GicpSettings{}, &two_threads);
   EXPECT_EQ(split.T_target_source.x(), serial[0].T_target_source.x());
 }
 

@@ -25,7 +25,6 @@ struct GicpSettings {
   double kernel_width = 1.0;  ///< in Mahalanobis units (√(rᵀ W r)) of the regularised covariances
   std::size_t min_points = 20;   ///< fewer points in either scan: too_few_points
   double min_inlier_ratio = 0.3;  ///< fewer source points with a correspondence: failure
-  int threads = 1;  ///< for single registrations; register_many parallelises over targets instead
 };
 
 enum class RegistrationStatus { ok, too_few_points, too_few_correspondences, not_converged, non_finite };
@@ -50,11 +49,13 @@ struct RegistrationResult {
   bool ok() const { return status == RegistrationStatus::ok; }
 };
 
-/// Registers `source` onto `target` starting from `guess` = T_target_source. Throws
+/// Registers `source` onto `target` starting from `guess` = T_target_source, splitting the
+/// points over `parallel`'s threads when given (same result as serial). Throws
 /// std::invalid_argument only on misuse (non-positive distances or iteration counts); bad
 /// data comes back as a status.
 RegistrationResult register_scans(const PreparedScan& target, const PreparedScan& source,
-                                  const SE2& guess, const GicpSettings& settings);
+                                  const SE2& guess, const GicpSettings& settings,
+                                  const Parallel* parallel = nullptr);
 
 /// Registers one source against many targets (guess i for target i) on `parallel`'s threads;
 /// results are in target order and do not depend on the thread count.
