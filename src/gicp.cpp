@@ -29,20 +29,6 @@ struct Normal {
 
 constexpr std::size_t kChunk = 256;
 
-double robust_weight(RobustKernel kernel, double width, double mahalanobis_sq) {
-  switch (kernel) {
-    case RobustKernel::huber: {
-      const double e = std::sqrt(mahalanobis_sq);
-      return e <= width ? 1.0 : width / e;
-    }
-    case RobustKernel::cauchy:
-      return 1.0 / (1.0 + mahalanobis_sq / (width * width));
-    case RobustKernel::none:
-      break;
-  }
-  return 1.0;
-}
-
 // How correspondences are found: a KD-tree query, or a walk along the target's sweep order
 // from the previous correspondence. Target points are in sweep order, so index neighbours are
 // surface neighbours, and once the pose moves by millimetres the nearest point is a step or
@@ -154,16 +140,29 @@ constexpr double kCoarseTolerance = 1e-3;  // m and rad
 // how the next should. `last` gets the normal equations of the last iteration.
 bool solve_stage(Problem& p, double max_distance, const Eigen::Vector2d& tolerance, SE2* pose,
                  int* iterations, Search* search, Normal* last) {
+  const auto below = [&](const SE2& a, const SE2& b) {
+    const SE2 d = a.between(b);
+    return d.translation().norm() < tolerance.x() && std::abs(d.theta()) < tolerance.y();
+  };
+  SE2 two_back = *pose, one_back = *pose;
   for (int it = 0; it < p.settings.max_iterations; ++it) {
     ++*iterations;
     *last = linearize(p, *pose, max_distance, *search);
     if (last->inliers < 3) return false;
     const Eigen::Vector3d delta = last->h.ldlt().solve(-last->b);
     if (!delta.allFinite()) return false;
+    two_back = one_back;
+    one_back = *pose;
     *pose = SE2(pose->x() + delta.x(), pose->y() + delta.y(), pose->theta() + delta.z());
     const bool small = delta.head<2>().norm() < kWalkLimit && std::abs(delta.z()) < kWalkLimit;
     *search = small ? Search::walk : Search::tree;
     if (delta.head<2>().norm() < tolerance.x() && std::abs(delta.z()) < tolerance.y()) return true;
+    // A correspondence flipping between two points makes the pose alternate between two
+    // values; the optimum lies between them.
+    if (it >= 2 && below(two_back, *pose)) {
+      *pose = SE2::interpolate(one_back, *pose, 0.5);
+      return true;
+    }
   }
   return false;
 }

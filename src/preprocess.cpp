@@ -128,12 +128,30 @@ std::optional<std::size_t> PreparedScan::nearest(const Eigen::Vector2d& query, d
   return found;
 }
 
-std::vector<Eigen::Vector2d> deskewed_points(const Scan& scan, const Eigen::Vector3d& twist,
+SE2 SweepMotion::at(double tau) const {
+  if (yaw.empty()) return SE2::exp(tau * twist);
+  // Gyro yaw, interpolated; the translation integrated at the mean heading (midpoint rule).
+  const auto it = std::lower_bound(yaw.begin(), yaw.end(), tau,
+                                   [](const std::pair<double, double>& s, double t) { return s.first < t; });
+  double heading = 0.0;
+  if (it == yaw.end()) {
+    heading = yaw.back().second;
+  } else if (it == yaw.begin()) {
+    heading = it->second;
+  } else {
+    const auto& [t0, y0] = *std::prev(it);
+    heading = y0 + (it->second - y0) * (tau - t0) / (it->first - t0);
+  }
+  const Eigen::Vector2d v = SE2(0.0, 0.0, 0.5 * heading).rotation() * twist.head<2>() * tau;
+  return {v.x(), v.y(), heading};
+}
+
+std::vector<Eigen::Vector2d> deskewed_points(const Scan& scan, const SweepMotion& motion,
                                              double range_min, double range_max) {
   scan.check_consistent();
   std::vector<Eigen::Vector2d> points;
   points.reserve(scan.size());
-  const bool moving = twist.squaredNorm() > 0.0;
+  const bool moving = motion.moving();
   BeamDirections directions(scan);
   for (std::size_t i = 0; i < scan.size(); ++i) {
     const Eigen::Vector2d direction = directions.next();
@@ -142,17 +160,17 @@ std::vector<Eigen::Vector2d> deskewed_points(const Scan& scan, const Eigen::Vect
     if (r < range_min || r > range_max) continue;
     const Eigen::Vector2d p = r * direction;
     const double tau = scan.relative_times[i];
-    points.push_back(moving && std::isfinite(tau) ? SE2::exp(tau * twist) * p : p);
+    points.push_back(moving && std::isfinite(tau) ? motion.at(tau) * p : p);
   }
   return points;
 }
 
-PreparedScan preprocess(const Scan& scan, const PreprocessSettings& settings, const Eigen::Vector3d& twist) {
+PreparedScan preprocess(const Scan& scan, const PreprocessSettings& settings, const SweepMotion& motion) {
   PreparedScan out;
   out.timestamp = scan.timestamp;
   out.beams = scan.size();
   const std::vector<Eigen::Vector2d> gated = deskewed_points(
-      scan, settings.deskew ? twist : Eigen::Vector3d::Zero(), settings.range_min, settings.range_max);
+      scan, settings.deskew ? motion : SweepMotion{}, settings.range_min, settings.range_max);
   out.valid_beams = gated.size();
   const std::vector<Eigen::Vector2d> points = voxel_downsample(gated, settings.voxel_size);
   const auto n = static_cast<std::ptrdiff_t>(points.size());

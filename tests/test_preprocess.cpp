@@ -67,8 +67,8 @@ TEST(Preprocess, DeskewingUndoesMotionDuringTheSweep) {
     for (const auto& p : pts) w = std::max(w, s.world.clearance(start * p));
     return w;
   };
-  const double raw = worst(deskewed_points(run.scans[k], Eigen::Vector3d::Zero(), 0.1, 30));
-  const double fixed = worst(deskewed_points(run.scans[k], twist, 0.1, 30));
+  const double raw = worst(deskewed_points(run.scans[k], SweepMotion{}, 0.1, 30));
+  const double fixed = worst(deskewed_points(run.scans[k], SweepMotion{twist, {}}, 0.1, 30));
   EXPECT_GT(raw, 0.02);
   EXPECT_LT(fixed, 0.003);
 }

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "a1slam/scan.hpp"
+#include "a1slam/se2.hpp"
 
 namespace a1slam {
 
@@ -20,6 +21,16 @@ struct PreprocessSettings {
   double neighbor_radius = 0.5;   ///< m; neighbours farther than this are not used
   double covariance_epsilon = 1e-3;  ///< GICP regularisation: eigenvalues become (1, ε)
   bool deskew = true;  ///< undo motion during the sweep with the predicted velocity
+};
+
+/// How the sensor moved during a sweep, for deskewing: a constant body-frame velocity, and
+/// optionally the yaw measured by a gyro, which then replaces the velocity's rotation.
+struct SweepMotion {
+  Eigen::Vector3d twist = Eigen::Vector3d::Zero();  ///< (v_x, v_y, ω) in m/s and rad/s
+  std::vector<std::pair<double, double>> yaw;  ///< (τ s, yaw rad since the sweep start), τ increasing
+  bool moving() const { return twist.squaredNorm() > 0.0 || !yaw.empty(); }
+  /// Pose at τ seconds after the sweep start, relative to the start.
+  SE2 at(double tau) const;
 };
 
 struct NeighborIndex;  // KD-tree over the points, defined in preprocess.cpp
@@ -39,16 +50,15 @@ struct PreparedScan {
   std::optional<std::size_t> nearest(const Eigen::Vector2d& query, double max_distance) const;
 };
 
-/// Prepares a scan. `twist` is the sensor's body-frame velocity (v_x, v_y, ω) in m/s and
-/// rad/s during the sweep, used for deskewing; zero leaves the beams as measured. Points
-/// without enough neighbours for a covariance are dropped. Never throws on bad ranges: an
-/// empty result is an empty scan.
+/// Prepares a scan, deskewed with `motion` (none: the beams as measured). Points without
+/// enough neighbours for a covariance are dropped. Never throws on bad ranges: an empty
+/// result is an empty scan.
 PreparedScan preprocess(const Scan& scan, const PreprocessSettings& settings,
-                        const Eigen::Vector3d& twist = Eigen::Vector3d::Zero());
+                        const SweepMotion& motion = {});
 
-/// Points of a scan in the sensor frame at its start, each beam moved by the motion
-/// exp(τ·twist) the sensor made by the beam's time τ. Invalid beams are left out.
-std::vector<Eigen::Vector2d> deskewed_points(const Scan& scan, const Eigen::Vector3d& twist,
+/// Points of a scan in the sensor frame at its start, each beam moved by the motion the
+/// sensor made by the beam's time. Invalid beams are left out.
+std::vector<Eigen::Vector2d> deskewed_points(const Scan& scan, const SweepMotion& motion,
                                              double range_min, double range_max);
 
 }  // namespace a1slam

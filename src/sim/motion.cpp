@@ -67,12 +67,23 @@ Polyline random_walk(const World& world, const PathSettings& s, std::mt19937_64&
   std::vector<Eigen::Vector2d> waypoints;
   const double needed = s.speed * s.duration + 2.0;
   double length = 0.0;
-  for (int attempt = 0; attempt < 100000 && length < needed; ++attempt) {
+  int misses = 0;  // rejected candidates since the last accepted waypoint
+  for (int attempt = 0; attempt < 200000 && (length < needed || waypoints.size() < 4); ++attempt) {
+    if (misses > 2000 && waypoints.size() > 1) {  // cornered: step back and try another way
+      length -= (waypoints.back() - waypoints[waypoints.size() - 2]).norm();
+      waypoints.pop_back();
+      misses = 0;
+    }
+    ++misses;
     const Eigen::Vector2d p(ux(rng), uy(rng));
     if (world.clearance(p) < s.clearance) continue;
     if (!waypoints.empty()) {
       const double step = (p - waypoints.back()).norm();
       if (step < 0.6 || step > 2.5) continue;
+      if (waypoints.size() >= 2) {  // no sharp turns: a walking robot rounds corners
+        const Eigen::Vector2d before = waypoints.back() - waypoints[waypoints.size() - 2];
+        if (before.dot(p - waypoints.back()) < 0.0) continue;
+      }
       // The straight leg must stay clear too.
       bool clear = true;
       for (int i = 1; i < 10 && clear; ++i) {
@@ -82,6 +93,7 @@ Polyline random_walk(const World& world, const PathSettings& s, std::mt19937_64&
       length += step;
     }
     waypoints.push_back(p);
+    misses = 0;
   }
   if (waypoints.size() < 4) throw std::invalid_argument("random_walk: no free space for the path");
   Polyline p;
@@ -187,13 +199,17 @@ BodyMotion::BodyMotion(const World& world, const PathSettings& path, const GaitS
   const double roll_phase = phase(rng), pitch_phase = phase(rng);
   table_.resize(n);
   double s = 0.0, lateral_kick = 0.0, kick_target = 0.0, next_stance = 0.0, gait_phase = 0.0;
+  double heading = line.heading(0.0);
   for (std::size_t i = 0; i < n; ++i) {
     const double t = static_cast<double>(i) * dt_;
     const double ramp = path.accel_time > 0.0 ? std::min(1.0, t / path.accel_time) : 1.0;
     const double speed = path.speed * ramp * teleop.speed_factor[i];
     if (i > 0) s += speed * dt_;
     const Eigen::Vector2d p = line.at(s);
-    const SE2 nominal(p.x(), p.y(), line.heading(s) + teleop.yaw_offset[i]);
+    // The body turns towards the path's direction at a bounded rate.
+    const double turn = normalize_angle(line.heading(s) - heading);
+    heading += std::clamp(turn, -path.heading_rate * dt_, path.heading_rate * dt_);
+    const SE2 nominal(p.x(), p.y(), heading + teleop.yaw_offset[i]);
     Sample& out = table_[i];
     out.nominal = nominal;
     out.body = nominal;

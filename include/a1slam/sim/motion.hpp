@@ -22,6 +22,7 @@ struct PathSettings {
   double accel_time = 1.0;  ///< s to reach the nominal speed from standing
   bool aggressive = false;  ///< teleoperated motion: stop-and-go, sidesteps, fast turn bursts
   double max_turn_rate = 2.0;  ///< rad/s, rate of the aggressive turn bursts
+  double heading_rate = 1.0;   ///< rad/s, fastest the body turns to follow the path's direction
   double clearance = 0.5;  ///< m, random walk keeps this far from walls and posts
 };
 

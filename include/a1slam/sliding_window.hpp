@@ -1,0 +1,42 @@
+// sliding_window.hpp — the last N keyframes a new scan is registered against, and the rule
+// for when a scan becomes a keyframe. The window owns keyframes; the graph owns poses.
+#pragma once
+
+#include <deque>
+#include <memory>
+#include <optional>
+
+#include "a1slam/preprocess.hpp"
+#include "a1slam/se2.hpp"
+
+namespace a1slam {
+
+struct WindowSettings {
+  int size = 12;                  ///< keyframes every new scan is registered against
+  double keyframe_distance = 0.0;  ///< m moved since the last keyframe to make a new one; 0 = every scan
+  double keyframe_angle = 0.0;     ///< rad turned since the last keyframe to make a new one
+};
+
+struct Keyframe {
+  std::size_t pose = 0;  ///< pose id in the graph
+  std::shared_ptr<const PreparedScan> scan;
+};
+
+class SlidingWindow {
+ public:
+  /// Throws std::invalid_argument unless size >= 1 and the thresholds are >= 0.
+  explicit SlidingWindow(const WindowSettings& settings);
+  /// Whether a scan estimated at `pose` should become a keyframe, given the newest keyframe's
+  /// current estimate.
+  bool wants_keyframe(const SE2& pose, const SE2& newest_keyframe_pose) const;
+  /// Adds a keyframe; returns the pose id of the keyframe that left the window, if one did.
+  std::optional<std::size_t> add(Keyframe keyframe);
+  const std::deque<Keyframe>& keyframes() const { return keyframes_; }
+  bool empty() const { return keyframes_.empty(); }
+
+ private:
+  WindowSettings settings_;
+  std::deque<Keyframe> keyframes_;
+};
+
+}  // namespace a1slam

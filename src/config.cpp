@@ -1,0 +1,65 @@
+#include "a1slam/config.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace a1slam {
+
+namespace {
+void require(bool ok, const char* field, const char* rule) {
+  if (!ok) throw std::invalid_argument(std::string(field) + " " + rule);
+}
+bool positive(double x) { return std::isfinite(x) && x > 0.0; }
+bool non_negative(double x) { return std::isfinite(x) && x >= 0.0; }
+}  // namespace
+
+void SlamConfig::validate() const {
+  require(threads >= 1 && threads <= 256, "threads", "must be between 1 and 256");
+  require(non_negative(preprocess.range_min), "preprocess.range_min", "must be >= 0");
+  require(preprocess.range_max > preprocess.range_min, "preprocess.range_max", "must be above range_min");
+  require(non_negative(preprocess.voxel_size), "preprocess.voxel_size", "must be >= 0");
+  require(preprocess.covariance_neighbors >= 3 && preprocess.covariance_neighbors <= 127,
+          "preprocess.covariance_neighbors", "must be between 3 and 127");
+  require(positive(preprocess.neighbor_radius), "preprocess.neighbor_radius", "must be > 0");
+  require(positive(preprocess.covariance_epsilon) && preprocess.covariance_epsilon < 1.0,
+          "preprocess.covariance_epsilon", "must be in (0, 1)");
+  require(positive(gicp.max_correspondence_distance), "gicp.max_correspondence_distance", "must be > 0");
+  require(non_negative(gicp.coarse_correspondence_distance), "gicp.coarse_correspondence_distance", "must be >= 0");
+  require(gicp.max_iterations >= 1, "gicp.max_iterations", "must be >= 1");
+  require(positive(gicp.translation_tolerance), "gicp.translation_tolerance", "must be > 0");
+  require(positive(gicp.rotation_tolerance), "gicp.rotation_tolerance", "must be > 0");
+  require(positive(gicp.kernel_width), "gicp.kernel_width", "must be > 0");
+  require(gicp.min_points >= 3, "gicp.min_points", "must be >= 3");
+  require(gicp.min_inlier_ratio >= 0.0 && gicp.min_inlier_ratio <= 1.0, "gicp.min_inlier_ratio", "must be in [0, 1]");
+  require(window.size >= 1 && window.size <= 1000, "window.size", "must be between 1 and 1000");
+  require(non_negative(window.keyframe_distance), "window.keyframe_distance", "must be >= 0");
+  require(non_negative(window.keyframe_angle), "window.keyframe_angle", "must be >= 0");
+  require(factors.information == "fixed" || factors.information == "gicp", "factors.information",
+          "must be fixed or gicp");
+  require(positive(factors.sigma_x), "factors.sigma_x", "must be > 0");
+  require(positive(factors.sigma_y), "factors.sigma_y", "must be > 0");
+  require(positive(factors.sigma_theta_deg), "factors.sigma_theta_deg", "must be > 0");
+  require(positive(factors.gicp_scale), "factors.gicp_scale", "must be > 0");
+  require(factors.min_degeneracy >= 0.0 && factors.min_degeneracy < 1.0, "factors.min_degeneracy", "must be in [0, 1)");
+  require(positive(factors.max_fitness), "factors.max_fitness", "must be > 0");
+  require(positive(factors.kernel_width), "factors.kernel_width", "must be > 0");
+  require(std::isfinite(prior.x) && std::isfinite(prior.y) && std::isfinite(prior.theta_deg), "prior",
+          "x, y and theta_deg must be finite");
+  require(positive(prior.sigma_xy), "prior.sigma_xy", "must be > 0");
+  require(positive(prior.sigma_theta_deg), "prior.sigma_theta_deg", "must be > 0");
+  require(positive(motion.odometry_sigma_xy), "motion.odometry_sigma_xy", "must be > 0");
+  require(positive(motion.odometry_sigma_theta_deg), "motion.odometry_sigma_theta_deg", "must be > 0");
+  require(positive(motion.max_gap), "motion.max_gap", "must be > 0");
+  require(positive(motion.velocity_span), "motion.velocity_span", "must be > 0");
+  require(positive(motion.redeskew_threshold), "motion.redeskew_threshold", "must be > 0");
+  require(positive(motion.recovery_yaw_step_deg), "motion.recovery_yaw_step_deg", "must be > 0");
+  require(motion.recovery_yaw_steps >= 0 && motion.recovery_yaw_steps <= 30, "motion.recovery_yaw_steps",
+          "must be between 0 and 30");
+  require(positive(motion.fallback_sigma_xy), "motion.fallback_sigma_xy", "must be > 0");
+  require(positive(motion.fallback_sigma_theta_deg), "motion.fallback_sigma_theta_deg", "must be > 0");
+  require(solver.window_iterations >= 1, "solver.window_iterations", "must be >= 1");
+  require(solver.batch_iterations >= 0, "solver.batch_iterations", "must be >= 0");
+  require(positive(solver.tolerance), "solver.tolerance", "must be > 0");
+}
+
+}  // namespace a1slam

@@ -1,0 +1,52 @@
+#include "a1slam/robust_kernel.hpp"
+
+#include <cmath>
+#include <stdexcept>
+
+namespace a1slam {
+
+std::string to_string(RobustKernel kernel) {
+  switch (kernel) {
+    case RobustKernel::none: return "none";
+    case RobustKernel::huber: return "huber";
+    case RobustKernel::cauchy: return "cauchy";
+  }
+  return "none";
+}
+
+RobustKernel robust_kernel_from_string(const std::string& name) {
+  if (name == "none") return RobustKernel::none;
+  if (name == "huber") return RobustKernel::huber;
+  if (name == "cauchy") return RobustKernel::cauchy;
+  throw std::invalid_argument("unknown robust kernel '" + name + "' (none, huber, cauchy)");
+}
+
+double robust_weight(RobustKernel kernel, double width, double s) {
+  switch (kernel) {
+    case RobustKernel::huber: {
+      const double e = std::sqrt(s);
+      return e <= width ? 1.0 : width / e;
+    }
+    case RobustKernel::cauchy:
+      return 1.0 / (1.0 + s / (width * width));
+    case RobustKernel::none:
+      break;
+  }
+  return 1.0;
+}
+
+double robust_cost(RobustKernel kernel, double width, double s) {
+  switch (kernel) {
+    case RobustKernel::huber: {
+      const double e = std::sqrt(s);
+      return e <= width ? s : 2.0 * width * e - width * width;
+    }
+    case RobustKernel::cauchy:
+      return width * width * std::log1p(s / (width * width));
+    case RobustKernel::none:
+      break;
+  }
+  return s;
+}
+
+}  // namespace a1slam

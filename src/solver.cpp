@@ -1,0 +1,192 @@
+#include "a1slam/solver.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/SparseCholesky>
+#include <algorithm>
+#include <numeric>
+#include <stdexcept>
+
+namespace a1slam {
+
+namespace {
+
+// Relative damping on the diagonal: holds the gauge when nothing anchors the poses and keeps
+// the system positive definite, too small to bias a well-posed solve.
+constexpr double kDamping = 1e-9;
+
+struct Problem {
+  std::vector<std::size_t> free;     // sorted pose ids
+  std::vector<std::size_t> factors;  // ids of the factors used
+
+  int slot(std::size_t pose) const {
+    const auto it = std::lower_bound(free.begin(), free.end(), pose);
+    return it != free.end() && *it == pose ? static_cast<int>(it - free.begin()) : -1;
+  }
+};
+
+Problem make_problem(const PoseGraph& graph, std::vector<std::size_t> free) {
+  Problem p;
+  std::sort(free.begin(), free.end());
+  free.erase(std::unique(free.begin(), free.end()), free.end());
+  if (!free.empty() && free.back() >= graph.size()) throw std::invalid_argument("Solver: unknown pose id");
+  p.free = std::move(free);
+  if (p.free.size() == graph.size()) {
+    p.factors.resize(graph.factors().size());
+    std::iota(p.factors.begin(), p.factors.end(), std::size_t{0});
+    return p;
+  }
+  for (std::size_t pose : p.free) {
+    for (std::size_t id : graph.factors_of(pose)) {
+      const Factor& f = graph.factors()[id];
+      const std::size_t other = f.from == pose ? f.to : f.from;
+      if (p.slot(other) >= 0 || graph.keyframe(other)) p.factors.push_back(id);
+    }
+  }
+  std::sort(p.factors.begin(), p.factors.end());
+  p.factors.erase(std::unique(p.factors.begin(), p.factors.end()), p.factors.end());
+  return p;
+}
+
+// Builds the normal equations H δ = −b over the free poses; `add_block(row, col, block)` adds a
+// 3×3 block of H. Returns the cost ½ Σ ρ.
+template <class AddBlock>
+double linearize(const PoseGraph& graph, const Problem& p, Eigen::VectorXd* b, AddBlock add_block) {
+  b->setZero(static_cast<Eigen::Index>(3 * p.free.size()));
+  double cost = 0.0;
+  for (std::size_t id : p.factors) {
+    const Factor& f = graph.factors()[id];
+    Eigen::Matrix3d d_i, d_j;
+    const Eigen::Vector3d e = f.error(graph.pose(f.from), graph.pose(f.to), &d_i, &d_j);
+    const double s = e.dot(f.information * e);
+    cost += 0.5 * robust_cost(f.kernel, f.kernel_width, s);
+    const Eigen::Matrix3d omega = robust_weight(f.kernel, f.kernel_width, s) * f.information;
+    const int si = p.slot(f.from);
+    const int sj = f.is_prior() ? -1 : p.slot(f.to);
+    if (si >= 0) {
+      add_block(si, si, d_i.transpose() * omega * d_i);
+      b->segment<3>(3 * si) += d_i.transpose() * omega * e;
+    }
+    if (sj >= 0) {
+      add_block(sj, sj, d_j.transpose() * omega * d_j);
+      b->segment<3>(3 * sj) += d_j.transpose() * omega * e;
+    }
+    if (si >= 0 && sj >= 0) {
+      const Eigen::Matrix3d cross = d_i.transpose() * omega * d_j;
+      add_block(si, sj, cross);
+      add_block(sj, si, cross.transpose());
+    }
+  }
+  return cost;
+}
+
+double problem_cost(const PoseGraph& graph, const Problem& p) {
+  double cost = 0.0;
+  for (std::size_t id : p.factors) {
+    const Factor& f = graph.factors()[id];
+    const Eigen::Vector3d e = f.error(graph.pose(f.from), graph.pose(f.to));
+    cost += 0.5 * robust_cost(f.kernel, f.kernel_width, e.dot(f.information * e));
+  }
+  return cost;
+}
+
+void apply(PoseGraph& graph, const Problem& p, const Eigen::VectorXd& delta, double scale) {
+  for (std::size_t k = 0; k < p.free.size(); ++k) {
+    const SE2& x = graph.pose(p.free[k]);
+    const auto d = delta.segment<3>(static_cast<Eigen::Index>(3 * k)) * scale;
+    graph.set_pose(p.free[k], SE2(x.x() + d.x(), x.y() + d.y(), x.theta() + d.z()));
+  }
+}
+
+// Gauss-Newton with step halving when a step raises the cost. `solve_linear(b, cost)` builds
+// and solves the system at the current poses, returning δ.
+template <class SolveLinear>
+SolveReport gauss_newton(PoseGraph& graph, const Problem& p, int max_iterations, double tolerance,
+                         SolveLinear solve_linear) {
+  SolveReport report;
+  report.variables = p.free.size();
+  report.factors = p.factors.size();
+  if (p.free.empty() || p.factors.empty()) {
+    report.converged = true;
+    return report;
+  }
+  double cost = 0.0;
+  for (int it = 0; it < max_iterations; ++it) {
+    ++report.iterations;
+    Eigen::VectorXd delta;
+    if (!solve_linear(&delta, &cost)) break;
+    if (it == 0) report.initial_cost = cost;
+    double scale = 1.0;
+    std::vector<SE2> before(p.free.size());
+    for (std::size_t k = 0; k < p.free.size(); ++k) before[k] = graph.pose(p.free[k]);
+    apply(graph, p, delta, scale);
+    while (problem_cost(graph, p) > cost * (1.0 + 1e-12) && scale > 1e-3) {
+      for (std::size_t k = 0; k < p.free.size(); ++k) graph.set_pose(p.free[k], before[k]);
+      scale *= 0.5;
+      apply(graph, p, delta, scale);
+    }
+    if (delta.cwiseAbs().maxCoeff() * scale < tolerance) {
+      report.converged = true;
+      break;
+    }
+  }
+  report.final_cost = problem_cost(graph, p);
+  if (report.iterations == 0) report.initial_cost = report.final_cost;
+  return report;
+}
+
+}  // namespace
+
+std::vector<std::size_t> all_poses(const PoseGraph& graph) {
+  std::vector<std::size_t> ids(graph.size());
+  std::iota(ids.begin(), ids.end(), std::size_t{0});
+  return ids;
+}
+
+SolveReport DenseSolver::solve(PoseGraph& graph, const std::vector<std::size_t>& free_poses, int max_iterations,
+                               double tolerance) const {
+  const Problem p = make_problem(graph, free_poses);
+  const auto n = static_cast<Eigen::Index>(3 * p.free.size());
+  return gauss_newton(graph, p, max_iterations, tolerance, [&](Eigen::VectorXd* delta, double* cost) {
+    Eigen::MatrixXd h = Eigen::MatrixXd::Zero(n, n);
+    Eigen::VectorXd b;
+    *cost = linearize(graph, p, &b, [&](int r, int c, const Eigen::Matrix3d& block) {
+      h.block<3, 3>(3 * r, 3 * c) += block;
+    });
+    h.diagonal() += kDamping * (h.diagonal().array() + 1.0).matrix();
+    const Eigen::LDLT<Eigen::MatrixXd> ldlt(h);
+    if (ldlt.info() != Eigen::Success) return false;
+    *delta = ldlt.solve(-b);
+    return delta->allFinite();
+  });
+}
+
+SolveReport SparseSolver::solve(PoseGraph& graph, const std::vector<std::size_t>& free_poses, int max_iterations,
+                                double tolerance) const {
+  const Problem p = make_problem(graph, free_poses);
+  const auto n = static_cast<Eigen::Index>(3 * p.free.size());
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
+  bool analyzed = false;
+  return gauss_newton(graph, p, max_iterations, tolerance, [&](Eigen::VectorXd* delta, double* cost) {
+    std::vector<Eigen::Triplet<double>> triplets;
+    triplets.reserve(9 * 4 * p.factors.size() + static_cast<std::size_t>(n));
+    Eigen::VectorXd b;
+    *cost = linearize(graph, p, &b, [&](int r, int c, const Eigen::Matrix3d& block) {
+      for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) triplets.emplace_back(3 * r + i, 3 * c + j, block(i, j));
+      }
+    });
+    Eigen::SparseMatrix<double> h(n, n);
+    h.setFromTriplets(triplets.begin(), triplets.end());
+    for (Eigen::Index i = 0; i < n; ++i) h.coeffRef(i, i) += kDamping * (h.coeff(i, i) + 1.0);
+    if (!analyzed) {
+      ldlt.analyzePattern(h);
+      analyzed = true;
+    }
+    ldlt.factorize(h);
+    if (ldlt.info() != Eigen::Success) return false;
+    *delta = ldlt.solve(-b);
+    return delta->allFinite();
+  });
+}
+
+}  // namespace a1slam
