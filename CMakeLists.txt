@@ -42,7 +42,8 @@ set_target_properties(a1slam_core PROPERTIES OUTPUT_NAME a1slam_core EXPORT_NAME
 
 # Readers and writers for files: CARMEN, TUM, g2o, YAML config, map_server, PNG, JSON stats.
 add_library(a1slam_io
-  src/io/atomic_file.cpp src/io/carmen.cpp src/io/tum.cpp src/io/sim_files.cpp)
+  src/io/atomic_file.cpp src/io/carmen.cpp src/io/tum.cpp src/io/sim_files.cpp
+  src/io/config_yaml.cpp src/io/g2o.cpp src/io/log_reader.cpp src/io/run_outputs.cpp)
 add_library(a1slam::io ALIAS a1slam_io)
 target_link_libraries(a1slam_io PUBLIC a1slam_core PRIVATE yaml-cpp ZLIB::ZLIB PNG::PNG
   $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> fmt::fmt $<BUILD_INTERFACE:a1slam_warnings>)

@@ -5,7 +5,7 @@ include(GoogleTest)
 add_executable(a1slam_tests
   test_se2.cpp test_scan.cpp test_trajectory.cpp test_tum.cpp test_carmen.cpp
   test_simulator.cpp test_metrics.cpp test_sim_files.cpp
-  test_preprocess.cpp test_gicp.cpp)
+  test_preprocess.cpp test_gicp.cpp test_pipeline.cpp)
 target_link_libraries(a1slam_tests PRIVATE a1slam_io GTest::gtest_main fmt::fmt a1slam_warnings)
 target_compile_definitions(a1slam_tests PRIVATE
   A1SLAM_SHARED_DATA="${PROJECT_SOURCE_DIR}/../shared/data"

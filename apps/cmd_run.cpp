@@ -1,0 +1,157 @@
+// a1slam run LOG -o DIR: SLAM over a whole log, writing trajectories, graph and statistics.
+#include <fmt/core.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <csignal>
+#include <numbers>
+
+#include "a1slam/io/atomic_file.hpp"
+#include "a1slam/io/config_yaml.hpp"
+#include "a1slam/io/log_reader.hpp"
+#include "a1slam/io/run_outputs.hpp"
+#include "a1slam/io/sim_files.hpp"
+#include "a1slam/io/tum.hpp"
+#include "a1slam/pipeline.hpp"
+#include "commands.hpp"
+#include "progress.hpp"
+
+namespace a1slam::app {
+
+namespace {
+
+volatile std::sig_atomic_t interrupted = 0;
+
+struct RunOptions {
+  std::string input, output, config_file, imu_file, initial_pose;
+  std::vector<std::string> assignments;
+  bool dump_config = false, odometry = false, strict = false, verbose = false, quiet = false;
+  int threads = 0;
+  double sweep_time = 0.0;
+  std::size_t max_scans = 0;
+  double save_every = 10.0;
+};
+
+SlamConfig build_config(const RunOptions& o) {
+  SlamConfig config;
+  if (!o.config_file.empty()) io::load_config(o.config_file, &config);
+  for (const auto& a : o.assignments) io::set_config_value(a, &config);
+  if (o.threads > 0) config.threads = o.threads;
+  if (o.odometry) config.motion.use_odometry = true;
+  if (!o.imu_file.empty()) config.motion.use_imu = true;
+  if (!o.initial_pose.empty()) {
+    double x = 0, y = 0, theta = 0;
+    if (std::sscanf(o.initial_pose.c_str(), "%lf,%lf,%lf", &x, &y, &theta) != 3) {
+      throw std::invalid_argument("--initial-pose expects x,y,theta_deg, got '" + o.initial_pose + "'");
+    }
+    config.prior.x = x, config.prior.y = y, config.prior.theta_deg = theta;
+  }
+  config.validate();
+  return config;
+}
+
+int run(const RunOptions& o) {
+  const SlamConfig config = build_config(o);
+  if (o.dump_config) {
+    fmt::print("{}", io::dump_config(config));
+    return 0;
+  }
+  if (o.input.empty() || o.output.empty()) throw std::invalid_argument("run needs a LOG and -o DIR (see --help)");
+  const std::vector<sim::ImuSample> imu = o.imu_file.empty() ? std::vector<sim::ImuSample>{} : io::read_imu_csv(o.imu_file);
+  std::size_t warnings = 0;
+  io::LogOptions log_options;
+  log_options.strict = o.strict;
+  log_options.sweep_time = o.sweep_time;
+  log_options.on_warning = [&](const std::string& w) {
+    if (++warnings <= 10 || o.verbose) fmt::print(stderr, "warning: {}\n", w);
+    if (warnings == 11 && !o.verbose) fmt::print(stderr, "warning: more malformed lines; --verbose shows all\n");
+  };
+  io::LogReader reader(o.input, log_options);
+  const bool tty = ::isatty(STDERR_FILENO) != 0 && !o.quiet;
+  Progress progress(tty ? io::LogReader::count_scans(o.input) : 0, tty);
+  Pipeline pipeline(config);
+  std::signal(SIGINT, [](int) { interrupted = 1; });
+  std::signal(SIGTERM, [](int) { interrupted = 1; });
+  const std::filesystem::path out(o.output);
+  std::filesystem::create_directories(out);
+  const auto start = std::chrono::steady_clock::now();
+  auto last_save = start;
+  std::size_t next_imu = 0, rejected_shown = 0;
+  while (!interrupted && (o.max_scans == 0 || pipeline.stats().scans < o.max_scans)) {
+    auto record = reader.next();
+    if (!record) break;
+    // The gyro up to the end of this sweep is what a live system has when the scan arrives.
+    const double sweep_end = record->scan.timestamp + record->scan.sweep_duration();
+    for (; next_imu < imu.size() && imu[next_imu].time <= sweep_end; ++next_imu) {
+      pipeline.add_imu(imu[next_imu].time, imu[next_imu].yaw_rate);
+    }
+    const ScanResult r = pipeline.add_scan(record->scan, record->odometry);
+    if (!r.accepted && (o.verbose || ++rejected_shown <= 5)) {
+      progress.clear();
+      fmt::print(stderr, "skipped scan at {}: {}\n", record->where, r.rejection);
+    }
+    progress.update(pipeline.stats().scans);
+    const auto now = std::chrono::steady_clock::now();
+    if (std::chrono::duration<double>(now - last_save).count() > o.save_every) {
+      io::write_tum(out / "online.tum", pipeline.online_trajectory());  // a crash keeps the work so far
+      last_save = now;
+    }
+  }
+  progress.finish();
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const PipelineStats& stats = pipeline.stats();
+  if (stats.accepted < 2) {
+    std::string reasons;
+    for (const auto& [why, n] : stats.rejected) reasons += fmt::format("; {} x {}", n, why);
+    throw io::InputError(fmt::format("{}: only {} of {} scans usable{}", o.input, stats.accepted, stats.scans, reasons));
+  }
+  const auto batch_start = std::chrono::steady_clock::now();
+  io::RunInfo info;
+  info.batch = pipeline.optimize_all();
+  info.batch_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - batch_start).count();
+  info.input = o.input;
+  info.wall_time = wall;
+  const Trajectory& online = pipeline.online_trajectory();
+  info.log_duration = online.end_time() - online.start_time();
+  info.reader_summary = reader.summary();
+  io::write_run_outputs(out, pipeline, info);
+  if (!o.quiet) {
+    std::size_t failed = 0;
+    for (const auto& [why, n] : stats.failed) failed += n;
+    fmt::print("{}{} scans ({} used, {} keyframes) in {:.2f} s: {:.0f}x real time, {:.2f} ms per scan\n",
+               interrupted ? "interrupted: " : "", stats.scans, stats.accepted, stats.keyframes, wall,
+               wall > 0 ? info.log_duration / wall : 0.0, 1000.0 * wall / static_cast<double>(stats.accepted));
+    fmt::print("registrations: {} ({} skip factors, {} failed, {} degenerate, {} poor fit); {} scans on motion model only\n",
+               stats.registrations, stats.skip_factors, failed, stats.degenerate, stats.poor_fit, stats.motion_only);
+    std::size_t rejected = 0;
+    for (const auto& [why, n] : stats.rejected) rejected += n;
+    if (rejected > 0) fmt::print("skipped scans: {}\n", rejected);
+    fmt::print("wrote {}/{{trajectory.tum, online.tum, graph.g2o, stats.json}}\n", out.string());
+  }
+  return interrupted ? 130 : 0;
+}
+
+}  // namespace
+
+Command add_run_command(CLI::App& parent) {
+  auto o = std::make_shared<RunOptions>();
+  CLI::App* sub = parent.add_subcommand("run", "Run SLAM on a log; write trajectory.tum, online.tum, graph.g2o, stats.json");
+  sub->add_option("log", o->input, "Input log: CARMEN (.log, .clf, .log.gz)");
+  sub->add_option("-o,--output", o->output, "Output directory");
+  sub->add_option("-c,--config", o->config_file, "YAML config overriding the defaults (see --dump-config)");
+  sub->add_option("--set", o->assignments, "Override one setting: section.key=value (repeatable)");
+  sub->add_flag("--dump-config", o->dump_config, "Print every setting in effect and exit");
+  sub->add_flag("--odometry", o->odometry, "Use the log's odometry for prediction and odometry factors");
+  sub->add_option("--imu", o->imu_file, "Gyro yaw rates (CSV time,yaw_rate, as simulate writes) for prediction and deskewing");
+  sub->add_option("--threads", o->threads, "Registration threads (default: config threads)");
+  sub->add_option("--sweep-time", o->sweep_time, "Seconds one sweep takes, when the log does not say (deskewing)");
+  sub->add_option("--initial-pose", o->initial_pose, "First pose as x,y,theta_deg");
+  sub->add_option("--max-scans", o->max_scans, "Stop after this many scans");
+  sub->add_option("--save-every", o->save_every, "Seconds between saves of online.tum during the run")->capture_default_str();
+  sub->add_flag("--strict", o->strict, "A malformed log line is an error instead of a skipped warning");
+  sub->add_flag("-v,--verbose", o->verbose, "Report every skipped scan and warning");
+  sub->add_flag("-q,--quiet", o->quiet, "No progress bar or summary");
+  return {sub, [o] { return run(*o); }};
+}
+
+}  // namespace a1slam::app

@@ -1,0 +1,143 @@
+#include "a1slam/io/config_yaml.hpp"
+
+#include <fmt/format.h>
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+#include <type_traits>
+#include <vector>
+
+#include "a1slam/io/atomic_file.hpp"
+
+namespace a1slam::io {
+
+namespace {
+
+// Parses one scalar into a field of any of the config's types.
+template <class T>
+void parse_into(const std::string& text, T* field) {
+  YAML::Node node = YAML::Load(text);
+  if constexpr (std::is_same_v<T, RobustKernel>) {
+    *field = robust_kernel_from_string(node.as<std::string>());
+  } else if constexpr (std::is_same_v<T, std::size_t>) {
+    const auto value = node.as<long long>();
+    if (value < 0) throw std::invalid_argument("must not be negative");
+    *field = static_cast<std::size_t>(value);
+  } else if constexpr (std::is_same_v<T, double>) {
+    *field = node.as<double>();
+    if (!std::isfinite(*field)) throw std::invalid_argument("must be a finite number");
+  } else {
+    *field = node.as<T>();
+  }
+}
+
+template <class T>
+std::string format_value(const T& value) {
+  if constexpr (std::is_same_v<T, RobustKernel>) return to_string(value);
+  else if constexpr (std::is_same_v<T, bool>) return value ? "true" : "false";
+  else if constexpr (std::is_same_v<T, std::string>) return value;
+  else if constexpr (std::is_same_v<T, double>) return fmt::format("{}", value);
+  else return std::to_string(value);
+}
+
+std::vector<std::string> field_names() {
+  SlamConfig config;
+  std::vector<std::string> names;
+  visit_fields(config, [&](std::string_view name, auto&, std::string_view) { names.emplace_back(name); });
+  return names;
+}
+
+// Sets the field called `key` from `value`; false when there is no such field.
+bool assign(SlamConfig* config, const std::string& key, const std::string& value) {
+  bool found = false;
+  visit_fields(*config, [&](std::string_view name, auto& field, std::string_view) {
+    if (name != key) return;
+    found = true;
+    try {
+      parse_into(value, &field);
+    } catch (const YAML::Exception&) {
+      throw std::invalid_argument("'" + value + "' is not a valid value");
+    }
+  });
+  return found;
+}
+
+std::string unknown_key_message(const std::string& key) {
+  // Name the closest known keys in the same section to help with typos.
+  const std::string section = key.substr(0, key.find('.'));
+  std::string hint;
+  for (const auto& name : field_names()) {
+    if (name.rfind(section + ".", 0) == 0) hint += (hint.empty() ? "" : ", ") + name;
+  }
+  return "unknown key '" + key + "'" + (hint.empty() ? "" : " (known in '" + section + "': " + hint + ")");
+}
+
+void apply_node(const YAML::Node& node, const std::string& prefix, const std::string& name, SlamConfig* config) {
+  for (const auto& kv : node) {
+    const std::string key = prefix + kv.first.as<std::string>();
+    const std::string where = fmt::format("{}:{}: ", name, kv.first.Mark().line + 1);
+    if (kv.second.IsMap()) {
+      apply_node(kv.second, key + ".", name, config);
+      continue;
+    }
+    if (!kv.second.IsScalar()) throw InputError(where + "'" + key + "' must be a single value");
+    try {
+      if (!assign(config, key, kv.second.Scalar())) throw InputError(where + unknown_key_message(key));
+    } catch (const std::invalid_argument& e) {
+      throw InputError(where + key + ": " + e.what());
+    }
+  }
+}
+
+}  // namespace
+
+void apply_config_yaml(const std::string& text, const std::string& name, SlamConfig* config) {
+  YAML::Node root;
+  try {
+    root = YAML::Load(text);
+  } catch (const YAML::Exception& e) {
+    throw InputError(fmt::format("{}:{}: {}", name, e.mark.line + 1, e.msg));
+  }
+  if (root.IsNull()) return;
+  if (!root.IsMap()) throw InputError(name + ": a config file is a YAML map of sections");
+  apply_node(root, "", name, config);
+}
+
+void load_config(const std::filesystem::path& path, SlamConfig* config) {
+  apply_config_yaml(read_file(path), path.string(), config);
+  try {
+    config->validate();
+  } catch (const std::invalid_argument& e) {
+    throw InputError(path.string() + ": " + e.what());
+  }
+}
+
+void set_config_value(const std::string& assignment, SlamConfig* config) {
+  const auto eq = assignment.find('=');
+  if (eq == std::string::npos || eq == 0) throw InputError("--set " + assignment + ": expected section.key=value");
+  const std::string key = assignment.substr(0, eq);
+  try {
+    if (!assign(config, key, assignment.substr(eq + 1))) throw InputError("--set: " + unknown_key_message(key));
+  } catch (const std::invalid_argument& e) {
+    throw InputError("--set " + key + ": " + e.what());
+  }
+}
+
+std::string dump_config(const SlamConfig& config) {
+  SlamConfig copy = config;
+  std::string out = "# a1slam configuration: every setting with its value; a file needs only the ones it changes.\n";
+  std::string section;
+  visit_fields(copy, [&](std::string_view name, auto& field, std::string_view doc) {
+    const auto dot = name.find('.');
+    const std::string this_section = dot == std::string_view::npos ? "" : std::string(name.substr(0, dot));
+    const std::string key(dot == std::string_view::npos ? name : name.substr(dot + 1));
+    if (this_section != section) {
+      section = this_section;
+      out += "\n" + section + ":\n";
+    }
+    out += fmt::format("{}{}: {}  # {}\n", section.empty() ? "" : "  ", key, format_value(field), doc);
+  });
+  return out;
+}
+
+}  // namespace a1slam::io

@@ -1,0 +1,166 @@
+// End-to-end accuracy of the SLAM pipeline on the simulator's A1 presets, with the bounds of
+// the pipeline issue: trajectories within a stated error of ground truth.
+#include "a1slam/pipeline.hpp"
+
+#include <gtest/gtest.h>
+
+#include "a1slam/eval/metrics.hpp"
+#include "a1slam/io/log_reader.hpp"
+#include "a1slam/sim/simulator.hpp"
+#include "test_helpers.hpp"
+
+namespace a1slam {
+namespace {
+
+struct Outcome {
+  double online_ape = 0.0, final_ape = 0.0;
+  std::size_t scans = 0, accepted = 0, motion_only = 0;
+  Trajectory final_trajectory;
+};
+
+Outcome run(const sim::SimulatedRun& sim, SlamConfig config) {
+  Pipeline pipeline(config);
+  std::size_t next_imu = 0;
+  for (const Scan& scan : sim.scans) {
+    for (; next_imu < sim.imu.size() && sim.imu[next_imu].time <= scan.timestamp + scan.sweep_duration(); ++next_imu) {
+      pipeline.add_imu(sim.imu[next_imu].time, sim.imu[next_imu].yaw_rate);
+    }
+    pipeline.add_scan(scan);
+  }
+  Outcome o;
+  o.online_ape = eval::ape(sim.ground_truth, pipeline.online_trajectory()).translation.rmse;
+  pipeline.optimize_all();
+  o.final_trajectory = pipeline.trajectory();
+  o.final_ape = eval::ape(sim.ground_truth, o.final_trajectory).translation.rmse;
+  o.scans = sim.scans.size();
+  o.accepted = pipeline.stats().accepted;
+  o.motion_only = pipeline.stats().motion_only;
+  return o;
+}
+
+class Presets : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(Presets, NormalWalkWithinOneCentimetre) {
+  const Outcome o = run(sim::simulate(sim::preset(GetParam())), SlamConfig{});
+  EXPECT_EQ(o.accepted, o.scans) << "scans lost";
+  EXPECT_LE(o.final_ape, 0.01);
+  EXPECT_LE(o.online_ape, 0.02);
+  RecordProperty("final_ape_m", std::to_string(o.final_ape));
+}
+
+TEST_P(Presets, HardProfileWithinThreeCentimetres) {
+  const Outcome o = run(sim::simulate(sim::preset(GetParam(), true)), SlamConfig{});
+  EXPECT_EQ(o.accepted, o.scans);
+  EXPECT_LE(o.final_ape, 0.03);
+}
+
+TEST_P(Presets, AggressiveMotionAtTenHertzWithinThreeCentimetres) {
+  const Outcome o = run(sim::simulate(sim::preset(GetParam(), false, true)), SlamConfig{});
+  EXPECT_EQ(o.accepted, o.scans);
+  EXPECT_LE(o.final_ape, 0.03);
+}
+
+TEST_P(Presets, AggressiveMotionAtFiveHertzWithGyroWithinFiveCentimetres) {
+  sim::SimulationSettings s = sim::preset(GetParam(), false, true);
+  s.lidar.rate = 5.0;
+  SlamConfig config;
+  config.motion.use_imu = true;  // 0.2 s sweeps with 2 rad/s turn bursts need the gyro
+  const Outcome o = run(sim::simulate(s), config);
+  EXPECT_EQ(o.accepted, o.scans);
+  EXPECT_EQ(o.motion_only, 0u);
+  EXPECT_LE(o.final_ape, 0.05);
+}
+
+INSTANTIATE_TEST_SUITE_P(A1, Presets, ::testing::Values("a1_1", "a1_2", "a1_3", "a1_4"));
+
+TEST(Pipeline, DeterministicWhateverTheThreadCount) {
+  sim::SimulationSettings s = sim::preset("a1_3");
+  s.path.duration = 8.0;
+  const sim::SimulatedRun sim = sim::simulate(s);
+  SlamConfig one, two;
+  one.threads = 1;
+  two.threads = 2;
+  const Outcome a = run(sim, two), b = run(sim, two), c = run(sim, one);
+  ASSERT_EQ(a.final_trajectory.size(), c.final_trajectory.size());
+  for (std::size_t i = 0; i < a.final_trajectory.size(); ++i) {
+    EXPECT_EQ(a.final_trajectory[i].pose.x(), b.final_trajectory[i].pose.x());
+    EXPECT_EQ(a.final_trajectory[i].pose.x(), c.final_trajectory[i].pose.x());
+    EXPECT_EQ(a.final_trajectory[i].pose.theta(), c.final_trajectory[i].pose.theta());
+  }
+}
+
+TEST(Pipeline, RejectsBadScansWithReasonsAndKeepsGoing) {
+  sim::SimulationSettings s = sim::preset("a1_2");
+  s.path.duration = 3.0;
+  const sim::SimulatedRun sim = sim::simulate(s);
+  Pipeline pipeline{SlamConfig{}};
+  EXPECT_TRUE(pipeline.add_scan(sim.scans[0]).accepted);
+  EXPECT_TRUE(pipeline.add_scan(sim.scans[1]).accepted);
+  const ScanResult repeat = pipeline.add_scan(sim.scans[1]);
+  EXPECT_FALSE(repeat.accepted);
+  EXPECT_NE(repeat.rejection.find("timestamp not increasing"), std::string::npos) << repeat.rejection;
+  Scan empty = sim.scans[2];
+  std::fill(empty.ranges.begin(), empty.ranges.end(), std::numeric_limits<double>::quiet_NaN());
+  const ScanResult none = pipeline.add_scan(empty);
+  EXPECT_FALSE(none.accepted);
+  EXPECT_NE(none.rejection.find("too few points"), std::string::npos);
+  Scan nan_time = sim.scans[3];
+  nan_time.timestamp = std::nan("");
+  EXPECT_FALSE(pipeline.add_scan(nan_time).accepted);
+  for (std::size_t k = 3; k < sim.scans.size(); ++k) EXPECT_TRUE(pipeline.add_scan(sim.scans[k]).accepted) << k;
+  EXPECT_EQ(pipeline.stats().rejected.size(), 3u);
+  EXPECT_LE(eval::ape(sim.ground_truth, pipeline.trajectory()).translation.rmse, 0.01);
+}
+
+TEST(Pipeline, InvalidConfigNamesTheField) {
+  SlamConfig config;
+  config.window.size = 0;
+  try {
+    Pipeline p(config);
+    FAIL();
+  } catch (const std::invalid_argument& e) {
+    EXPECT_NE(std::string(e.what()).find("window.size"), std::string::npos);
+  }
+}
+
+TEST(Pipeline, OdometryFactorsHoldTheGraphInAFeaturelessCorridor) {
+  // Along a corridor the scans cannot fix the motion: registrations are degenerate and
+  // dropped, and odometry must carry the estimate.
+  sim::SimulationSettings s = sim::preset("a1_2");
+  s.world = sim::corridor();
+  s.path.shape = "square";
+  s.path.width = 20.0;
+  s.path.height = 0.4;
+  s.path.speed = 0.5;
+  s.path.duration = 8.0;
+  s.lidar.range_max = 8.0;
+  s.gait.enabled = false;
+  const sim::SimulatedRun sim = sim::simulate(s);
+  SlamConfig config;
+  config.motion.use_odometry = true;
+  Pipeline pipeline(config);
+  for (std::size_t k = 0; k < sim.scans.size(); ++k) pipeline.add_scan(sim.scans[k], sim.odometry[k].pose);
+  EXPECT_GT(pipeline.stats().degenerate, pipeline.stats().registrations / 2);
+  pipeline.optimize_all();
+  // The odometry's own scale error (2 %) over 4 m of travel, not worse.
+  EXPECT_LE(eval::ape(sim.ground_truth, pipeline.trajectory()).translation.max, 0.12);
+}
+
+TEST(PipelineShared, RealLogCompletesWithoutJumps) {
+  A1SLAM_REQUIRE_SHARED(path, "carmen/intel-rawodom.log.gz");
+  SlamConfig config;
+  config.motion.use_odometry = true;
+  Pipeline pipeline(config);
+  io::LogReader reader(path, io::LogOptions{});
+  while (auto record = reader.next()) pipeline.add_scan(record->scan, record->odometry);
+  EXPECT_EQ(pipeline.stats().accepted, 906u);  // 4 scans have timestamps that go back
+  pipeline.optimize_all();
+  const Trajectory t = pipeline.trajectory();
+  // Consecutive scans of this thinned log are at most 1.15 m apart; allow twice that.
+  for (std::size_t i = 1; i < t.size(); ++i) {
+    EXPECT_LE((t[i].pose.translation() - t[i - 1].pose.translation()).norm(), 2.3) << "jump at pose " << i;
+  }
+}
+
+}  // namespace
+}  // namespace a1slam
