@@ -1,0 +1,63 @@
+# a1slam configuration: every setting with its value; a file needs only the ones it changes.
+threads: 2  # registrations run in parallel on this many threads
+
+preprocess:
+  range_min: 0.1  # m; shorter beams are dropped
+  range_max: 30  # m; longer beams are dropped
+  voxel_size: 0.02  # m; points sharing a voxel are merged (0 = off)
+  covariance_neighbors: 15  # points around each point, in sweep order, for its covariance
+  neighbor_radius: 0.5  # m; farther neighbours are not used
+  covariance_epsilon: 0.001  # GICP regularisation: eigenvalues become (1, epsilon)
+  deskew: true  # undo motion during the sweep with the predicted velocity
+
+gicp:
+  max_correspondence_distance: 0.2  # m, search radius for correspondences
+  coarse_correspondence_distance: 0.6  # m, radius of a first coarse stage (0 = none)
+  max_iterations: 30  # Gauss-Newton iterations per stage
+  translation_tolerance: 0.0001  # m; converged when an update is below both tolerances
+  rotation_tolerance: 0.0001  # rad
+  kernel: cauchy  # robust kernel on correspondences: none, huber, cauchy
+  kernel_width: 1  # of that kernel, in Mahalanobis units
+  min_points: 20  # fewer points in either scan: the registration fails
+  min_inlier_ratio: 0.3  # fewer source points with a correspondence: the registration fails
+
+window:
+  size: 12  # keyframes each new scan is registered against
+  keyframe_distance: 0  # m moved since the last keyframe to make a new one (0 with keyframe_angle 0: every scan)
+  keyframe_angle: 0  # rad turned since the last keyframe to make a new one
+
+factors:
+  information: fixed  # fixed (the sigmas below) or gicp (registration information x gicp_scale)
+  sigma_x: 0.01  # m, fixed sigma along x
+  sigma_y: 0.01  # m, fixed sigma along y
+  sigma_theta_deg: 1  # deg, fixed sigma of the rotation
+  gicp_scale: 0.0001  # scale from GICP information to 1/m^2
+  min_degeneracy: 0.01  # registrations less constrained than this add no factor (0..1)
+  max_fitness: 0.05  # m, mean correspondence distance above which a registration adds no factor
+  kernel: none  # robust kernel on skip factors: none, huber, cauchy
+  kernel_width: 3  # of that kernel, in sigmas
+
+prior:
+  x: 0  # m, first pose
+  y: 0  # m
+  theta_deg: 0  # deg
+  sigma_xy: 0.001  # m, how firmly the first pose is held
+  sigma_theta_deg: 0.01  # deg
+
+motion:
+  use_odometry: false  # predict from odometry and add odometry factors
+  odometry_sigma_xy: 0.05  # m per m travelled, odometry factors
+  odometry_sigma_theta_deg: 2  # deg per rad turned (plus 0.5 deg), odometry factors
+  use_imu: false  # predict the rotation from gyro yaw rates
+  max_gap: 1  # s; after a longer gap between scans, predict no motion
+  velocity_span: 0.3  # s of past poses the constant-velocity model (and deskewing) averages over
+  redeskew_threshold: 0.005  # m and rad: deskew and register again when the registered motion moves the end of the sweep this much from the prediction
+  recovery_yaw_step_deg: 12  # deg, yaw offsets tried when registration against the newest keyframe fails
+  recovery_yaw_steps: 3  # offsets tried on each side (0 = no recovery search)
+  fallback_sigma_xy: 0.2  # m, motion-model factor when no registration succeeded
+  fallback_sigma_theta_deg: 15  # deg, of that factor
+
+solver:
+  window_iterations: 5  # Gauss-Newton iterations per scan in the fixed-lag window
+  batch_iterations: 30  # Gauss-Newton iterations of the final whole-graph solve
+  tolerance: 1e-07  # m and rad; stop when every update is below this

@@ -1,0 +1,106 @@
+// The a1slam tool as a user runs it: subcommands, outputs that parse back, clear errors.
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <array>
+#include <cstdio>
+#include <fstream>
+
+#include "a1slam/eval/metrics.hpp"
+#include "a1slam/io/atomic_file.hpp"
+#include "a1slam/io/g2o.hpp"
+#include "a1slam/io/tum.hpp"
+#include "test_helpers.hpp"
+
+namespace a1slam {
+namespace {
+
+struct Result {
+  int code = 0;
+  std::string output;  // stdout and stderr
+};
+
+Result cli(const std::string& args) {
+  const std::string command = std::string(A1SLAM_CLI) + " " + args + " 2>&1";
+  Result r;
+  FILE* pipe = popen(command.c_str(), "r");
+  std::array<char, 4096> buffer{};
+  while (pipe != nullptr && std::fgets(buffer.data(), buffer.size(), pipe) != nullptr) r.output += buffer.data();
+  const int status = pipe != nullptr ? pclose(pipe) : -1;
+  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return r;
+}
+
+TEST(Cli, SimulateRunEvalEndToEnd) {
+  test::TempDir dir;
+  const std::string sim = (dir / "sim").string(), out = (dir / "out").string();
+  ASSERT_EQ(cli("simulate --preset a1_2 --duration 6 -o " + sim).code, 0);
+  const Result run = cli("run " + sim + "/scans.log -o " + out);
+  ASSERT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("60 scans (60 used"), std::string::npos) << run.output;
+  const Trajectory trajectory = io::read_tum(out + "/trajectory.tum");
+  EXPECT_EQ(trajectory.size(), 60u);
+  EXPECT_EQ(io::read_tum(out + "/online.tum").size(), 60u);
+  EXPECT_EQ(io::read_g2o(out + "/graph.g2o").size(), 60u);
+  const auto stats = nlohmann::json::parse(io::read_file(out + "/stats.json"));
+  EXPECT_EQ(stats["scans"]["used"], 60);
+  EXPECT_GT(stats["real_time_factor"].get<double>(), 1.0);
+  EXPECT_TRUE(stats["timing_us"]["total"].contains("p99"));
+  const Result ape = cli("eval ape " + sim + "/ground_truth.tum " + out + "/trajectory.tum --json");
+  ASSERT_EQ(ape.code, 0) << ape.output;
+  const auto j = nlohmann::json::parse(ape.output);
+  EXPECT_LT(j["translation_m"]["rmse"].get<double>(), 0.01);
+  EXPECT_EQ(j["translation_m"]["count"], 60);
+  const Result rpe = cli("eval rpe " + sim + "/ground_truth.tum " + out + "/trajectory.tum --delta 1 --unit m");
+  EXPECT_EQ(rpe.code, 0) << rpe.output;
+  EXPECT_NE(rpe.output.find("RPE (delta 1 m)"), std::string::npos);
+  const Result info = cli("info " + sim + "/scans.log");
+  EXPECT_NE(info.output.find("720 per scan"), std::string::npos) << info.output;
+}
+
+TEST(Cli, GyroInputIsAccepted) {
+  test::TempDir dir;
+  const std::string sim = (dir / "sim").string(), out = (dir / "out").string();
+  ASSERT_EQ(cli("simulate --preset a1_1 --aggressive --rate 5 --duration 8 -o " + sim).code, 0);
+  const Result run = cli("run " + sim + "/scans.log --imu " + sim + "/imu.csv -o " + out);
+  ASSERT_EQ(run.code, 0) << run.output;
+  const auto ape = eval::ape(io::read_tum(sim + "/ground_truth.tum"), io::read_tum(out + "/trajectory.tum"));
+  EXPECT_LT(ape.translation.rmse, 0.05);
+}
+
+TEST(Cli, BadInputGivesAClearErrorAndNoCrash) {
+  test::TempDir dir;
+  io::write_file_atomic(dir / "empty.log", "");
+  io::write_file_atomic(dir / "binary.log", std::string("\x7f" "ELF\x02\x01\x01\0\0\0", 10));
+  io::write_file_atomic(dir / "bad.yaml", "window:\n  sise: 3\n");
+  const std::string out = (dir / "out").string();
+  const std::pair<std::string, std::string> cases[] = {
+      {"run " + (dir / "empty.log").string() + " -o " + out, "empty.log: only 0 of 0 scans usable"},
+      {"run " + (dir / "binary.log").string() + " -o " + out, "binary.log:1: not a text CARMEN log"},
+      {"run " + (dir / "missing.log").string() + " -o " + out, "missing.log: cannot open"},
+      {"run x.log -o " + out + " -c " + (dir / "bad.yaml").string(), "bad.yaml:2: unknown key 'window.sise'"},
+      {"run x.log -o " + out + " --set window.size=-1", "window.size must be"},
+      {"eval ape " + (dir / "missing.tum").string() + " " + (dir / "missing.tum").string(), "missing.tum: cannot open"},
+      {"simulate --preset nowhere -o " + out, "unknown preset 'nowhere'"},
+  };
+  for (const auto& [args, expected] : cases) {
+    const Result r = cli(args);
+    EXPECT_EQ(r.code, 1) << args << "\n" << r.output;
+    EXPECT_NE(r.output.find(expected), std::string::npos) << args << "\n" << r.output;
+  }
+}
+
+TEST(Cli, HelpAndDumpConfig) {
+  for (const std::string sub : {"", "run ", "simulate ", "eval ", "eval ape ", "info "}) {
+    const Result r = cli(sub + "--help");
+    EXPECT_EQ(r.code, 0) << sub;
+    EXPECT_NE(r.output.find("Usage"), std::string::npos) << sub << r.output;
+  }
+  const Result dump = cli("run --dump-config --set window.size=7");
+  EXPECT_EQ(dump.code, 0);
+  EXPECT_NE(dump.output.find("  size: 7  #"), std::string::npos) << dump.output;
+  EXPECT_NE(cli("--version").output.find("a1slam 0."), std::string::npos);
+}
+
+}  // namespace
+}  // namespace a1slam
