@@ -23,6 +23,9 @@ find_package(fmt REQUIRED)
 find_package(nlohmann_json REQUIRED)
 find_package(ZLIB REQUIRED)
 find_package(PNG REQUIRED)
+find_package(Threads REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
 
 add_library(a1slam_warnings INTERFACE)
 target_compile_options(a1slam_warnings INTERFACE -Wall -Wextra -Wpedantic)
@@ -31,21 +34,21 @@ target_compile_options(a1slam_warnings INTERFACE -Wall -Wextra -Wpedantic)
 # No file formats, no YAML, no ROS, no printing.
 add_library(a1slam_core
   src/se2.cpp src/scan.cpp src/trajectory.cpp src/parallel.cpp src/preprocess.cpp src/gicp.cpp
-  src/robust_kernel.cpp src/pose_graph.cpp src/solver.cpp src/sliding_window.cpp src/config.cpp src/pipeline.cpp
+  src/robust_kernel.cpp src/pose_graph.cpp src/solver.cpp src/sliding_window.cpp src/config.cpp src/pipeline.cpp src/occupancy_grid.cpp
   src/sim/world.cpp src/sim/motion.cpp src/sim/lidar.cpp src/sim/simulator.cpp
   src/eval/metrics.cpp)
 add_library(a1slam::core ALIAS a1slam_core)
 target_include_directories(a1slam_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
-target_link_libraries(a1slam_core PUBLIC Eigen3::Eigen TBB::tbb PRIVATE $<BUILD_INTERFACE:nanoflann::nanoflann> $<BUILD_INTERFACE:a1slam_warnings>)
+target_link_libraries(a1slam_core PUBLIC Eigen3::Eigen TBB::tbb Threads::Threads PRIVATE $<BUILD_INTERFACE:nanoflann::nanoflann> $<BUILD_INTERFACE:a1slam_warnings>)
 set_target_properties(a1slam_core PROPERTIES OUTPUT_NAME a1slam_core EXPORT_NAME core)
 
 # Readers and writers for files: CARMEN, TUM, g2o, YAML config, map_server, PNG, JSON stats.
 add_library(a1slam_io
   src/io/atomic_file.cpp src/io/carmen.cpp src/io/tum.cpp src/io/sim_files.cpp
-  src/io/config_yaml.cpp src/io/g2o.cpp src/io/log_reader.cpp src/io/run_outputs.cpp)
+  src/io/config_yaml.cpp src/io/g2o.cpp src/io/log_reader.cpp src/io/run_outputs.cpp src/io/map_files.cpp)
 add_library(a1slam::io ALIAS a1slam_io)
-target_link_libraries(a1slam_io PUBLIC a1slam_core PRIVATE yaml-cpp ZLIB::ZLIB PNG::PNG
+target_link_libraries(a1slam_io PUBLIC a1slam_core PRIVATE yaml-cpp ZLIB::ZLIB PNG::PNG PkgConfig::CAIRO
   $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> fmt::fmt $<BUILD_INTERFACE:a1slam_warnings>)
 set_target_properties(a1slam_io PROPERTIES EXPORT_NAME io)
 

@@ -3,6 +3,7 @@
 #include <nlohmann/json.hpp>
 
 #include "a1slam/eval/metrics.hpp"
+#include "a1slam/io/map_files.hpp"
 #include "a1slam/io/sim_files.hpp"
 #include "commands.hpp"
 
@@ -17,6 +18,7 @@ struct EvalOptions {
   double delta = 1.0;
   std::string unit = "frames";
   bool json = false;
+  std::string plot;  // directory for pictures
 };
 
 nlohmann::json to_json(const eval::ErrorStats& s) {
@@ -29,10 +31,24 @@ void print_stats(const char* what, const char* unit, const eval::ErrorStats& s) 
              what, s.rmse, unit, s.mean, s.median, s.std, s.min, s.max, s.count);
 }
 
+// Trajectories overlaid (estimate aligned onto the reference) and the error over time.
+void write_ape_plots(const std::string& dir, const Trajectory& reference, const Trajectory& estimate,
+                     const eval::ApeResult& result) {
+  Trajectory aligned;
+  for (const auto& p : estimate.poses()) aligned.push_back(p.time, result.alignment * p.pose);
+  std::filesystem::create_directories(dir);
+  io::write_trajectory_plot(std::filesystem::path(dir) / "trajectories.png",
+                            {{reference, {0.95, 0.55, 0.1}, "reference", 3.0}, {aligned, {0.1, 0.35, 0.95}, "estimate"}},
+                            "Trajectories (estimate aligned)");
+  io::write_error_plot(std::filesystem::path(dir) / "ape_over_time.png", result.times, result.translation_errors,
+                       fmt::format("APE over time, rmse {:.4f} m", result.translation.rmse));
+}
+
 int run_ape(const EvalOptions& o) {
   if (o.align != "se2" && o.align != "none") throw std::invalid_argument("--align is se2 or none");
-  const auto result = eval::ape(io::read_trajectory(o.reference), io::read_trajectory(o.estimate),
-                                o.max_dt, o.align == "se2" ? eval::Alignment::se2 : eval::Alignment::none);
+  const Trajectory reference = io::read_trajectory(o.reference), estimate = io::read_trajectory(o.estimate);
+  const auto result = eval::ape(reference, estimate, o.max_dt, o.align == "se2" ? eval::Alignment::se2 : eval::Alignment::none);
+  if (!o.plot.empty()) write_ape_plots(o.plot, reference, estimate, result);
   if (o.json) {
     fmt::print("{}\n", nlohmann::json{{"metric", "ape"}, {"alignment", o.align},
                                       {"translation_m", to_json(result.translation)},
@@ -98,6 +114,7 @@ Command add_eval_command(CLI::App& parent) {
   const char* ref = "Reference trajectory (TUM, or a CARMEN log's poses)";
   CLI::App* ape = add_pair(sub, "ape", "Absolute pose error after SE(2) alignment", *o, ref);
   ape->add_option("--align", o->align, "se2 (Umeyama, no scale) or none")->capture_default_str();
+  ape->add_option("--plot", o->plot, "Directory for trajectories.png and ape_over_time.png");
   CLI::App* rpe = add_pair(sub, "rpe", "Relative pose error over a fixed delta", *o, ref);
   rpe->add_option("--delta", o->delta, "Distance between pose pairs")->capture_default_str();
   rpe->add_option("--unit", o->unit, "frames or m")->capture_default_str();

@@ -23,7 +23,7 @@ namespace {
 volatile std::sig_atomic_t interrupted = 0;
 
 struct RunOptions {
-  std::string input, output, config_file, imu_file, initial_pose;
+  std::string input, output, config_file, imu_file, initial_pose, ground_truth;
   std::vector<std::string> assignments;
   bool dump_config = false, odometry = false, strict = false, verbose = false, quiet = false;
   int threads = 0;
@@ -70,6 +70,7 @@ int run(const RunOptions& o) {
   const bool tty = ::isatty(STDERR_FILENO) != 0 && !o.quiet;
   Progress progress(tty ? io::LogReader::count_scans(o.input) : 0, tty);
   Pipeline pipeline(config);
+  MapBuilder map_builder(config.map);  // keeps the map current on its own thread
   std::signal(SIGINT, [](int) { interrupted = 1; });
   std::signal(SIGTERM, [](int) { interrupted = 1; });
   const std::filesystem::path out(o.output);
@@ -94,6 +95,7 @@ int run(const RunOptions& o) {
     const auto now = std::chrono::steady_clock::now();
     if (std::chrono::duration<double>(now - last_save).count() > o.save_every) {
       io::write_tum(out / "online.tum", pipeline.online_trajectory());  // a crash keeps the work so far
+      map_builder.submit(pipeline.map_keyframes());
       last_save = now;
     }
   }
@@ -114,7 +116,10 @@ int run(const RunOptions& o) {
   const Trajectory& online = pipeline.online_trajectory();
   info.log_duration = online.end_time() - online.start_time();
   info.reader_summary = reader.summary();
-  io::write_run_outputs(out, pipeline, info);
+  if (!o.ground_truth.empty()) info.ground_truth = io::read_trajectory(o.ground_truth);
+  map_builder.submit(pipeline.map_keyframes());  // the final poses: a rebuild where they moved
+  map_builder.wait_idle();
+  io::write_run_outputs(out, pipeline, info, *map_builder.latest());
   if (!o.quiet) {
     std::size_t failed = 0;
     for (const auto& [why, n] : stats.failed) failed += n;
@@ -126,7 +131,8 @@ int run(const RunOptions& o) {
     std::size_t rejected = 0;
     for (const auto& [why, n] : stats.rejected) rejected += n;
     if (rejected > 0) fmt::print("skipped scans: {}\n", rejected);
-    fmt::print("wrote {}/{{trajectory.tum, online.tum, graph.g2o, stats.json}}\n", out.string());
+    fmt::print("wrote {}/{{trajectory.tum, online.tum, graph.g2o, stats.json, map.pgm, map.yaml, map.png, report.html}}\n",
+               out.string());
   }
   return interrupted ? 130 : 0;
 }
@@ -135,7 +141,7 @@ int run(const RunOptions& o) {
 
 Command add_run_command(CLI::App& parent) {
   auto o = std::make_shared<RunOptions>();
-  CLI::App* sub = parent.add_subcommand("run", "Run SLAM on a log; write trajectory.tum, online.tum, graph.g2o, stats.json");
+  CLI::App* sub = parent.add_subcommand("run", "Run SLAM on a log; write trajectories, graph, stats, map and report");
   sub->add_option("log", o->input, "Input log: CARMEN (.log, .clf, .log.gz)");
   sub->add_option("-o,--output", o->output, "Output directory");
   sub->add_option("-c,--config", o->config_file, "YAML config overriding the defaults (see --dump-config)");
@@ -146,6 +152,7 @@ Command add_run_command(CLI::App& parent) {
   sub->add_option("--threads", o->threads, "Registration threads (default: config threads)");
   sub->add_option("--sweep-time", o->sweep_time, "Seconds one sweep takes, when the log does not say (deskewing)");
   sub->add_option("--initial-pose", o->initial_pose, "First pose as x,y,theta_deg");
+  sub->add_option("--ground-truth", o->ground_truth, "Reference trajectory (TUM or CARMEN log) to draw and score in the report");
   sub->add_option("--max-scans", o->max_scans, "Stop after this many scans");
   sub->add_option("--save-every", o->save_every, "Seconds between saves of online.tum during the run")->capture_default_str();
   sub->add_flag("--strict", o->strict, "A malformed log line is an error instead of a skipped warning");

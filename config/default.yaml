@@ -61,3 +61,13 @@ solver:
   window_iterations: 5  # Gauss-Newton iterations per scan in the fixed-lag window
   batch_iterations: 30  # Gauss-Newton iterations of the final whole-graph solve
   tolerance: 1e-07  # m and rad; stop when every update is below this
+
+map:
+  resolution: 0.05  # m per cell of the occupancy grid
+  hit_probability: 0.7  # P(occupied) a beam's end adds to its cell
+  miss_probability: 0.4  # P(occupied) a beam adds to the cells it passes
+  clamp: 5  # largest |log odds| of a cell, so the map can change its mind
+  no_return_range: 4  # m of free space traced along beams with no return (0 = none)
+  max_range: 30  # m; longer returns are traced as free up to here, without a hit
+  occupied_threshold: 0.65  # P above which a cell is occupied (map_server)
+  free_threshold: 0.196  # P below which a cell is free (map_server)

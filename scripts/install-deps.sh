@@ -6,7 +6,7 @@ set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libnanoflann-dev libtbb-dev libyaml-cpp-dev libcli11-dev libfmt-dev
-  nlohmann-json3-dev zlib1g-dev libpng-dev libgtest-dev libgmock-dev libbenchmark-dev
+  nlohmann-json3-dev zlib1g-dev libpng-dev libcairo2-dev libgtest-dev libgmock-dev libbenchmark-dev
   # ROS1 (Debian's own packages): node, bag reading and the end-to-end test.
   ros-core libroscpp-dev librosbag-storage-dev libsensor-msgs-dev libnav-msgs-dev
   libgeometry-msgs-dev libtf2-ros-dev libtf2-msgs-dev libstd-srvs-dev

@@ -60,6 +60,16 @@ void SlamConfig::validate() const {
   require(solver.window_iterations >= 1, "solver.window_iterations", "must be >= 1");
   require(solver.batch_iterations >= 0, "solver.batch_iterations", "must be >= 0");
   require(positive(solver.tolerance), "solver.tolerance", "must be > 0");
+  const auto probability = [](double p) { return std::isfinite(p) && p > 0.0 && p < 1.0; };
+  require(positive(map.resolution) && map.resolution >= 0.001, "map.resolution", "must be at least 0.001");
+  require(probability(map.hit_probability) && map.hit_probability > 0.5, "map.hit_probability", "must be in (0.5, 1)");
+  require(probability(map.miss_probability) && map.miss_probability < 0.5, "map.miss_probability", "must be in (0, 0.5)");
+  require(positive(map.clamp), "map.clamp", "must be > 0");
+  require(non_negative(map.no_return_range), "map.no_return_range", "must be >= 0");
+  require(positive(map.max_range), "map.max_range", "must be > 0");
+  require(probability(map.occupied_threshold), "map.occupied_threshold", "must be in (0, 1)");
+  require(probability(map.free_threshold) && map.free_threshold < map.occupied_threshold, "map.free_threshold",
+          "must be in (0, occupied_threshold)");
 }
 
 }  // namespace a1slam

@@ -139,14 +139,21 @@ void Pipeline::add_imu(double time, double yaw_rate) {
   while (imu_.size() > 2 && imu_[1].first <= oldest) imu_.pop_front();
 }
 
-std::vector<RegistrationResult> Pipeline::register_window(const PreparedScan& scan, const SE2& predicted) const {
+std::vector<RegistrationResult> Pipeline::register_window(const PreparedScan& scan, const SE2& predicted,
+                                                          const std::vector<RegistrationResult>* previous) const {
   std::vector<const PreparedScan*> targets;
   std::vector<SE2> guesses;
-  for (const Keyframe& k : window_.keyframes()) {
+  bool all_previous = previous != nullptr;
+  for (std::size_t i = 0; i < window_.keyframes().size(); ++i) {
+    const Keyframe& k = window_.keyframes()[i];
     targets.push_back(k.scan.get());
-    guesses.push_back(graph_.pose(k.pose).between(predicted));
+    const bool reuse = previous != nullptr && (*previous)[i].ok();
+    all_previous = all_previous && reuse;
+    guesses.push_back(reuse ? (*previous)[i].T_target_source : graph_.pose(k.pose).between(predicted));
   }
-  return register_many(targets, scan, guesses, config_.gicp, parallel_);
+  GicpSettings settings = config_.gicp;
+  if (all_previous) settings.coarse_correspondence_distance = 0.0;
+  return register_many(targets, scan, guesses, settings, parallel_);
 }
 
 bool Pipeline::recover(const PreparedScan& scan, Prediction* prediction,
@@ -187,7 +194,7 @@ bool Pipeline::redeskew(const Scan& raw, Prediction* prediction, std::shared_ptr
   if (drift.translation().norm() < threshold && std::abs(drift.theta()) < threshold) return false;
   *prediction = {registered, twist};
   *scan = std::make_shared<const PreparedScan>(preprocess(raw, config_.preprocess, sweep_motion(twist, raw)));
-  *results = register_window(**scan, registered);
+  *results = register_window(**scan, registered, results);
   return true;
 }
 
@@ -209,6 +216,7 @@ std::size_t Pipeline::add_pose_and_factors(const Prediction& prediction, const s
     const RegistrationResult& r = results[i];
     ++out->registrations;
     ++stats_.registrations;
+    stats_.iterations += static_cast<std::size_t>(r.iterations);
     if (!r.ok()) {
       ++stats_.failed[to_string(r.status)];
       continue;
@@ -266,22 +274,19 @@ void Pipeline::update_window(std::size_t pose, std::shared_ptr<const PreparedSca
   out->keyframe = true;
   ++stats_.keyframes;
   graph_.set_keyframe(pose, true);
-  KeyframePoints points;
-  points.pose = pose;
-  points.points.reserve(scan->size());
-  for (const auto& p : scan->points) points.points.push_back(p.cast<float>());
-  for (std::size_t i = 0; i < raw.size(); ++i) {
-    const double r = raw.ranges[i];
-    if (std::isfinite(r) && raw.metadata.range_max > 0.0 && r >= raw.metadata.range_max && std::isfinite(raw.angles[i])) {
-      points.no_return.emplace_back(static_cast<float>(std::cos(raw.angles[i])), static_cast<float>(std::sin(raw.angles[i])));
-    }
-  }
-  keyframe_points_.push_back(std::move(points));
+  keyframe_scans_.push_back({pose, std::make_shared<const MapScan>(make_map_scan(raw, scan->points))});
   window_.add({pose, std::move(scan)});
 }
 
 SolveReport Pipeline::optimize_all() {
   return batch_solver_.solve(graph_, all_poses(graph_), config_.solver.batch_iterations, config_.solver.tolerance);
+}
+
+std::vector<MapKeyframe> Pipeline::map_keyframes() const {
+  std::vector<MapKeyframe> out;
+  out.reserve(keyframe_scans_.size());
+  for (const auto& k : keyframe_scans_) out.push_back({graph_.pose(k.pose), k.scan});
+  return out;
 }
 
 Trajectory Pipeline::trajectory() const {

@@ -35,9 +35,16 @@ TEST(Cli, SimulateRunEvalEndToEnd) {
   test::TempDir dir;
   const std::string sim = (dir / "sim").string(), out = (dir / "out").string();
   ASSERT_EQ(cli("simulate --preset a1_2 --duration 6 -o " + sim).code, 0);
-  const Result run = cli("run " + sim + "/scans.log -o " + out);
+  const Result run = cli("run " + sim + "/scans.log -o " + out + " --ground-truth " + sim + "/ground_truth.tum");
   ASSERT_EQ(run.code, 0) << run.output;
   EXPECT_NE(run.output.find("60 scans (60 used"), std::string::npos) << run.output;
+  for (const char* file : {"map.pgm", "map.yaml", "map.png", "report.html", "ape_over_time.png"}) {
+    EXPECT_TRUE(std::filesystem::exists(out + "/" + file)) << file;
+  }
+  const std::string report = io::read_file(out + "/report.html");
+  EXPECT_NE(report.find("data:image/png;base64,iVBOR"), std::string::npos);  // images inlined
+  EXPECT_EQ(report.find("http"), std::string::npos);  // nothing fetched from a network
+  EXPECT_NE(report.find("APE (final)"), std::string::npos);
   const Trajectory trajectory = io::read_tum(out + "/trajectory.tum");
   EXPECT_EQ(trajectory.size(), 60u);
   EXPECT_EQ(io::read_tum(out + "/online.tum").size(), 60u);
@@ -54,6 +61,15 @@ TEST(Cli, SimulateRunEvalEndToEnd) {
   const Result rpe = cli("eval rpe " + sim + "/ground_truth.tum " + out + "/trajectory.tum --delta 1 --unit m");
   EXPECT_EQ(rpe.code, 0) << rpe.output;
   EXPECT_NE(rpe.output.find("RPE (delta 1 m)"), std::string::npos);
+  const Result map = cli("map " + sim + "/scans.log " + out + "/trajectory.tum -o " + (dir / "map").string() +
+                         " --ground-truth " + sim + "/ground_truth.tum --set map.resolution=0.1");
+  ASSERT_EQ(map.code, 0) << map.output;
+  const auto yaml = io::read_file((dir / "map/map.yaml").string());
+  EXPECT_NE(yaml.find("resolution: 0.1"), std::string::npos) << yaml;
+  const Result plot = cli("eval ape " + sim + "/ground_truth.tum " + out + "/trajectory.tum --plot " + (dir / "plots").string());
+  EXPECT_EQ(plot.code, 0);
+  EXPECT_TRUE(std::filesystem::exists(dir / "plots/trajectories.png"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "plots/ape_over_time.png"));
   const Result info = cli("info " + sim + "/scans.log");
   EXPECT_NE(info.output.find("720 per scan"), std::string::npos) << info.output;
 }
@@ -91,7 +107,7 @@ TEST(Cli, BadInputGivesAClearErrorAndNoCrash) {
 }
 
 TEST(Cli, HelpAndDumpConfig) {
-  for (const std::string sub : {"", "run ", "simulate ", "eval ", "eval ape ", "info "}) {
+  for (const std::string sub : {"", "run ", "simulate ", "eval ", "eval ape ", "map ", "info "}) {
     const Result r = cli(sub + "--help");
     EXPECT_EQ(r.code, 0) << sub;
     EXPECT_NE(r.output.find("Usage"), std::string::npos) << sub << r.output;

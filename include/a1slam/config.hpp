@@ -6,6 +6,7 @@
 #include <string_view>
 
 #include "a1slam/gicp.hpp"
+#include "a1slam/occupancy_grid.hpp"
 #include "a1slam/preprocess.hpp"
 #include "a1slam/sliding_window.hpp"
 #include "a1slam/solver.hpp"
@@ -58,6 +59,7 @@ struct SlamConfig {
   PriorSettings prior;
   MotionSettings motion;
   SolverSettings solver;
+  GridSettings map;  ///< occupancy grid made from the keyframes (by the CLI and the node)
 
   /// Throws std::invalid_argument naming the first bad field ("window.size must be >= 1").
   void validate() const;
@@ -123,6 +125,15 @@ void visit_fields(Config& c, Visitor&& v) {
   v("solver.window_iterations", s.window_iterations, "Gauss-Newton iterations per scan in the fixed-lag window");
   v("solver.batch_iterations", s.batch_iterations, "Gauss-Newton iterations of the final whole-graph solve");
   v("solver.tolerance", s.tolerance, "m and rad; stop when every update is below this");
+  auto& g2 = c.map;
+  v("map.resolution", g2.resolution, "m per cell of the occupancy grid");
+  v("map.hit_probability", g2.hit_probability, "P(occupied) a beam's end adds to its cell");
+  v("map.miss_probability", g2.miss_probability, "P(occupied) a beam adds to the cells it passes");
+  v("map.clamp", g2.clamp, "largest |log odds| of a cell, so the map can change its mind");
+  v("map.no_return_range", g2.no_return_range, "m of free space traced along beams with no return (0 = none)");
+  v("map.max_range", g2.max_range, "m; longer returns are traced as free up to here, without a hit");
+  v("map.occupied_threshold", g2.occupied_threshold, "P above which a cell is occupied (map_server)");
+  v("map.free_threshold", g2.free_threshold, "P below which a cell is free (map_server)");
 }
 
 }  // namespace a1slam

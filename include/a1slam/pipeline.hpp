@@ -14,6 +14,7 @@
 #include <vector>
 
 #include "a1slam/config.hpp"
+#include "a1slam/occupancy_grid.hpp"
 #include "a1slam/parallel.hpp"
 #include "a1slam/pose_graph.hpp"
 #include "a1slam/scan.hpp"
@@ -51,6 +52,7 @@ struct PipelineStats {
   std::size_t accepted = 0;  ///< used
   std::size_t keyframes = 0;
   std::size_t registrations = 0;
+  std::size_t iterations = 0;   ///< GICP iterations of the registrations counted above (last pass)
   std::size_t skip_factors = 0;
   std::size_t degenerate = 0;   ///< registrations dropped as degenerate
   std::size_t poor_fit = 0;     ///< dropped for fitness above factors.max_fitness
@@ -62,11 +64,10 @@ struct PipelineStats {
   std::vector<ScanTimings> timings;  ///< per accepted scan
 };
 
-/// The points of a keyframe, for maps: sensor frame, deskewed to the scan timestamp.
-struct KeyframePoints {
+/// A keyframe's scan for maps: deskewed points and no-return directions, sensor frame.
+struct KeyframeScan {
   std::size_t pose = 0;
-  std::vector<Eigen::Vector2f> points;  ///< m, returns
-  std::vector<Eigen::Vector2f> no_return;  ///< unit directions of beams with no return
+  std::shared_ptr<const MapScan> scan;
 };
 
 class Pipeline {
@@ -89,7 +90,9 @@ class Pipeline {
   /// Each accepted scan's pose as it was right after that scan.
   const Trajectory& online_trajectory() const { return online_; }
   const PipelineStats& stats() const { return stats_; }
-  const std::vector<KeyframePoints>& keyframe_points() const { return keyframe_points_; }
+  const std::vector<KeyframeScan>& keyframe_scans() const { return keyframe_scans_; }
+  /// Every keyframe's scan with its current pose estimate, for MapBuilder / build_grid.
+  std::vector<MapKeyframe> map_keyframes() const;
 
  private:
   struct Prediction {
@@ -99,7 +102,10 @@ class Pipeline {
   SweepMotion sweep_motion(const Eigen::Vector3d& twist, const Scan& scan) const;
   std::optional<std::string> check_timestamp(const Scan& scan) const;
   Prediction predict(double timestamp, const std::optional<SE2>& odometry) const;
-  std::vector<RegistrationResult> register_window(const PreparedScan& scan, const SE2& predicted) const;
+  /// Registers against every window keyframe from `predicted`, or from `previous` results
+  /// where those succeeded (then without the coarse stage: they are already in the basin).
+  std::vector<RegistrationResult> register_window(const PreparedScan& scan, const SE2& predicted,
+                                                  const std::vector<RegistrationResult>* previous = nullptr) const;
   bool recover(const PreparedScan& scan, Prediction* prediction, std::vector<RegistrationResult>* results) const;
   bool redeskew(const Scan& raw, Prediction* prediction, std::shared_ptr<const PreparedScan>* scan,
                 std::vector<RegistrationResult>* results) const;
@@ -117,7 +123,7 @@ class Pipeline {
   SlidingWindow window_;
   Trajectory online_;
   PipelineStats stats_;
-  std::vector<KeyframePoints> keyframe_points_;
+  std::vector<KeyframeScan> keyframe_scans_;
   std::deque<std::pair<double, double>> imu_;  // (time, yaw rate), oldest first
   std::optional<SE2> last_odometry_;
 };

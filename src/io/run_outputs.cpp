@@ -3,7 +3,11 @@
 #include <sys/resource.h>
 
 #include <algorithm>
+#include <fmt/format.h>
+
 #include <nlohmann/json.hpp>
+
+#include "a1slam/eval/metrics.hpp"
 
 #include "a1slam/io/atomic_file.hpp"
 #include "a1slam/io/config_yaml.hpp"
@@ -44,7 +48,7 @@ std::string format_stats_json(const Pipeline& pipeline, const RunInfo& info) {
   j["input"] = info.input;
   j["reader"] = info.reader_summary;
   j["scans"] = {{"read", s.scans}, {"used", s.accepted}, {"keyframes", s.keyframes}, {"rejected", s.rejected}};
-  j["registrations"] = {{"total", s.registrations}, {"skip_factors", s.skip_factors}, {"failed", s.failed},
+  j["registrations"] = {{"total", s.registrations}, {"gicp_iterations", s.iterations}, {"skip_factors", s.skip_factors}, {"failed", s.failed},
                         {"degenerate", s.degenerate}, {"poor_fit", s.poor_fit}};
   j["motion"] = {{"recoveries", s.recoveries}, {"redeskews", s.redeskews}, {"motion_only_scans", s.motion_only}};
   j["graph"] = {{"poses", pipeline.graph().size()}, {"factors", pipeline.graph().factors().size()}};
@@ -62,11 +66,45 @@ std::string format_stats_json(const Pipeline& pipeline, const RunInfo& info) {
   return j.dump(2) + "\n";
 }
 
-void write_run_outputs(const std::filesystem::path& dir, const Pipeline& pipeline, const RunInfo& info) {
-  write_tum(dir / "trajectory.tum", pipeline.trajectory());
+void write_map_outputs(const std::filesystem::path& dir, const OccupancyGrid& grid, const std::vector<Curve>& curves) {
+  write_map_server(dir / "map", grid);
+  write_map_png(dir / "map.png", grid, curves);
+}
+
+void write_run_outputs(const std::filesystem::path& dir, const Pipeline& pipeline, const RunInfo& info,
+                       const OccupancyGrid& grid) {
+  const Trajectory trajectory = pipeline.trajectory();
+  write_tum(dir / "trajectory.tum", trajectory);
   write_tum(dir / "online.tum", pipeline.online_trajectory());
   write_g2o(dir / "graph.g2o", pipeline.graph());
-  write_file_atomic(dir / "stats.json", format_stats_json(pipeline, info));
+  const std::string stats = format_stats_json(pipeline, info);
+  write_file_atomic(dir / "stats.json", stats);
+  std::vector<Curve> curves{{trajectory, {0.1, 0.35, 0.95}, "a1slam"}};
+  std::vector<std::pair<std::string, std::string>> figures{
+      {"input", info.input},
+      {"scans used", fmt::format("{} of {}", pipeline.stats().accepted, pipeline.stats().scans)},
+      {"keyframes", std::to_string(pipeline.stats().keyframes)},
+      {"speed", fmt::format("{:.0f}x real time, {:.2f} ms per scan", info.wall_time > 0 ? info.log_duration / info.wall_time : 0.0,
+                            1000.0 * info.wall_time / static_cast<double>(std::max<std::size_t>(pipeline.stats().accepted, 1)))},
+      {"peak memory", fmt::format("{:.0f} MiB", peak_memory_mib())}};
+  std::vector<ReportImage> images;
+  if (info.ground_truth) {
+    // A reference need not share the estimate's frame: align it onto the map for drawing.
+    const eval::ApeResult ape = eval::ape(*info.ground_truth, trajectory, 0.05);
+    Trajectory reference_in_map;
+    const SE2 to_map = ape.alignment.inverse();
+    for (const auto& p : info.ground_truth->poses()) reference_in_map.push_back(p.time, to_map * p.pose);
+    curves.insert(curves.begin(), Curve{reference_in_map, {0.95, 0.55, 0.1}, "ground truth", 3.0});  // drawn first, below
+    figures.emplace_back("APE (final)", fmt::format("rmse {:.4f} m, max {:.4f} m over {} poses", ape.translation.rmse,
+                                                    ape.translation.max, ape.translation.count));
+    write_error_plot(dir / "ape_over_time.png", ape.times, ape.translation_errors, "APE of the final trajectory (m)");
+    images.push_back({dir / "ape_over_time.png", "Error over time"});
+  }
+  if (!grid.empty()) {
+    write_map_outputs(dir, grid, curves);
+    images.insert(images.begin(), ReportImage{dir / "map.png", "Map and trajectory"});
+  }
+  write_report(dir / "report.html", "a1slam run: " + info.input, figures, images, stats);
 }
 
 }  // namespace a1slam::io
