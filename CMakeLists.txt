@@ -43,6 +43,11 @@ target_include_directories(a1slam_core PUBLIC
 target_link_libraries(a1slam_core PUBLIC Eigen3::Eigen TBB::tbb Threads::Threads PRIVATE $<BUILD_INTERFACE:nanoflann::nanoflann> $<BUILD_INTERFACE:a1slam_warnings>)
 set_target_properties(a1slam_core PROPERTIES OUTPUT_NAME a1slam_core EXPORT_NAME core)
 
+set(A1SLAM_HAVE_ROS OFF)
+if(A1SLAM_WITH_ROS)
+  include(cmake/ros.cmake)
+endif()
+
 # Readers and writers for files: CARMEN, TUM, g2o, YAML config, map_server, PNG, JSON stats.
 add_library(a1slam_io
   src/io/atomic_file.cpp src/io/carmen.cpp src/io/tum.cpp src/io/sim_files.cpp
@@ -51,10 +56,15 @@ add_library(a1slam::io ALIAS a1slam_io)
 target_link_libraries(a1slam_io PUBLIC a1slam_core PRIVATE yaml-cpp ZLIB::ZLIB PNG::PNG PkgConfig::CAIRO
   $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> fmt::fmt $<BUILD_INTERFACE:a1slam_warnings>)
 set_target_properties(a1slam_io PROPERTIES EXPORT_NAME io)
-
-set(A1SLAM_HAVE_ROS OFF)
-if(A1SLAM_WITH_ROS)
-  include(cmake/ros.cmake)
+if(A1SLAM_HAVE_ROS)
+  # ROS1's generated message headers need C++17 (std::allocator<void>::rebind is gone in 20).
+  add_library(a1slam_bag OBJECT src/io/bag.cpp)
+  set_target_properties(a1slam_bag PROPERTIES CXX_STANDARD 17)
+  target_link_libraries(a1slam_bag PRIVATE a1slam_core a1slam_ros_deps a1slam_warnings)
+  target_sources(a1slam_io PRIVATE $<TARGET_OBJECTS:a1slam_bag>)
+  target_link_libraries(a1slam_io PRIVATE $<BUILD_INTERFACE:a1slam_ros_deps>)
+else()
+  target_sources(a1slam_io PRIVATE src/io/bag_unavailable.cpp)
 endif()
 
 add_subdirectory(apps)

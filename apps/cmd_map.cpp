@@ -30,7 +30,7 @@ int run_map(const MapOptions& o) {
   io::LogReader reader(o.log, io::LogOptions{});
   std::vector<MapKeyframe> keyframes;
   std::size_t scans = 0;
-  while (auto record = reader.next()) {
+  while (auto record = reader.next_scan()) {
     ++scans;
     const double t = record->scan.timestamp;
     const auto pose = trajectory.interpolate(t);

@@ -24,6 +24,8 @@ volatile std::sig_atomic_t interrupted = 0;
 
 struct RunOptions {
   std::string input, output, config_file, imu_file, initial_pose, ground_truth;
+  io::BagTopics topics;
+  bool bag_imu = false;
   std::vector<std::string> assignments;
   bool dump_config = false, odometry = false, strict = false, verbose = false, quiet = false;
   int threads = 0;
@@ -38,7 +40,7 @@ SlamConfig build_config(const RunOptions& o) {
   for (const auto& a : o.assignments) io::set_config_value(a, &config);
   if (o.threads > 0) config.threads = o.threads;
   if (o.odometry) config.motion.use_odometry = true;
-  if (!o.imu_file.empty()) config.motion.use_imu = true;
+  if (!o.imu_file.empty() || o.bag_imu) config.motion.use_imu = true;
   if (!o.initial_pose.empty()) {
     double x = 0, y = 0, theta = 0;
     if (std::sscanf(o.initial_pose.c_str(), "%lf,%lf,%lf", &x, &y, &theta) != 3) {
@@ -62,13 +64,14 @@ int run(const RunOptions& o) {
   io::LogOptions log_options;
   log_options.strict = o.strict;
   log_options.sweep_time = o.sweep_time;
+  log_options.topics = o.topics;
   log_options.on_warning = [&](const std::string& w) {
     if (++warnings <= 10 || o.verbose) fmt::print(stderr, "warning: {}\n", w);
     if (warnings == 11 && !o.verbose) fmt::print(stderr, "warning: more malformed lines; --verbose shows all\n");
   };
   io::LogReader reader(o.input, log_options);
   const bool tty = ::isatty(STDERR_FILENO) != 0 && !o.quiet;
-  Progress progress(tty ? io::LogReader::count_scans(o.input) : 0, tty);
+  Progress progress(tty ? reader.count_scans() : 0, tty);
   Pipeline pipeline(config);
   MapBuilder map_builder(config.map);  // keeps the map current on its own thread
   std::signal(SIGINT, [](int) { interrupted = 1; });
@@ -79,8 +82,13 @@ int run(const RunOptions& o) {
   auto last_save = start;
   std::size_t next_imu = 0, rejected_shown = 0;
   while (!interrupted && (o.max_scans == 0 || pipeline.stats().scans < o.max_scans)) {
-    auto record = reader.next();
-    if (!record) break;
+    auto next = reader.next();
+    if (!next) break;
+    if (const auto* gyro = std::get_if<io::LogImu>(&*next)) {  // a bag's own gyro, in recording order
+      if (o.bag_imu) pipeline.add_imu(gyro->time, gyro->yaw_rate);
+      continue;
+    }
+    auto* record = &std::get<io::LogScan>(*next);
     // The gyro up to the end of this sweep is what a live system has when the scan arrives.
     const double sweep_end = record->scan.timestamp + record->scan.sweep_duration();
     for (; next_imu < imu.size() && imu[next_imu].time <= sweep_end; ++next_imu) {
@@ -142,13 +150,17 @@ int run(const RunOptions& o) {
 Command add_run_command(CLI::App& parent) {
   auto o = std::make_shared<RunOptions>();
   CLI::App* sub = parent.add_subcommand("run", "Run SLAM on a log; write trajectories, graph, stats, map and report");
-  sub->add_option("log", o->input, "Input log: CARMEN (.log, .clf, .log.gz)");
+  sub->add_option("log", o->input, "Input: ROS1 bag (.bag) or CARMEN log (.log, .clf, .log.gz)");
   sub->add_option("-o,--output", o->output, "Output directory");
   sub->add_option("-c,--config", o->config_file, "YAML config overriding the defaults (see --dump-config)");
   sub->add_option("--set", o->assignments, "Override one setting: section.key=value (repeatable)");
   sub->add_flag("--dump-config", o->dump_config, "Print every setting in effect and exit");
   sub->add_flag("--odometry", o->odometry, "Use the log's odometry for prediction and odometry factors");
   sub->add_option("--imu", o->imu_file, "Gyro yaw rates (CSV time,yaw_rate, as simulate writes) for prediction and deskewing");
+  sub->add_option("--scan-topic", o->topics.scan, "Bags: sensor_msgs/LaserScan topic (default: the only one)");
+  sub->add_option("--imu-topic", o->topics.imu, "Bags: sensor_msgs/Imu topic (default: the only one)");
+  sub->add_option("--odom-topic", o->topics.odometry, "Bags: nav_msgs/Odometry topic (default: the only one)");
+  sub->add_flag("--bag-imu", o->bag_imu, "Bags: use the bag's gyro for prediction and deskewing");
   sub->add_option("--threads", o->threads, "Registration threads (default: config threads)");
   sub->add_option("--sweep-time", o->sweep_time, "Seconds one sweep takes, when the log does not say (deskewing)");
   sub->add_option("--initial-pose", o->initial_pose, "First pose as x,y,theta_deg");

@@ -6,6 +6,7 @@
 #include <filesystem>
 
 #include "a1slam/io/atomic_file.hpp"
+#include "a1slam/io/bag.hpp"
 #include "a1slam/io/carmen.hpp"
 #include "a1slam/io/sim_files.hpp"
 #include "a1slam/io/tum.hpp"
@@ -18,6 +19,7 @@ namespace {
 
 struct SimulateOptions {
   std::string output;
+  bool bag = false;
   std::string preset = "a1_1";
   std::string world;
   std::string shape;
@@ -73,11 +75,12 @@ int run_simulate(const SimulateOptions& options) {
       {"scans", run.scans.size()}, {"path_length_m", run.ground_truth.path_length()},
       {"ground_truth_instant", "start of each sweep (the scan timestamp)"}};
   io::write_file_atomic(dir / "simulation.json", info.dump(2) + "\n");
+  if (options.bag) io::write_simulation_bag(dir / "run.bag", run);
   fmt::print("simulated {} scans, {:.2f} m in {:.1f} s ({}{}{})\n", run.scans.size(),
              run.ground_truth.path_length(), settings.path.duration, options.preset,
              options.hard ? ", hard" : "", settings.path.aggressive ? ", aggressive" : "");
-  fmt::print("wrote {}/{{scans.log, ground_truth.tum, odometry.tum, imu.csv, world.yaml, simulation.json}}\n",
-             dir.string());
+  fmt::print("wrote {}/{{scans.log, ground_truth.tum, odometry.tum, imu.csv, world.yaml, simulation.json{}}}\n",
+             dir.string(), options.bag ? ", run.bag" : "");
   return 0;
 }
 
@@ -106,6 +109,7 @@ Command add_simulate_command(CLI::App& parent) {
   sub->add_option("--noise", o->noise, "Range noise standard deviation, m (replaces the preset's)");
   sub->add_option("--dropout", o->dropout, "Probability of a beam with no return");
   sub->add_option("--seed", o->seed, "Random seed (default: the preset's)");
+  sub->add_flag("--bag", o->bag, "Also write run.bag (ROS1: LaserScan on /slamware_ros_sdk_server_node/scan, /imu, /odom, /ground_truth)");
   return {sub, [o] { return run_simulate(*o); }};
 }
 

@@ -152,7 +152,7 @@ TEST(PipelineShared, RealLogCompletesWithoutJumps) {
   config.motion.use_odometry = true;
   Pipeline pipeline(config);
   io::LogReader reader(path, io::LogOptions{});
-  while (auto record = reader.next()) pipeline.add_scan(record->scan, record->odometry);
+  while (auto record = reader.next_scan()) pipeline.add_scan(record->scan, record->odometry);
   EXPECT_EQ(pipeline.stats().accepted, 906u);  // 4 scans have timestamps that go back
   pipeline.optimize_all();
   const Trajectory t = pipeline.trajectory();

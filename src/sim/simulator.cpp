@@ -49,20 +49,22 @@ SimulatedRun simulate(const SimulationSettings& settings) {
   OdometryModel odometry(settings.odometry, settings.seed * 104729 + 3);
   odometry.reset(motion.nominal(0.0));
   SE2 last_nominal = motion.nominal(0.0);
+  const double t0 = settings.start_time;
   for (std::size_t k = 0; k < sweeps; ++k) {
     const double t = static_cast<double>(k) * period;
     run.scans.push_back(simulate_sweep(settings.world, motion, settings.lidar, t, rng));
-    run.ground_truth.push_back(t, motion.at(t).pose);
+    run.scans.back().timestamp += t0;
+    run.ground_truth.push_back(t0 + t, motion.at(t).pose);
     const SE2 nominal = motion.nominal(t);
-    run.odometry.push_back(t, k == 0 ? odometry.step(last_nominal, last_nominal)
-                                     : odometry.step(last_nominal, nominal));
+    run.odometry.push_back(t0 + t, k == 0 ? odometry.step(last_nominal, last_nominal)
+                                          : odometry.step(last_nominal, nominal));
     last_nominal = nominal;
   }
   std::normal_distribution<double> gyro(0.0, settings.imu.gyro_noise);
   const auto imu_samples = static_cast<std::size_t>(motion.duration() * settings.imu.rate);
   for (std::size_t k = 0; k < imu_samples; ++k) {
     const double t = static_cast<double>(k) / settings.imu.rate;
-    run.imu.push_back({t, motion.yaw_rate(t) + settings.imu.gyro_bias + gyro(rng)});
+    run.imu.push_back({t0 + t, motion.yaw_rate(t) + settings.imu.gyro_bias + gyro(rng)});
   }
   return run;
 }

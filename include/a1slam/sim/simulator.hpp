@@ -36,6 +36,7 @@ struct SimulationSettings {
   OdometrySettings odometry;
   ImuSettings imu;
   std::uint64_t seed = 1;
+  double start_time = 1.0;  ///< s, time of the first sweep in every output (ROS reads time 0 as "unset")
 };
 
 struct ImuSample {
