@@ -10,6 +10,8 @@ packages=(
   # ROS1 (Debian's own packages): node, bag reading and the end-to-end test.
   ros-core libroscpp-dev librosbag-storage-dev libsensor-msgs-dev libnav-msgs-dev
   libgeometry-msgs-dev libtf2-ros-dev libtf2-msgs-dev libstd-srvs-dev
+  # Python message classes, for rostopic in the end-to-end test.
+  python3-geometry-msgs python3-nav-msgs python3-sensor-msgs python3-std-srvs
 )
 
 missing=()

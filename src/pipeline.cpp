@@ -1,5 +1,7 @@
 #include "a1slam/pipeline.hpp"
 
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
 #include <chrono>
 #include <cmath>
 #include <numbers>
@@ -60,6 +62,12 @@ ScanResult Pipeline::add_scan(const Scan& scan, const std::optional<SE2>& odomet
   update_window(out.pose, prepared, scan, &out);
   out.accepted = true;
   out.T_world_scan = graph_.pose(out.pose);
+  const Eigen::Matrix3d information = graph_.conditional_information(out.pose);
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(information);
+  if (ldlt.info() == Eigen::Success && ldlt.isPositive() && information.determinant() > 1e-12) {
+    out.covariance = information.inverse();
+  }
+  out.scan = prepared;
   online_.push_back(scan.timestamp, out.T_world_scan);
   ++stats_.accepted;
   out.timings.total = out.timings.preprocess + out.timings.registration + out.timings.solve + clock.lap_us();

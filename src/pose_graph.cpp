@@ -71,4 +71,17 @@ double PoseGraph::cost() const {
   return total;
 }
 
+Eigen::Matrix3d PoseGraph::conditional_information(std::size_t i) const {
+  Eigen::Matrix3d h = Eigen::Matrix3d::Zero();
+  for (std::size_t id : adjacency_[i]) {
+    const Factor& f = factors_[id];
+    Eigen::Matrix3d d_i, d_j;
+    const Eigen::Vector3d e = f.error(poses_[f.from], poses_[f.to], &d_i, &d_j);
+    const Eigen::Matrix3d omega = robust_weight(f.kernel, f.kernel_width, e.dot(f.information * e)) * f.information;
+    const Eigen::Matrix3d& d = f.from == i ? d_i : d_j;
+    h += d.transpose() * omega * d;
+  }
+  return h;
+}
+
 }  // namespace a1slam

@@ -14,3 +14,15 @@ target_compile_definitions(a1slam_tests PRIVATE
   A1SLAM_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   A1SLAM_CLI="$<TARGET_FILE:a1slam>")
 gtest_discover_tests(a1slam_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
+
+# The ROS node against a real rosmaster (Debian's ros-core), when ROS is built in.
+find_program(ROSCORE roscore)
+if(A1SLAM_HAVE_ROS AND ROSCORE)
+  add_test(NAME RosNode.EndToEndOnRosmaster
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/ros_e2e.sh $<TARGET_FILE:a1slam> $<TARGET_FILE:a1slam_node>)
+  set_tests_properties(RosNode.EndToEndOnRosmaster PROPERTIES TIMEOUT 300)
+endif()
+if(A1SLAM_HAVE_ROS AND ROSCORE)
+  add_test(NAME RosNode.LaunchFileResolvesTheBuiltNode
+           COMMAND sh -c "ROS_HOME=$(mktemp -d) ROS_PACKAGE_PATH=${CMAKE_BINARY_DIR}/ros_package roslaunch --args /a1slam ${PROJECT_SOURCE_DIR}/ros/launch/a1slam.launch | grep -q ros_package/a1slam/a1slam_node")
+endif()

@@ -38,6 +38,10 @@ struct ScanResult {
   std::size_t pose = 0;    ///< pose id in the graph
   double timestamp = 0.0;  ///< s, start of the sweep
   SE2 T_world_scan;        ///< estimate right after this scan (the online pose)
+  /// Covariance of that pose over (x, y, θ), world frame, with the window held fixed (a lower
+  /// bound); zero if the pose is not constrained in every direction.
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
+  std::shared_ptr<const PreparedScan> scan;  ///< the prepared (deskewed) scan, sensor frame
   bool keyframe = false;
   std::size_t registrations = 0;  ///< against window keyframes
   std::size_t factors = 0;        ///< skip factors added

@@ -56,6 +56,10 @@ class PoseGraph {
   const std::vector<std::size_t>& factors_of(std::size_t i) const { return adjacency_[i]; }
   /// Total cost ½ Σ ρ(eᵀ Ω e) over all factors.
   double cost() const;
+  /// Information of pose i over (x, y, θ) in the world frame with every other pose held
+  /// fixed: Σ Jᵢᵀ Ω Jᵢ over its factors. Its inverse is a conditional covariance, a lower bound
+  /// on the true (marginal) one.
+  Eigen::Matrix3d conditional_information(std::size_t i) const;
 
  private:
   std::vector<SE2> poses_;

@@ -1,0 +1,331 @@
+// a1slam_node — the SLAM pipeline on live ROS1 topics. The same Pipeline object as
+// `a1slam run`: scans in, the pose out at sensor rate, the trajectory and the map at lower
+// rates, tf following REP 105.
+//
+// Subscribes: ~scan_topic (sensor_msgs/LaserScan, default /slamware_ros_sdk_server_node/scan),
+//   ~imu_topic (sensor_msgs/Imu, when motion/use_imu), ~odom_topic (nav_msgs/Odometry, when
+//   motion/use_odometry).
+// Publishes: /pose_estimate (PoseStamped, every scan), /pose_cov_estimate
+//   (PoseWithCovarianceStamped), /registered_scan (PointCloud2, map frame), /traj_estimate
+//   (Path, ~traj_rate Hz), /map (OccupancyGrid, latched, ~map_rate Hz), tf map → odom (with
+//   odometry) or map → base_link.
+// Services: ~save (std_srvs/Trigger): writes trajectory, graph, stats, map and report into
+//   ~output_dir. SIGINT saves the same before exiting.
+// Parameters: every setting of config/default.yaml under the same name, '.' as '/'
+//   (~gicp/max_correspondence_distance), and ~config_file to load a YAML first.
+#include <geometry_msgs/PoseStamped.h>
+#include <geometry_msgs/PoseWithCovarianceStamped.h>
+#include <geometry_msgs/TransformStamped.h>
+#include <nav_msgs/OccupancyGrid.h>
+#include <nav_msgs/Odometry.h>
+#include <nav_msgs/Path.h>
+#include <ros/callback_queue.h>
+#include <ros/ros.h>
+#include <sensor_msgs/Imu.h>
+#include <sensor_msgs/LaserScan.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <sensor_msgs/point_cloud2_iterator.h>
+#include <std_srvs/Trigger.h>
+#include <tf2_ros/buffer.h>
+#include <tf2_ros/transform_broadcaster.h>
+#include <tf2_ros/transform_listener.h>
+
+#include <algorithm>
+#include <chrono>
+#include <csignal>
+#include <deque>
+#include <type_traits>
+
+#include "a1slam/io/config_yaml.hpp"
+#include "a1slam/io/run_outputs.hpp"
+#include "a1slam/pipeline.hpp"
+
+namespace {
+
+using namespace a1slam;
+
+volatile std::sig_atomic_t stop_requested = 0;
+
+double yaw_of(const geometry_msgs::Quaternion& q) {
+  return std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
+}
+
+geometry_msgs::Quaternion quaternion_of(double yaw) {
+  geometry_msgs::Quaternion q;
+  q.z = std::sin(0.5 * yaw);
+  q.w = std::cos(0.5 * yaw);
+  return q;
+}
+
+geometry_msgs::Pose pose_of(const SE2& p) {
+  geometry_msgs::Pose out;
+  out.position.x = p.x();
+  out.position.y = p.y();
+  out.orientation = quaternion_of(p.theta());
+  return out;
+}
+
+// The same settings as the YAML config, from the private namespace, '.' written as '/'.
+SlamConfig load_config(const ros::NodeHandle& pnh) {
+  SlamConfig config;
+  std::string file;
+  if (pnh.getParam("config_file", file) && !file.empty()) io::load_config(file, &config);
+  visit_fields(config, [&](std::string_view name, auto& field, std::string_view) {
+    std::string key(name);
+    std::replace(key.begin(), key.end(), '.', '/');
+    using T = std::decay_t<decltype(field)>;
+    if constexpr (std::is_same_v<T, double> || std::is_same_v<T, bool> || std::is_same_v<T, std::string>) {
+      pnh.param(key, field, field);
+    } else if constexpr (std::is_same_v<T, RobustKernel>) {
+      std::string kernel = to_string(field);
+      pnh.param(key, kernel, kernel);
+      field = robust_kernel_from_string(kernel);
+    } else {
+      int value = static_cast<int>(field);
+      pnh.param(key, value, value);
+      if (value < 0) throw std::invalid_argument(key + " must not be negative");
+      field = static_cast<T>(value);
+    }
+  });
+  config.validate();
+  return config;
+}
+
+class SlamNode {
+ public:
+  SlamNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
+      : pnh_(pnh), config_(load_config(pnh)), pipeline_(config_), map_builder_(config_.map), tf_listener_(tf_buffer_) {
+    pnh.param<std::string>("scan_topic", scan_topic_, "/slamware_ros_sdk_server_node/scan");
+    pnh.param<std::string>("imu_topic", imu_topic_, "/imu");
+    pnh.param<std::string>("odom_topic", odom_topic_, "/odom");
+    pnh.param<std::string>("map_frame", map_frame_, "map");
+    pnh.param<std::string>("odom_frame", odom_frame_, "odom");
+    pnh.param<std::string>("base_frame", base_frame_, "base_link");
+    pnh.param("traj_rate", traj_rate_, 1.0);
+    pnh.param("map_rate", map_rate_, 1.0);
+    pose_pub_ = nh.advertise<geometry_msgs::PoseStamped>("pose_estimate", 10);
+    pose_cov_pub_ = nh.advertise<geometry_msgs::PoseWithCovarianceStamped>("pose_cov_estimate", 10);
+    traj_pub_ = nh.advertise<nav_msgs::Path>("traj_estimate", 1);
+    map_pub_ = nh.advertise<nav_msgs::OccupancyGrid>("map", 1, true);
+    cloud_pub_ = nh.advertise<sensor_msgs::PointCloud2>("registered_scan", 5);
+    scan_sub_ = nh.subscribe(scan_topic_, 200, &SlamNode::on_scan, this);
+    if (config_.motion.use_imu) imu_sub_ = nh.subscribe(imu_topic_, 2000, &SlamNode::on_imu, this);
+    if (config_.motion.use_odometry) odom_sub_ = nh.subscribe(odom_topic_, 2000, &SlamNode::on_odometry, this);
+    save_srv_ = pnh.advertiseService("save", &SlamNode::on_save, this);
+    traj_timer_ = nh.createTimer(ros::Duration(1.0 / std::max(traj_rate_, 0.01)), [this](const ros::TimerEvent&) { publish_trajectory(); });
+    map_timer_ = nh.createTimer(ros::Duration(1.0 / std::max(map_rate_, 0.01)), [this](const ros::TimerEvent&) { publish_map(); });
+    ROS_INFO("a1slam: scans from %s, window %d, %d threads%s%s", scan_sub_.getTopic().c_str(), config_.window.size,
+             config_.threads, config_.motion.use_imu ? ", gyro" : "", config_.motion.use_odometry ? ", odometry" : "");
+  }
+
+  /// Writes the run's outputs into ~output_dir after a whole-graph solve.
+  std::string save() {
+    std::string dir;
+    pnh_.param<std::string>("output_dir", dir, "a1slam_output");
+    if (pipeline_.stats().accepted == 0) return "nothing to save yet: no scan processed";
+    io::RunInfo info;
+    const auto start = std::chrono::steady_clock::now();
+    info.batch = pipeline_.optimize_all();
+    info.batch_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    info.input = "ROS topic " + scan_sub_.getTopic();
+    info.wall_time = processing_seconds_;
+    info.log_duration = pipeline_.online_trajectory().end_time() - pipeline_.online_trajectory().start_time();
+    map_builder_.submit(pipeline_.map_keyframes());
+    map_builder_.wait_idle();
+    std::filesystem::create_directories(dir);
+    io::write_run_outputs(dir, pipeline_, info, *map_builder_.latest());
+    return "saved " + std::to_string(pipeline_.stats().accepted) + " poses and the map to " + dir;
+  }
+
+ private:
+  void on_scan(const sensor_msgs::LaserScan::ConstPtr& msg) {
+    const auto start = std::chrono::steady_clock::now();
+    ScanMetadata meta{msg->angle_min, msg->angle_increment, msg->range_min, msg->range_max, msg->scan_time, msg->time_increment};
+    const Scan scan = Scan::uniform(msg->header.stamp.toSec(), meta, std::vector<double>(msg->ranges.begin(), msg->ranges.end()));
+    const std::optional<SE2> odom = odometry_at(scan.timestamp);
+    const ScanResult r = pipeline_.add_scan(scan, odom);
+    processing_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    if (!r.accepted) {
+      ROS_WARN_THROTTLE(5.0, "a1slam: scan at %.3f skipped: %s", scan.timestamp, r.rejection.c_str());
+      return;
+    }
+    const SE2 T_map_base = r.T_world_scan * laser_to_base(msg->header.frame_id);
+    publish_pose(msg->header.stamp, T_map_base, r.covariance);
+    publish_tf(msg->header.stamp, T_map_base, odom);
+    publish_cloud(msg->header.stamp, r);
+  }
+
+  void on_imu(const sensor_msgs::Imu::ConstPtr& msg) { pipeline_.add_imu(msg->header.stamp.toSec(), msg->angular_velocity.z); }
+
+  void on_odometry(const nav_msgs::Odometry::ConstPtr& msg) {
+    odometry_.emplace_back(msg->header.stamp.toSec(),
+                           SE2(msg->pose.pose.position.x, msg->pose.pose.position.y, yaw_of(msg->pose.pose.orientation)));
+    while (odometry_.size() > 1000) odometry_.pop_front();
+  }
+
+  // Odometry interpolated at t, or the latest before it.
+  std::optional<SE2> odometry_at(double t) const {
+    if (odometry_.empty()) return std::nullopt;
+    for (std::size_t i = odometry_.size() - 1; i > 0; --i) {
+      if (odometry_[i - 1].first <= t && t <= odometry_[i].first) {
+        const double span = odometry_[i].first - odometry_[i - 1].first;
+        return SE2::interpolate(odometry_[i - 1].second, odometry_[i].second, span > 0 ? (t - odometry_[i - 1].first) / span : 0.0);
+      }
+    }
+    return odometry_.back().first <= t ? std::optional<SE2>(odometry_.back().second) : std::nullopt;
+  }
+
+  // T_laser_base from tf (the static mount), identity when the scan is in the base frame or no
+  // transform is known yet. Never waits: under sim time a timeout would not pass once the
+  // clock stops.
+  SE2 laser_to_base(const std::string& laser_frame) {
+    if (laser_frame.empty() || laser_frame == base_frame_) return SE2();
+    if (!laser_to_base_) {
+      if (!tf_buffer_.canTransform(laser_frame, base_frame_, ros::Time(0))) {
+        ROS_WARN_ONCE("a1slam: no tf %s -> %s yet: taking the laser as mounted at the base", base_frame_.c_str(), laser_frame.c_str());
+        return SE2();
+      }
+      const auto t = tf_buffer_.lookupTransform(laser_frame, base_frame_, ros::Time(0));
+      laser_to_base_ = SE2(t.transform.translation.x, t.transform.translation.y, yaw_of(t.transform.rotation));
+    }
+    return *laser_to_base_;
+  }
+
+  void publish_pose(const ros::Time& stamp, const SE2& pose, const Eigen::Matrix3d& covariance) {
+    geometry_msgs::PoseStamped p;
+    p.header.stamp = stamp;
+    p.header.frame_id = map_frame_;
+    p.pose = pose_of(pose);
+    pose_pub_.publish(p);
+    geometry_msgs::PoseWithCovarianceStamped c;
+    c.header = p.header;
+    c.pose.pose = p.pose;
+    const int index[3] = {0, 1, 5};  // x, y, yaw in the 6×6 (x, y, z, roll, pitch, yaw)
+    for (int i = 0; i < 3; ++i) {
+      for (int j = 0; j < 3; ++j) c.pose.covariance[static_cast<std::size_t>(6 * index[i] + index[j])] = covariance(i, j);
+    }
+    pose_cov_pub_.publish(c);
+  }
+
+  void publish_tf(const ros::Time& stamp, const SE2& T_map_base, const std::optional<SE2>& T_odom_base) {
+    geometry_msgs::TransformStamped t;
+    t.header.stamp = stamp;
+    t.header.frame_id = map_frame_;
+    // REP 105: with odometry, publish map → odom so that map → odom → base_link is our pose.
+    const SE2 T = T_odom_base ? T_map_base * T_odom_base->inverse() : T_map_base;
+    t.child_frame_id = T_odom_base ? odom_frame_ : base_frame_;
+    t.transform.translation.x = T.x();
+    t.transform.translation.y = T.y();
+    t.transform.rotation = quaternion_of(T.theta());
+    tf_broadcaster_.sendTransform(t);
+  }
+
+  void publish_cloud(const ros::Time& stamp, const ScanResult& r) {
+    if (cloud_pub_.getNumSubscribers() == 0 || !r.scan) return;
+    sensor_msgs::PointCloud2 cloud;
+    cloud.header.stamp = stamp;
+    cloud.header.frame_id = map_frame_;
+    sensor_msgs::PointCloud2Modifier modifier(cloud);
+    modifier.setPointCloud2FieldsByString(1, "xyz");
+    modifier.resize(r.scan->size());
+    sensor_msgs::PointCloud2Iterator<float> x(cloud, "x"), y(cloud, "y"), z(cloud, "z");
+    for (const auto& p : r.scan->points) {
+      const Eigen::Vector2d w = r.T_world_scan * p;
+      *x = static_cast<float>(w.x()), *y = static_cast<float>(w.y()), *z = 0.0f;
+      ++x, ++y, ++z;
+    }
+    cloud_pub_.publish(cloud);
+  }
+
+  void publish_trajectory() {
+    const Trajectory t = pipeline_.trajectory();
+    if (t.empty()) return;
+    nav_msgs::Path path;
+    path.header.stamp = ros::Time(t.end_time());
+    path.header.frame_id = map_frame_;
+    for (const auto& p : t.poses()) {
+      geometry_msgs::PoseStamped s;
+      s.header.stamp = ros::Time(p.time);
+      s.header.frame_id = map_frame_;
+      s.pose = pose_of(p.pose);
+      path.poses.push_back(s);
+    }
+    traj_pub_.publish(path);
+  }
+
+  void publish_map() {
+    if (pipeline_.keyframe_scans().empty()) return;
+    map_builder_.submit(pipeline_.map_keyframes());  // drawn on the builder's thread
+    const auto grid = map_builder_.latest();
+    if (!grid || grid == published_map_ || grid->empty()) return;
+    published_map_ = grid;
+    nav_msgs::OccupancyGrid msg;
+    msg.header.stamp = ros::Time(pipeline_.online_trajectory().end_time());
+    msg.header.frame_id = map_frame_;
+    msg.info.map_load_time = msg.header.stamp;
+    msg.info.resolution = static_cast<float>(grid->settings().resolution);
+    msg.info.width = static_cast<std::uint32_t>(grid->width());
+    msg.info.height = static_cast<std::uint32_t>(grid->height());
+    msg.info.origin.position.x = grid->origin().x();
+    msg.info.origin.position.y = grid->origin().y();
+    msg.info.origin.orientation.w = 1.0;
+    msg.data.resize(static_cast<std::size_t>(grid->width()) * grid->height());
+    for (int y = 0; y < grid->height(); ++y) {
+      for (int x = 0; x < grid->width(); ++x) {
+        const auto state = grid->state(x, y);
+        msg.data[static_cast<std::size_t>(y) * grid->width() + x] =
+            state == OccupancyGrid::Cell::unknown ? -1 : state == OccupancyGrid::Cell::occupied ? 100 : 0;
+      }
+    }
+    map_pub_.publish(msg);
+  }
+
+  bool on_save(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& response) {
+    try {
+      response.message = save();
+      response.success = pipeline_.stats().accepted > 0;
+    } catch (const std::exception& e) {
+      response.success = false;
+      response.message = e.what();
+    }
+    return true;
+  }
+
+  ros::NodeHandle pnh_;
+  SlamConfig config_;
+  Pipeline pipeline_;
+  MapBuilder map_builder_;
+  std::shared_ptr<const OccupancyGrid> published_map_;
+  std::string scan_topic_, imu_topic_, odom_topic_, map_frame_, odom_frame_, base_frame_;
+  double traj_rate_ = 1.0, map_rate_ = 1.0, processing_seconds_ = 0.0;
+  std::deque<std::pair<double, SE2>> odometry_;
+  std::optional<SE2> laser_to_base_;
+  ros::Publisher pose_pub_, pose_cov_pub_, traj_pub_, map_pub_, cloud_pub_;
+  ros::Subscriber scan_sub_, imu_sub_, odom_sub_;
+  ros::ServiceServer save_srv_;
+  ros::Timer traj_timer_, map_timer_;
+  tf2_ros::Buffer tf_buffer_;
+  tf2_ros::TransformListener tf_listener_;
+  tf2_ros::TransformBroadcaster tf_broadcaster_;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  ros::init(argc, argv, "a1slam", ros::init_options::NoSigintHandler);
+  std::signal(SIGINT, [](int) { stop_requested = 1; });
+  std::signal(SIGTERM, [](int) { stop_requested = 1; });
+  ros::NodeHandle nh, pnh("~");
+  try {
+    SlamNode node(nh, pnh);
+    // One thread for callbacks, in arrival order: scans, gyro and odometry never race.
+    while (ros::ok() && stop_requested == 0) ros::getGlobalCallbackQueue()->callAvailable(ros::WallDuration(0.02));
+    ROS_INFO("a1slam: %s", node.save().c_str());
+  } catch (const std::exception& e) {
+    ROS_FATAL("a1slam: %s", e.what());
+    ros::shutdown();
+    return 1;
+  }
+  ros::shutdown();
+  return 0;
+}

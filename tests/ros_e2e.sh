@@ -1,0 +1,85 @@
+#!/usr/bin/env bash
+# End-to-end test of a1slam_node on a real rosmaster: start roscore on a free loopback port
+# with a private ROS_HOME, start the node, play a simulated bag with --clock, record what the
+# node publishes, and check the poses against ground truth and the /map message; stop the node
+# with SIGINT and check what it saved. Everything started here is stopped on any exit.
+# Usage: ros_e2e.sh A1SLAM_CLI A1SLAM_NODE
+set -euo pipefail
+cli=$1
+node=$2
+work=$(mktemp -d /tmp/a1slam-ros-e2e.XXXXXX)
+pids=()
+# Each background process leads its own process group (setsid), so that stopping it stops
+# its children too (roscore starts rosmaster and rosout).
+cleanup() {
+  for pid in "${pids[@]}"; do kill -INT -- "-$pid" 2>/dev/null || true; done
+  sleep 1
+  for pid in "${pids[@]}"; do kill -KILL -- "-$pid" 2>/dev/null || true; done
+  rm -rf "$work"
+}
+trap cleanup EXIT
+fail() { echo "FAIL: $*"; for f in "$work"/*.log; do echo "--- $f"; tail -20 "$f"; done; exit 1; }
+
+port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
+export ROS_MASTER_URI=http://127.0.0.1:$port ROS_IP=127.0.0.1 ROS_HOME=$work/home ROS_LOG_DIR=$work/home/log
+mkdir -p "$ROS_HOME"
+
+"$cli" simulate --preset a1_2 --bag -o "$work/sim" > "$work/simulate.log"
+
+setsid roscore -p "$port" > "$work/roscore.log" 2>&1 &
+pids+=($!)
+for _ in $(seq 1 100); do rostopic list > /dev/null 2>&1 && break; sleep 0.2; done
+rostopic list > /dev/null 2>&1 || fail "rosmaster did not start on port $port"
+rosparam set use_sim_time true
+
+setsid "$node" _output_dir:="$work/saved" _motion/use_imu:=true _map_rate:=2.0 > "$work/node.log" 2>&1 &
+node_pid=$!
+pids+=($node_pid)
+for _ in $(seq 1 100); do
+  rostopic info /slamware_ros_sdk_server_node/scan 2>/dev/null | grep -q a1slam && break
+  sleep 0.2
+done
+rostopic info /slamware_ros_sdk_server_node/scan 2>/dev/null | grep -q a1slam || fail "node did not subscribe to the scan topic"
+
+setsid rostopic echo -p /pose_estimate > "$work/poses.csv" 2> "$work/echo.log" &
+pids+=($!)
+sleep 1
+rosbag play --clock -q "$work/sim/run.bag" > "$work/play.log" 2>&1 || fail "rosbag play failed"
+sleep 2
+
+map_frame=$(timeout 20 rostopic echo -n 1 /map/header/frame_id 2>/dev/null | head -1 | tr -d '"')
+map_info=$(timeout 20 rostopic echo -n 1 /map/info 2>/dev/null)
+[ "$map_frame" = "map" ] || fail "/map frame is '$map_frame', expected map"
+width=$(awk '/^width:/ {print $2}' <<< "$map_info")
+height=$(awk '/^height:/ {print $2}' <<< "$map_info")
+resolution=$(awk '/^resolution:/ {print $2}' <<< "$map_info")
+python3 - "$width" "$height" "$resolution" <<'PY' || fail "/map has the wrong size: $width x $height at $resolution"
+import sys
+w, h, r = int(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3])
+# The 5 m room must fit, and the map should not be much larger than room plus margins.
+assert abs(r - 0.05) < 1e-6, r
+assert 5.0 <= w * r <= 25.0 and 5.0 <= h * r <= 25.0, (w, h, r)
+PY
+
+# Published poses (rostopic's CSV) to TUM, then APE against the ground truth.
+awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) col[$i] = i; next }
+  { t = $col["field.header.stamp"] / 1e9;
+    printf "%.9f %s %s 0 0 0 %s %s\n", t, $col["field.pose.position.x"], $col["field.pose.position.y"],
+           $col["field.pose.orientation.z"], $col["field.pose.orientation.w"] }' "$work/poses.csv" > "$work/poses.tum"
+count=$(wc -l < "$work/poses.tum")
+[ "$count" -ge 140 ] || fail "only $count poses published for 144 scans"
+"$cli" eval ape "$work/sim/ground_truth.tum" "$work/poses.tum" --json > "$work/ape.json" || fail "eval failed"
+python3 - "$work/ape.json" <<'PY' || fail "published poses too far from ground truth: $(cat "$work/ape.json")"
+import json, sys
+ape = json.load(open(sys.argv[1]))["translation_m"]
+print(f"published poses: APE rmse {ape['rmse']:.4f} m over {ape['count']} poses")
+assert ape["count"] >= 140 and ape["rmse"] <= 0.02, ape
+PY
+
+kill -INT "$node_pid"
+for _ in $(seq 1 100); do kill -0 "$node_pid" 2>/dev/null || break; sleep 0.1; done
+kill -0 "$node_pid" 2>/dev/null && fail "node did not exit on SIGINT"
+for f in trajectory.tum online.tum graph.g2o stats.json map.pgm map.yaml report.html; do
+  [ -s "$work/saved/$f" ] || fail "node did not save $f on SIGINT"
+done
+echo "1 passed, 0 failed"
