@@ -12,3 +12,6 @@ if(PCL_FOUND)
   target_link_libraries(bench_gicp PRIVATE ${PCL_LIBRARIES})
   message(STATUS "bench_gicp: comparing against PCL ${PCL_VERSION}")
 endif()
+
+add_executable(bench_pipeline bench_pipeline.cpp)
+target_link_libraries(bench_pipeline PRIVATE a1slam_io nlohmann_json::nlohmann_json a1slam_warnings)

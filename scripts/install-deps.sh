@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages a1slam needs to build, test and run (ROS1 included).
 # Idempotent and quiet: does nothing when everything is already installed. Run as root.
+# --bench also installs PCL (large), which bench_gicp compares against when present.
 set -euo pipefail
 
 packages=(
@@ -13,6 +14,10 @@ packages=(
   # Python message classes, for rostopic in the end-to-end test.
   python3-geometry-msgs python3-nav-msgs python3-sensor-msgs python3-std-srvs
 )
+
+if [ "${1:-}" = "--bench" ]; then
+  packages+=(libpcl-dev)
+fi
 
 missing=()
 for p in "${packages[@]}"; do

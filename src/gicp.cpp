@@ -75,12 +75,17 @@ Normal linearize_range(const PreparedScan& target, const PreparedScan& source, c
     const Eigen::Vector2d r = target.points[match] - q;
     if (r.squaredNorm() > max_distance * max_distance) continue;
     const Eigen::Matrix2d w = (target.covariances[match] + rot * source.covariances[i] * rot.transpose()).inverse();
-    Eigen::Matrix<double, 2, 3> jac;
-    jac << -1.0, 0.0, rp.y(), 0.0, -1.0, -rp.x();
     const double weight = robust_weight(s.kernel, s.kernel_width, r.dot(w * r));
-    const Eigen::Matrix<double, 3, 2> jtw = weight * jac.transpose() * w;
-    n.h += jtw * jac;
-    n.b += jtw * r;
+    // J = [−I | g] with g = ((Rp)_y, −(Rp)_x), so JᵀWJ = [[W, −Wg], [−gᵀW, gᵀWg]] and
+    // JᵀWr = [−Wr, gᵀWr]: accumulated directly, without general 3×2 products.
+    const Eigen::Matrix2d ww = weight * w;
+    const Eigen::Vector2d g(rp.y(), -rp.x());
+    const Eigen::Vector2d wg = ww * g, wr = ww * r;
+    n.h.topLeftCorner<2, 2>() += ww;
+    n.h.topRightCorner<2, 1>() -= wg;
+    n.h(2, 2) += g.dot(wg);
+    n.b.head<2>() -= wr;
+    n.b(2) += g.dot(wr);
     n.distance_sum += r.norm();
     n.radius_sq_sum += rp.squaredNorm();
     ++n.inliers;
@@ -111,6 +116,7 @@ Normal linearize(Problem& p, const SE2& pose, double max_distance, Search search
   }
   Normal total;
   for (const auto& p : partial) total.add(p);
+  total.h.bottomLeftCorner<1, 2>() = total.h.topRightCorner<2, 1>().transpose();  // only the upper part was summed
   return total;
 }
 

@@ -21,20 +21,6 @@ RobustKernel robust_kernel_from_string(const std::string& name) {
   throw std::invalid_argument("unknown robust kernel '" + name + "' (none, huber, cauchy)");
 }
 
-double robust_weight(RobustKernel kernel, double width, double s) {
-  switch (kernel) {
-    case RobustKernel::huber: {
-      const double e = std::sqrt(s);
-      return e <= width ? 1.0 : width / e;
-    }
-    case RobustKernel::cauchy:
-      return 1.0 / (1.0 + s / (width * width));
-    case RobustKernel::none:
-      break;
-  }
-  return 1.0;
-}
-
 double robust_cost(RobustKernel kernel, double width, double s) {
   switch (kernel) {
     case RobustKernel::huber: {

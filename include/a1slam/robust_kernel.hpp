@@ -2,6 +2,7 @@
 // the pose graph. Errors enter as squared Mahalanobis norms s = eᵀ Ω e.
 #pragma once
 
+#include <cmath>
 #include <string>
 
 namespace a1slam {
@@ -13,7 +14,20 @@ std::string to_string(RobustKernel kernel);
 RobustKernel robust_kernel_from_string(const std::string& name);
 
 /// IRLS weight ρ'(s) at a squared error s; `width` is in units of √s. 1 without a kernel.
-double robust_weight(RobustKernel kernel, double width, double s);
+/// Inline: registration calls it for every point of every iteration.
+inline double robust_weight(RobustKernel kernel, double width, double s) {
+  switch (kernel) {
+    case RobustKernel::huber: {
+      const double e = std::sqrt(s);
+      return e <= width ? 1.0 : width / e;
+    }
+    case RobustKernel::cauchy:
+      return 1.0 / (1.0 + s / (width * width));
+    case RobustKernel::none:
+      break;
+  }
+  return 1.0;
+}
 /// Robust cost ρ(s); s itself without a kernel.
 double robust_cost(RobustKernel kernel, double width, double s);
 

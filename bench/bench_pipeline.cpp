@@ -1,0 +1,104 @@
+// bench_pipeline — the whole SLAM pipeline on a long simulated run: per-scan cost by stage in
+// blocks of 1000 scans (it must stay flat as the trajectory grows), real-time factor, the
+// final batch solve and peak memory. Prints JSON.
+//   bench_pipeline [--scans 10000] [--beams 720] [--rate 10] [--window 12] [--threads 2]
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstring>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <string>
+
+#include "a1slam/eval/metrics.hpp"
+#include "a1slam/io/run_outputs.hpp"
+#include "a1slam/pipeline.hpp"
+#include "a1slam/sim/simulator.hpp"
+
+namespace {
+
+double median(std::vector<double> v) {
+  if (v.empty()) return 0.0;
+  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(v.size() / 2), v.end());
+  return v[v.size() / 2];
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace a1slam;
+  std::size_t scans = 10000;
+  int beams = 720, window = 12, threads = 2;
+  double rate = 10.0;
+  for (int i = 1; i + 1 < argc; i += 2) {
+    const std::string flag = argv[i];
+    const double value = std::atof(argv[i + 1]);
+    if (flag == "--scans") scans = static_cast<std::size_t>(value);
+    else if (flag == "--beams") beams = static_cast<int>(value);
+    else if (flag == "--rate") rate = value;
+    else if (flag == "--window") window = static_cast<int>(value);
+    else if (flag == "--threads") threads = static_cast<int>(value);
+    else {
+      std::cerr << "bench_pipeline: unknown option " << flag << "\n";
+      return 2;
+    }
+  }
+  // Laps of the office's corridor ring at walking speed, with the legged gait.
+  sim::SimulationSettings s = sim::preset("office_loop");
+  s.lidar.beams = beams;
+  s.lidar.rate = rate;
+  s.path.duration = static_cast<double>(scans) / rate;
+  const auto sim_start = std::chrono::steady_clock::now();
+  const sim::SimulatedRun run = sim::simulate(s);
+  const double sim_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - sim_start).count();
+
+  SlamConfig config;
+  config.window.size = window;
+  config.threads = threads;
+  Pipeline pipeline(config);
+  std::vector<ScanResult> results;
+  results.reserve(run.scans.size());
+  const auto start = std::chrono::steady_clock::now();
+  for (const Scan& scan : run.scans) {
+    ScanResult r = pipeline.add_scan(scan);
+    r.scan.reset();  // keep the results small
+    results.push_back(std::move(r));
+  }
+  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const auto batch_start = std::chrono::steady_clock::now();
+  const SolveReport batch = pipeline.optimize_all();
+  const double batch_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - batch_start).count();
+
+  nlohmann::json blocks = nlohmann::json::array();
+  for (std::size_t b = 0; b < results.size(); b += 1000) {
+    std::vector<double> pre, reg, solve, total;
+    for (std::size_t i = b; i < std::min(results.size(), b + 1000); ++i) {
+      pre.push_back(results[i].timings.preprocess);
+      reg.push_back(results[i].timings.registration);
+      solve.push_back(results[i].timings.solve);
+      total.push_back(results[i].timings.total);
+    }
+    blocks.push_back({{"first_scan", b}, {"median_us", {{"preprocess", median(pre)}, {"registration", median(reg)},
+                                                        {"solve", median(solve)}, {"total", median(total)}}}});
+  }
+  const double duration = run.scans.size() / rate;
+  nlohmann::json out = {
+      {"benchmark", "pipeline"},
+      {"workload", {{"scans", run.scans.size()}, {"beams", beams}, {"rate_hz", rate}, {"window", window},
+                    {"threads", threads}, {"world", s.world.name}, {"path_m", run.ground_truth.path_length()}}},
+      {"simulation_seconds", sim_seconds},
+      {"wall_seconds", wall},
+      {"ms_per_scan", 1000.0 * wall / static_cast<double>(run.scans.size())},
+      {"real_time_factor", duration / wall},
+      {"blocks_of_1000", blocks},
+      {"batch_solve", {{"seconds", batch_seconds}, {"iterations", batch.iterations}, {"poses", pipeline.graph().size()},
+                       {"factors", pipeline.graph().factors().size()}}},
+      {"ape_online_m", eval::ape(run.ground_truth, pipeline.online_trajectory()).translation.rmse},
+      {"ape_final_m", eval::ape(run.ground_truth, pipeline.trajectory()).translation.rmse},
+      {"peak_memory_mib", io::peak_memory_mib()},
+      {"redeskews", pipeline.stats().redeskews},
+      {"gicp_iterations_per_registration",
+       static_cast<double>(pipeline.stats().iterations) / std::max<double>(1.0, static_cast<double>(pipeline.stats().registrations))}};
+  std::cout << out.dump(2) << "\n";
+  return 0;
+}
