@@ -1,7 +1,11 @@
 find_package(benchmark REQUIRED)
 
-# PCL is large: only used when installed (make bench-deps), never required.
-find_package(PCL 1.12 QUIET COMPONENTS common registration kdtree search)
+# PCL is large: compared against only when asked for (make bench: -DA1SLAM_BENCH_PCL=ON after
+# make bench-deps installed it), so that the normal build never configures it.
+option(A1SLAM_BENCH_PCL "Compare bench_gicp against PCL's GICP (needs libpcl-dev)" OFF)
+if(A1SLAM_BENCH_PCL)
+  find_package(PCL 1.12 REQUIRED COMPONENTS common registration kdtree search)
+endif()
 
 add_executable(bench_gicp bench_gicp.cpp)
 target_link_libraries(bench_gicp PRIVATE a1slam_core benchmark::benchmark a1slam_warnings)

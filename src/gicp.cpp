@@ -29,8 +29,8 @@ struct Normal {
 
 constexpr std::size_t kChunk = 256;
 
-// How correspondences are found: a KD-tree query, or a walk along the target's sweep order
-// from the previous correspondence. Target points are in sweep order, so index neighbours are
+// How correspondences are found: afresh (from the bearing table, else the KD-tree), or by a
+// walk along the target's sweep order from the previous correspondence. Target points are in sweep order, so index neighbours are
 // surface neighbours, and once the pose moves by millimetres the nearest point is a step or
 // two away: the walk costs a few distance checks where the tree costs a full descent.
 enum class Search { tree, walk };
@@ -65,9 +65,18 @@ Normal linearize_range(const PreparedScan& target, const PreparedScan& source, c
     const Eigen::Vector2d q = rp + pose.translation();
     std::int32_t& match = matches[i];
     if (search == Search::tree) {
-      // Remember matches a little beyond the gate, so the walk can follow them in later.
-      const auto j = target.nearest(q, 2.0 * max_distance);
-      match = j ? static_cast<std::int32_t>(*j) : kNoMatch;
+      // Start from what the target saw in q's direction and walk to the nearest point; ask
+      // the KD-tree only when that ends beyond the gate (q on a surface the target saw from
+      // elsewhere). Matches a little beyond the gate are kept, so the walk can follow them in.
+      match = kNoMatch;
+      if (const auto seed = target.seen_towards(q)) {
+        match = walk_to_nearest(target, q, static_cast<std::int32_t>(*seed));
+        if ((target.points[match] - q).squaredNorm() > max_distance * max_distance) match = kNoMatch;
+      }
+      if (match == kNoMatch) {
+        const auto j = target.nearest(q, 2.0 * max_distance);
+        match = j ? static_cast<std::int32_t>(*j) : kNoMatch;
+      }
     } else if (match != kNoMatch) {
       match = walk_to_nearest(target, q, match);
     }

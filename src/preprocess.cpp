@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <mutex>
 #include <nanoflann.hpp>
 
 #include "a1slam/se2.hpp"
@@ -71,6 +72,46 @@ Eigen::Matrix2d regularized_covariance(const Eigen::Matrix2d& cov, double epsilo
   return tangent * tangent.transpose() + epsilon * normal * normal.transpose();
 }
 
+// Prefix sums of coordinates and their products along the sweep, for the mean and covariance
+// of any index window in O(1). Coordinates are taken relative to the first point, so the
+// squares stay small and the differences of sums keep their precision.
+class WindowMoments {
+ public:
+  explicit WindowMoments(const std::vector<Eigen::Vector2d>& points) {
+    const std::size_t n = points.size();
+    sum_.assign(n + 1, Eigen::Vector2d::Zero());
+    sum_sq_.assign(n + 1, Eigen::Vector3d::Zero());
+    path_.assign(n, 0.0);
+    if (n > 0) origin_ = points.front();
+    for (std::size_t i = 0; i < n; ++i) {
+      const Eigen::Vector2d p = points[i] - origin_;
+      sum_[i + 1] = sum_[i] + p;
+      sum_sq_[i + 1] = sum_sq_[i] + Eigen::Vector3d(p.x() * p.x(), p.x() * p.y(), p.y() * p.y());
+      if (i > 0) path_[i] = path_[i - 1] + (points[i] - points[i - 1]).norm();
+    }
+  }
+  /// Whether the path through the points from lo to hi is at most `radius` long: then every
+  /// point of the window is within the radius of every other (triangle inequality), the same
+  /// set the point-by-point sum would keep.
+  bool span_within(std::ptrdiff_t lo, std::ptrdiff_t hi, double radius) const {
+    return path_[static_cast<std::size_t>(hi)] - path_[static_cast<std::size_t>(lo)] <= radius;
+  }
+  void window(std::ptrdiff_t lo, std::ptrdiff_t hi, Eigen::Vector2d* mean, Eigen::Matrix2d* cov) const {
+    const auto a = static_cast<std::size_t>(lo), b = static_cast<std::size_t>(hi) + 1;
+    const double count = static_cast<double>(b - a);
+    const Eigen::Vector2d m = (sum_[b] - sum_[a]) / count;
+    const Eigen::Vector3d sq = (sum_sq_[b] - sum_sq_[a]) / count;
+    *mean = m + origin_;
+    *cov << sq(0) - m.x() * m.x(), sq(1) - m.x() * m.y(), sq(1) - m.x() * m.y(), sq(2) - m.y() * m.y();
+  }
+
+ private:
+  Eigen::Vector2d origin_ = Eigen::Vector2d::Zero();
+  std::vector<Eigen::Vector2d> sum_;
+  std::vector<Eigen::Vector3d> sum_sq_;
+  std::vector<double> path_;  // path length from the first point along the sweep
+};
+
 // Unit vectors of the beams in order. Evenly spaced beams (the usual case) are rotated by the
 // increment step by step, re-anchored every 64 beams so rounding cannot build up; other
 // layouts fall back to cos/sin per beam.
@@ -105,17 +146,71 @@ class BeamDirections {
 }  // namespace
 
 // Owns its copy of the points: a PreparedScan may be moved or copied while the index lives.
+// The tree is built on first use (most searches start from the bearing table and never need
+// it), once, even when several registration threads ask at the same time.
 struct NeighborIndex {
-  explicit NeighborIndex(std::vector<Eigen::Vector2d> cloud)
-      : points(std::move(cloud)), adaptor{&points}, tree(2, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16)) {
-    tree.buildIndex();
-  }
+  explicit NeighborIndex(std::vector<Eigen::Vector2d> cloud) : points(std::move(cloud)), adaptor{&points} {}
   NeighborIndex(const NeighborIndex&) = delete;
   NeighborIndex& operator=(const NeighborIndex&) = delete;
+  const KdTree& tree() const {
+    std::call_once(built, [this] {
+      kd = std::make_unique<KdTree>(2, adaptor, nanoflann::KDTreeSingleIndexAdaptorParams(16));
+      kd->buildIndex();
+    });
+    return *kd;
+  }
   std::vector<Eigen::Vector2d> points;
   CloudAdaptor adaptor;
-  KdTree tree;
+  mutable std::once_flag built;
+  mutable std::unique_ptr<KdTree> kd;
 };
+
+namespace {
+
+constexpr int kBearingBins = 1024;
+
+// atan2 to within about 0.005 rad, without a libm call: enough to pick a bearing bin.
+double fast_atan2(double y, double x) {
+  const double ax = std::abs(x), ay = std::abs(y);
+  if (ax == 0.0 && ay == 0.0) return 0.0;
+  const double z = std::min(ax, ay) / std::max(ax, ay);
+  double a = z * (0.7853981633974483 + 0.273 * (1.0 - z));  // atan(z) on [0, 1]
+  if (ay > ax) a = 1.5707963267948966 - a;
+  if (x < 0.0) a = 3.141592653589793 - a;
+  return y < 0.0 ? -a : a;
+}
+
+int bearing_bin(const Eigen::Vector2d& p) {
+  const int bin = static_cast<int>((fast_atan2(p.y(), p.x()) + 3.141592653589793) * (kBearingBins / 6.283185307179586));
+  return std::clamp(bin, 0, kBearingBins - 1);
+}
+
+// Each bin gets a point whose bearing falls in it; empty bins take the nearest filled bin
+// around the circle.
+std::vector<std::int32_t> build_bearing_index(const std::vector<Eigen::Vector2d>& points) {
+  std::vector<std::int32_t> bins(kBearingBins, -1);
+  for (std::size_t i = 0; i < points.size(); ++i) bins[static_cast<std::size_t>(bearing_bin(points[i]))] = static_cast<std::int32_t>(i);
+  if (points.empty()) return {};
+  std::vector<int> distance(kBearingBins, kBearingBins);
+  std::vector<std::int32_t> filled = bins;
+  for (int pass = 0; pass < 2; ++pass) {  // two laps in each direction reach every bin
+    for (int dir : {1, -1}) {
+      int last = -1, since = kBearingBins;
+      for (int k = 0; k < 2 * kBearingBins; ++k) {
+        const int b = dir > 0 ? k % kBearingBins : (2 * kBearingBins - 1 - k) % kBearingBins;
+        if (bins[static_cast<std::size_t>(b)] >= 0) last = bins[static_cast<std::size_t>(b)], since = 0;
+        else if (last >= 0) ++since;
+        if (last >= 0 && since < distance[static_cast<std::size_t>(b)]) {
+          distance[static_cast<std::size_t>(b)] = since;
+          filled[static_cast<std::size_t>(b)] = last;
+        }
+      }
+    }
+  }
+  return filled;
+}
+
+}  // namespace
 
 std::optional<std::size_t> PreparedScan::nearest(const Eigen::Vector2d& query, double max_distance) const {
   if (!index || points.empty()) return std::nullopt;
@@ -123,7 +218,7 @@ std::optional<std::size_t> PreparedScan::nearest(const Eigen::Vector2d& query, d
   double distance_sq = 0.0;
   nanoflann::KNNResultSet<double, std::size_t> result(1);
   result.init(&found, &distance_sq);
-  index->tree.findNeighbors(result, query.data(), nanoflann::SearchParams());
+  index->tree().findNeighbors(result, query.data(), nanoflann::SearchParams());
   if (result.size() == 0 || distance_sq > max_distance * max_distance) return std::nullopt;
   return found;
 }
@@ -144,6 +239,11 @@ SE2 SweepMotion::at(double tau) const {
   }
   const Eigen::Vector2d v = SE2(0.0, 0.0, 0.5 * heading).rotation() * twist.head<2>() * tau;
   return {v.x(), v.y(), heading};
+}
+
+std::optional<std::size_t> PreparedScan::seen_towards(const Eigen::Vector2d& query) const {
+  if (bearing_index.empty()) return std::nullopt;
+  return static_cast<std::size_t>(bearing_index[static_cast<std::size_t>(bearing_bin(query))]);
 }
 
 std::vector<Eigen::Vector2d> deskewed_points(const Scan& scan, const SweepMotion& motion,
@@ -179,25 +279,37 @@ PreparedScan preprocess(const Scan& scan, const PreprocessSettings& settings, co
   out.points.reserve(points.size());
   out.covariances.reserve(points.size());
   // Points come in sweep order, so a point's neighbours on the surface are the points either
-  // side of it in that order: k of them, less those beyond the radius (depth jumps).
+  // side of it in that order: k of them, less those beyond the radius (depth jumps). Moments
+  // of each window come from prefix sums when the whole window is within the radius (the
+  // usual case); a window across a jump is summed point by point.
+  const WindowMoments moments(points);
   for (std::ptrdiff_t i = 0; i < n; ++i) {
-    Eigen::Vector2d sum = Eigen::Vector2d::Zero();
-    Eigen::Matrix2d sum_sq = Eigen::Matrix2d::Zero();
+    const std::ptrdiff_t lo = std::max<std::ptrdiff_t>(0, i - half), hi = std::min(n - 1, i + half);
+    Eigen::Vector2d mean;
+    Eigen::Matrix2d cov;
     int count = 0;
-    for (std::ptrdiff_t j = std::max<std::ptrdiff_t>(0, i - half); j <= std::min(n - 1, i + half); ++j) {
-      const Eigen::Vector2d d = points[j] - points[i];  // relative: no cancellation far away
-      if (d.squaredNorm() > radius_sq) continue;
-      sum += d;
-      sum_sq += d * d.transpose();
-      ++count;
+    if (moments.span_within(lo, hi, settings.neighbor_radius)) {
+      count = static_cast<int>(hi - lo + 1);
+      moments.window(lo, hi, &mean, &cov);
+    } else {
+      Eigen::Vector2d sum = Eigen::Vector2d::Zero();
+      Eigen::Matrix2d sum_sq = Eigen::Matrix2d::Zero();
+      for (std::ptrdiff_t j = lo; j <= hi; ++j) {
+        const Eigen::Vector2d d = points[j] - points[i];  // relative: no cancellation far away
+        if (d.squaredNorm() > radius_sq) continue;
+        sum += d;
+        sum_sq += d * d.transpose();
+        ++count;
+      }
+      if (count < 3) continue;  // isolated point: no local line to speak of
+      mean = sum / count;
+      cov = sum_sq / count - mean * mean.transpose();
     }
-    if (count < 3) continue;  // isolated point: no local line to speak of
-    const Eigen::Vector2d mean = sum / count;
-    const Eigen::Matrix2d cov = sum_sq / count - mean * mean.transpose();
     out.points.push_back(points[i]);
     out.covariances.push_back(regularized_covariance(cov, settings.covariance_epsilon));
   }
   if (!out.points.empty()) out.index = std::make_shared<NeighborIndex>(out.points);
+  out.bearing_index = build_bearing_index(out.points);
   return out;
 }
 

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstdint>
 #include <memory>
 #include <optional>
 #include <vector>
@@ -33,7 +34,7 @@ struct SweepMotion {
   SE2 at(double tau) const;
 };
 
-struct NeighborIndex;  // KD-tree over the points, defined in preprocess.cpp
+struct NeighborIndex;  // KD-tree over the points, built on first use; defined in preprocess.cpp
 
 /// A scan ready for registration. Points are in the sensor frame at the scan timestamp
 /// (the start of the sweep), in sweep order.
@@ -42,12 +43,18 @@ struct PreparedScan {
   std::vector<Eigen::Vector2d> points;       ///< m
   std::vector<Eigen::Matrix2d> covariances;  ///< regularised, unitless (tangent 1, normal ε)
   std::shared_ptr<const NeighborIndex> index;
+  /// Bearing (from the sensor) → index of a point seen near that bearing, in 1024 bins over
+  /// the circle: where a projective correspondence search starts.
+  std::vector<std::int32_t> bearing_index;
   std::size_t beams = 0;        ///< beams in the raw scan
   std::size_t valid_beams = 0;  ///< beams that passed gating
 
   std::size_t size() const { return points.size(); }
-  /// Index of the point nearest to `query` within `max_distance` (m), if any.
+  /// Index of the point nearest to `query` within `max_distance` (m), if any (KD-tree).
   std::optional<std::size_t> nearest(const Eigen::Vector2d& query, double max_distance) const;
+  /// A point this scan saw in the direction of `query` (sensor frame), if any: a cheap start
+  /// for a walk towards the nearest point.
+  std::optional<std::size_t> seen_towards(const Eigen::Vector2d& query) const;
 };
 
 /// Prepares a scan, deskewed with `motion` (none: the beams as measured). Points without
