@@ -4,7 +4,7 @@ threads: 2  # registrations run in parallel on this many threads
 preprocess:
   range_min: 0.1  # m; shorter beams are dropped
   range_max: 30  # m; longer beams are dropped
-  voxel_size: 0.02  # m; points sharing a voxel are merged (0 = off)
+  voxel_size: 0.04  # m; points sharing a voxel are merged (0 = off)
   covariance_neighbors: 15  # points around each point, in sweep order, for its covariance
   neighbor_radius: 0.5  # m; farther neighbours are not used
   covariance_epsilon: 0.001  # GICP regularisation: eigenvalues become (1, epsilon)
@@ -14,8 +14,8 @@ gicp:
   max_correspondence_distance: 0.2  # m, search radius for correspondences
   coarse_correspondence_distance: 0.6  # m, radius of a first coarse stage (0 = none)
   max_iterations: 30  # Gauss-Newton iterations per stage
-  translation_tolerance: 0.0001  # m; converged when an update is below both tolerances
-  rotation_tolerance: 0.0001  # rad
+  translation_tolerance: 0.0003  # m; converged when an update is below both tolerances
+  rotation_tolerance: 0.0003  # rad
   kernel: cauchy  # robust kernel on correspondences: none, huber, cauchy
   kernel_width: 1  # of that kernel, in Mahalanobis units
   min_points: 20  # fewer points in either scan: the registration fails

@@ -50,9 +50,8 @@ ScanResult Pipeline::add_scan(const Scan& scan, const std::optional<SE2>& odomet
   if (prepared->size() < config_.gicp.min_points) {
     return reject("too few points: " + std::to_string(prepared->size()) + " usable of " + std::to_string(scan.size()));
   }
-  std::vector<RegistrationResult> results = register_window(*prepared, prediction.pose);
-  out.recovered = recover(*prepared, &prediction, &results);
-  out.redeskewed = redeskew(scan, &prediction, &prepared, &results);
+  const bool anchored = anchor(scan, &prediction, &prepared, &out);
+  const std::vector<RegistrationResult> results = register_window(*prepared, prediction.pose, anchored);
   stats_.recoveries += out.recovered ? 1 : 0;
   stats_.redeskews += out.redeskewed ? 1 : 0;
   out.timings.registration = clock.lap_us();
@@ -148,61 +147,57 @@ void Pipeline::add_imu(double time, double yaw_rate) {
 }
 
 std::vector<RegistrationResult> Pipeline::register_window(const PreparedScan& scan, const SE2& predicted,
-                                                          const std::vector<RegistrationResult>* previous) const {
+                                                          bool anchored) const {
   std::vector<const PreparedScan*> targets;
   std::vector<SE2> guesses;
-  bool all_previous = previous != nullptr;
-  for (std::size_t i = 0; i < window_.keyframes().size(); ++i) {
-    const Keyframe& k = window_.keyframes()[i];
+  for (const Keyframe& k : window_.keyframes()) {
     targets.push_back(k.scan.get());
-    const bool reuse = previous != nullptr && (*previous)[i].ok();
-    all_previous = all_previous && reuse;
-    guesses.push_back(reuse ? (*previous)[i].T_target_source : graph_.pose(k.pose).between(predicted));
+    guesses.push_back(graph_.pose(k.pose).between(predicted));
   }
   GicpSettings settings = config_.gicp;
-  if (all_previous) settings.coarse_correspondence_distance = 0.0;
+  if (anchored) settings.coarse_correspondence_distance = 0.0;  // the guesses are already in the basin
   return register_many(targets, scan, guesses, settings, parallel_);
 }
 
-bool Pipeline::recover(const PreparedScan& scan, Prediction* prediction,
-                       std::vector<RegistrationResult>* results) const {
-  // A sudden turn (a teleoperated robot, a slipping leg) leaves the constant-velocity guess
-  // outside GICP's basin: then try yaw offsets against the newest keyframe, and if one
-  // registers, predict from it for the whole window.
-  if (results->empty() || results->back().ok() || config_.motion.recovery_yaw_steps == 0) return false;
+bool Pipeline::anchor(const Scan& raw, Prediction* prediction, std::shared_ptr<const PreparedScan>* scan,
+                      ScanResult* out) const {
+  if (window_.empty()) return false;
   const Keyframe& newest = window_.keyframes().back();
   const SE2& keyframe_pose = graph_.pose(newest.pose);
-  std::optional<RegistrationResult> best;
-  for (int k = 1; k <= config_.motion.recovery_yaw_steps && !best; ++k) {
-    for (const int sign : {1, -1}) {
-      const SE2 guess = keyframe_pose.between(prediction->pose * SE2(0, 0, sign * k * config_.motion.recovery_yaw_step_deg * kDeg));
-      const RegistrationResult r = register_scans(*newest.scan, scan, guess, config_.gicp);
-      if (r.ok() && (!best || r.inlier_ratio > best->inlier_ratio)) best = r;
+  RegistrationResult r = register_scans(*newest.scan, **scan, keyframe_pose.between(prediction->pose), config_.gicp);
+  if (!r.ok()) {
+    // A sudden turn (a teleoperated robot, a slipping leg) leaves the constant-velocity guess
+    // outside GICP's basin: try yaw offsets, keep the best that registers.
+    std::optional<RegistrationResult> best;
+    for (int k = 1; k <= config_.motion.recovery_yaw_steps && !best; ++k) {
+      for (const int sign : {1, -1}) {
+        const SE2 turned = prediction->pose * SE2(0, 0, sign * k * config_.motion.recovery_yaw_step_deg * kDeg);
+        const RegistrationResult candidate = register_scans(*newest.scan, **scan, keyframe_pose.between(turned), config_.gicp);
+        if (candidate.ok() && (!best || candidate.inlier_ratio > best->inlier_ratio)) best = candidate;
+      }
     }
+    if (!best) return false;
+    r = *best;
+    out->recovered = true;
   }
-  if (!best) return false;
-  prediction->pose = keyframe_pose * best->T_target_source;
-  *results = register_window(scan, prediction->pose);
-  return true;
-}
-
-bool Pipeline::redeskew(const Scan& raw, Prediction* prediction, std::shared_ptr<const PreparedScan>* scan,
-                        std::vector<RegistrationResult>* results) const {
-  // The sweep was deskewed with the velocity averaged over the past; where the registration
-  // says the robot moved otherwise (a turn burst starting), deskew with the motion just
-  // measured and register again. The error of this pose then only feeds its own deskew.
+  const SE2 registered = keyframe_pose * r.T_target_source;
   const std::size_t n = graph_.size();
-  if (n == 0 || !config_.preprocess.deskew || results->empty() || !results->back().ok()) return false;
   const double dt = raw.timestamp - graph_.time(n - 1);
-  if (!(dt > 0.0) || dt > config_.motion.max_gap) return false;
-  const SE2 registered = graph_.pose(window_.keyframes().back().pose) * results->back().T_target_source;
-  const Eigen::Vector3d twist = graph_.pose(n - 1).between(registered).log() / dt;
-  const SE2 drift = SE2::exp(prediction->twist * raw.sweep_duration()).between(SE2::exp(twist * raw.sweep_duration()));
-  const double threshold = config_.motion.redeskew_threshold;
-  if (drift.translation().norm() < threshold && std::abs(drift.theta()) < threshold) return false;
-  *prediction = {registered, twist};
-  *scan = std::make_shared<const PreparedScan>(preprocess(raw, config_.preprocess, sweep_motion(twist, raw)));
-  *results = register_window(**scan, registered, results);
+  if (config_.preprocess.deskew && dt > 0.0 && dt <= config_.motion.max_gap) {
+    // The sweep was deskewed with the velocity averaged over the past; where the registration
+    // says the robot moved otherwise (a turn burst starting), deskew with the motion just
+    // measured. The error of this pose then only feeds its own deskew.
+    const Eigen::Vector3d twist = graph_.pose(n - 1).between(registered).log() / dt;
+    const double sweep = raw.sweep_duration();
+    const SE2 drift = SE2::exp(prediction->twist * sweep).between(SE2::exp(twist * sweep));
+    const double threshold = config_.motion.redeskew_threshold;
+    if (drift.translation().norm() >= threshold || std::abs(drift.theta()) >= threshold) {
+      *scan = std::make_shared<const PreparedScan>(preprocess(raw, config_.preprocess, sweep_motion(twist, raw)));
+      out->redeskewed = true;
+    }
+    prediction->twist = twist;
+  }
+  prediction->pose = registered;
   return true;
 }
 

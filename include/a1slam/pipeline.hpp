@@ -45,8 +45,8 @@ struct ScanResult {
   bool keyframe = false;
   std::size_t registrations = 0;  ///< against window keyframes
   std::size_t factors = 0;        ///< skip factors added
-  bool recovered = false;  ///< the prediction was replaced by the yaw recovery search
-  bool redeskewed = false;  ///< deskewed and registered again with the registered motion
+  bool recovered = false;  ///< the anchor registration needed the yaw recovery search
+  bool redeskewed = false;  ///< deskewed again with the motion the anchor registration measured
   bool motion_only = false;  ///< no registration succeeded: held by the motion model alone
   ScanTimings timings;
 };
@@ -56,7 +56,7 @@ struct PipelineStats {
   std::size_t accepted = 0;  ///< used
   std::size_t keyframes = 0;
   std::size_t registrations = 0;
-  std::size_t iterations = 0;   ///< GICP iterations of the registrations counted above (last pass)
+  std::size_t iterations = 0;   ///< GICP iterations of the window registrations counted above
   std::size_t skip_factors = 0;
   std::size_t degenerate = 0;   ///< registrations dropped as degenerate
   std::size_t poor_fit = 0;     ///< dropped for fitness above factors.max_fitness
@@ -106,13 +106,13 @@ class Pipeline {
   SweepMotion sweep_motion(const Eigen::Vector3d& twist, const Scan& scan) const;
   std::optional<std::string> check_timestamp(const Scan& scan) const;
   Prediction predict(double timestamp, const std::optional<SE2>& odometry) const;
-  /// Registers against every window keyframe from `predicted`, or from `previous` results
-  /// where those succeeded (then without the coarse stage: they are already in the basin).
-  std::vector<RegistrationResult> register_window(const PreparedScan& scan, const SE2& predicted,
-                                                  const std::vector<RegistrationResult>* previous = nullptr) const;
-  bool recover(const PreparedScan& scan, Prediction* prediction, std::vector<RegistrationResult>* results) const;
-  bool redeskew(const Scan& raw, Prediction* prediction, std::shared_ptr<const PreparedScan>* scan,
-                std::vector<RegistrationResult>* results) const;
+  /// Registers against every window keyframe from `predicted`; after a successful anchor
+  /// without the coarse stage (the guesses are already in the basin).
+  std::vector<RegistrationResult> register_window(const PreparedScan& scan, const SE2& predicted, bool anchored) const;
+  /// Registers against the newest keyframe (with a yaw search if that fails) and moves the
+  /// prediction to the result; deskews again if the measured motion differs. False when no
+  /// registration succeeded (then the window is registered from the plain prediction).
+  bool anchor(const Scan& raw, Prediction* prediction, std::shared_ptr<const PreparedScan>* scan, ScanResult* out) const;
   std::size_t add_pose_and_factors(const Prediction& prediction, const std::vector<RegistrationResult>& results,
                                    const std::optional<SE2>& odometry, ScanResult* out);
   void solve_window(std::size_t pose);

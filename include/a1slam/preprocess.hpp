@@ -17,7 +17,7 @@ namespace a1slam {
 struct PreprocessSettings {
   double range_min = 0.1;   ///< m; shorter beams are dropped (robot body, dust)
   double range_max = 30.0;  ///< m; longer beams are dropped (on top of the scan's own limit)
-  double voxel_size = 0.02;  ///< m; points in one voxel are merged into their mean; 0 = off
+  double voxel_size = 0.04;  ///< m; points in one voxel are merged into their mean; 0 = off
   int covariance_neighbors = 15;  ///< k points around each point in sweep order give its covariance
   double neighbor_radius = 0.5;   ///< m; neighbours farther than this are not used
   double covariance_epsilon = 1e-3;  ///< GICP regularisation: eigenvalues become (1, ε)
