@@ -199,16 +199,20 @@ BodyMotion::BodyMotion(const World& world, const PathSettings& path, const GaitS
   const double roll_phase = phase(rng), pitch_phase = phase(rng);
   table_.resize(n);
   double s = 0.0, lateral_kick = 0.0, kick_target = 0.0, next_stance = 0.0, gait_phase = 0.0;
-  double heading = line.heading(0.0);
+  double heading = line.heading(0.0), heading_rate = 0.0;
   for (std::size_t i = 0; i < n; ++i) {
     const double t = static_cast<double>(i) * dt_;
     const double ramp = path.accel_time > 0.0 ? std::min(1.0, t / path.accel_time) : 1.0;
     const double speed = path.speed * ramp * teleop.speed_factor[i];
     if (i > 0) s += speed * dt_;
     const Eigen::Vector2d p = line.at(s);
-    // The body turns towards the path's direction at a bounded rate.
+    // The body turns towards the path's direction at a bounded rate, which itself changes
+    // smoothly; the rate wanted is the one that still stops in time (v² = 2 a θ).
     const double turn = normalize_angle(line.heading(s) - heading);
-    heading += std::clamp(turn, -path.heading_rate * dt_, path.heading_rate * dt_);
+    const double stopping = std::sqrt(2.0 * path.heading_accel * std::abs(turn));
+    const double wanted = std::copysign(std::min({path.heading_rate, stopping, std::abs(turn) / dt_}), turn);
+    heading_rate += std::clamp(wanted - heading_rate, -path.heading_accel * dt_, path.heading_accel * dt_);
+    heading += heading_rate * dt_;
     const SE2 nominal(p.x(), p.y(), heading + teleop.yaw_offset[i]);
     Sample& out = table_[i];
     out.nominal = nominal;

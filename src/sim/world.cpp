@@ -126,7 +126,7 @@ World office() {
   w.add_box({-6.5, -2.0}, {-5.0, -1.0});
   w.add_box({5.0, 1.0}, {6.5, 2.5});
   w.add_box({-1.0, 0.5}, {1.0, 1.5});
-  for (double x : {-6.0, -2.0, 2.0, 6.0}) w.circles.push_back({{x, 5.0}, 0.2});
+  for (double x : {-6.0, -2.0, 2.0, 6.0}) w.circles.push_back({{x, 5.6}, 0.15});  // beside the corridor's middle
   for (double x : {-5.0, 0.0, 5.0}) w.add_box({x - 0.3, -6.0}, {x + 0.3, -5.6});
   w.add_box({-10.0, -1.0}, {-9.6, 1.0});
   return w;

@@ -23,6 +23,7 @@ struct PathSettings {
   bool aggressive = false;  ///< teleoperated motion: stop-and-go, sidesteps, fast turn bursts
   double max_turn_rate = 2.0;  ///< rad/s, rate of the aggressive turn bursts
   double heading_rate = 1.0;   ///< rad/s, fastest the body turns to follow the path's direction
+  double heading_accel = 5.0;  ///< rad/s², how fast that turn rate can change
   double clearance = 0.5;  ///< m, random walk keeps this far from walls and posts
 };
 
