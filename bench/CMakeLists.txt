@@ -4,7 +4,17 @@ find_package(benchmark REQUIRED)
 # make bench-deps installed it), so that the normal build never configures it.
 option(A1SLAM_BENCH_PCL "Compare bench_gicp against PCL's GICP (needs libpcl-dev)" OFF)
 if(A1SLAM_BENCH_PCL)
-  find_package(PCL 1.12 REQUIRED COMPONENTS common registration kdtree search)
+  # Not find_package(PCL): Debian's PCL config pulls in VTK, whose config needs MPI targets.
+  # GICP needs neither; take the headers and the few libraries directly.
+  find_path(PCL_INCLUDE_DIRS pcl/registration/gicp.h PATH_SUFFIXES pcl-1.13 pcl-1.12 REQUIRED)
+  set(PCL_LIBRARIES)
+  foreach(lib pcl_registration pcl_features pcl_filters pcl_search pcl_kdtree pcl_octree pcl_sample_consensus pcl_common)
+    find_library(PCL_${lib} ${lib} REQUIRED)
+    list(APPEND PCL_LIBRARIES ${PCL_${lib}})
+  endforeach()
+  find_library(FLANN_LIBRARY flann_cpp REQUIRED)
+  list(APPEND PCL_LIBRARIES ${FLANN_LIBRARY})
+  set(PCL_FOUND ON)
 endif()
 
 add_executable(bench_gicp bench_gicp.cpp)
@@ -14,7 +24,7 @@ if(PCL_FOUND)
   target_compile_definitions(bench_gicp PRIVATE A1SLAM_BENCH_PCL=1)
   target_include_directories(bench_gicp SYSTEM PRIVATE ${PCL_INCLUDE_DIRS})
   target_link_libraries(bench_gicp PRIVATE ${PCL_LIBRARIES})
-  message(STATUS "bench_gicp: comparing against PCL ${PCL_VERSION}")
+  message(STATUS "bench_gicp: comparing against PCL (${PCL_INCLUDE_DIRS})")
 endif()
 
 add_executable(bench_pipeline bench_pipeline.cpp)

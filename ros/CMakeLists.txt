@@ -3,6 +3,7 @@ add_executable(a1slam_node a1slam_node.cpp)
 # ROS1's generated message headers need C++17 (std::allocator<void>::rebind is gone in 20).
 set_target_properties(a1slam_node PROPERTIES CXX_STANDARD 17)
 target_link_libraries(a1slam_node PRIVATE a1slam_io a1slam_ros_deps PkgConfig::TF2 a1slam_warnings)
+target_include_directories(a1slam_node PRIVATE ${PROJECT_SOURCE_DIR}/src/io)  # ros_geometry.hpp
 install(TARGETS a1slam_node)
 install(DIRECTORY launch rviz DESTINATION share/a1slam)
 

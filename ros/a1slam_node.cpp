@@ -39,6 +39,7 @@
 #include "a1slam/io/config_yaml.hpp"
 #include "a1slam/io/run_outputs.hpp"
 #include "a1slam/pipeline.hpp"
+#include "ros_geometry.hpp"
 
 namespace {
 
@@ -46,16 +47,8 @@ using namespace a1slam;
 
 volatile std::sig_atomic_t stop_requested = 0;
 
-double yaw_of(const geometry_msgs::Quaternion& q) {
-  return std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
-}
-
-geometry_msgs::Quaternion quaternion_of(double yaw) {
-  geometry_msgs::Quaternion q;
-  q.z = std::sin(0.5 * yaw);
-  q.w = std::cos(0.5 * yaw);
-  return q;
-}
+using ros_geometry::quaternion_of;
+using ros_geometry::yaw_of;
 
 geometry_msgs::Pose pose_of(const SE2& p) {
   geometry_msgs::Pose out;

@@ -12,6 +12,12 @@ double normalize_angle(double angle) {
   return wrapped;
 }
 
+Quaternion quaternion_from_yaw(double yaw) { return {0.0, 0.0, std::sin(0.5 * yaw), std::cos(0.5 * yaw)}; }
+
+double yaw_from_quaternion(const Quaternion& q) {
+  return std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
+}
+
 SE2::SE2(double x, double y, double theta) : x_(x), y_(y), theta_(normalize_angle(theta)) {}
 
 Eigen::Matrix2d SE2::rotation() const {

@@ -124,7 +124,10 @@ SolveReport gauss_newton(PoseGraph& graph, const Problem& p, int max_iterations,
       scale *= 0.5;
       apply(graph, p, delta, scale);
     }
-    if (delta.cwiseAbs().maxCoeff() * scale < tolerance) {
+    // Converged when the step is negligible, or when it no longer lowers the cost (large
+    // graphs reach rounding noise before every update is below an absolute tolerance).
+    const double new_cost = problem_cost(graph, p);
+    if (delta.cwiseAbs().maxCoeff() * scale < tolerance || cost - new_cost <= 1e-9 * cost) {
       report.converged = true;
       break;
     }

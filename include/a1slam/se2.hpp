@@ -12,6 +12,15 @@ namespace a1slam {
 /// Wraps an angle (rad) into (-π, π].
 double normalize_angle(double angle);
 
+/// A unit quaternion (x, y, z, w), as TUM files and ROS messages store rotations.
+struct Quaternion {
+  double x = 0.0, y = 0.0, z = 0.0, w = 1.0;
+};
+/// The rotation about z by `yaw` (rad).
+Quaternion quaternion_from_yaw(double yaw);
+/// The yaw (rotation about z, rad) of a quaternion; roll and pitch are dropped.
+double yaw_from_quaternion(const Quaternion& q);
+
 class SE2 {
  public:
   using Vector3 = Eigen::Vector3d;

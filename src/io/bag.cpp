@@ -11,6 +11,7 @@
 #include <map>
 
 #include "a1slam/io/atomic_file.hpp"
+#include "ros_geometry.hpp"
 
 namespace a1slam::io {
 
@@ -20,16 +21,8 @@ constexpr const char* kScanType = "sensor_msgs/LaserScan";
 constexpr const char* kImuType = "sensor_msgs/Imu";
 constexpr const char* kOdomType = "nav_msgs/Odometry";
 
-double yaw_of(const geometry_msgs::Quaternion& q) {
-  return std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
-}
-
-geometry_msgs::Quaternion quaternion_of(double yaw) {
-  geometry_msgs::Quaternion q;
-  q.z = std::sin(0.5 * yaw);
-  q.w = std::cos(0.5 * yaw);
-  return q;
-}
+using ros_geometry::quaternion_of;
+using ros_geometry::yaw_of;
 
 ros::Time stamp(double t) { return ros::Time(std::max(t, 0.0)); }
 

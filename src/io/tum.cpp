@@ -14,9 +14,9 @@ namespace a1slam::io {
 std::string format_tum(const Trajectory& trajectory) {
   std::string out;
   for (const auto& p : trajectory.poses()) {
-    const double half = 0.5 * p.pose.theta();
+    const Quaternion q = quaternion_from_yaw(p.pose.theta());
     fmt::format_to(std::back_inserter(out), "{:.9f} {:.9g} {:.9g} 0 0 0 {:.12g} {:.12g}\n", p.time,
-                   p.pose.x(), p.pose.y(), std::sin(half), std::cos(half));
+                   p.pose.x(), p.pose.y(), q.z, q.w);
   }
   return out;
 }
@@ -48,8 +48,7 @@ Trajectory parse_tum(const std::string& text, const std::string& name) {
     for (double x : v) {
       if (!std::isfinite(x)) throw InputError(where() + "non-finite value");
     }
-    const double qx = v[4], qy = v[5], qz = v[6], qw = v[7];
-    const double yaw = std::atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz));
+    const double yaw = yaw_from_quaternion({v[4], v[5], v[6], v[7]});
     if (!trajectory.empty() && !(v[0] > trajectory.end_time())) {
       throw InputError(where() + fmt::format("time {} is not after the previous {}", v[0],
                                              trajectory.end_time()));
