@@ -167,7 +167,7 @@ struct NeighborIndex {
 
 namespace {
 
-constexpr int kBearingBins = 1024;
+constexpr int kBearingBins = 512;  // 0.7°: about a beam each; the walk does the rest
 
 // atan2 to within about 0.005 rad, without a libm call: enough to pick a bearing bin.
 double fast_atan2(double y, double x) {
@@ -193,17 +193,15 @@ std::vector<std::int32_t> build_bearing_index(const std::vector<Eigen::Vector2d>
   if (points.empty()) return {};
   std::vector<int> distance(kBearingBins, kBearingBins);
   std::vector<std::int32_t> filled = bins;
-  for (int pass = 0; pass < 2; ++pass) {  // two laps in each direction reach every bin
-    for (int dir : {1, -1}) {
-      int last = -1, since = kBearingBins;
-      for (int k = 0; k < 2 * kBearingBins; ++k) {
-        const int b = dir > 0 ? k % kBearingBins : (2 * kBearingBins - 1 - k) % kBearingBins;
-        if (bins[static_cast<std::size_t>(b)] >= 0) last = bins[static_cast<std::size_t>(b)], since = 0;
-        else if (last >= 0) ++since;
-        if (last >= 0 && since < distance[static_cast<std::size_t>(b)]) {
-          distance[static_cast<std::size_t>(b)] = since;
-          filled[static_cast<std::size_t>(b)] = last;
-        }
+  for (int dir : {1, -1}) {  // two laps in each direction reach every bin, across the wrap too
+    int last = -1, since = kBearingBins;
+    for (int k = 0; k < 2 * kBearingBins; ++k) {
+      const auto b = static_cast<std::size_t>(dir > 0 ? k % kBearingBins : (2 * kBearingBins - 1 - k) % kBearingBins);
+      if (bins[b] >= 0) last = bins[b], since = 0;
+      else if (last >= 0) ++since;
+      if (last >= 0 && since < distance[b]) {
+        distance[b] = since;
+        filled[b] = last;
       }
     }
   }

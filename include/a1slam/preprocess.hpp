@@ -43,7 +43,7 @@ struct PreparedScan {
   std::vector<Eigen::Vector2d> points;       ///< m
   std::vector<Eigen::Matrix2d> covariances;  ///< regularised, unitless (tangent 1, normal ε)
   std::shared_ptr<const NeighborIndex> index;
-  /// Bearing (from the sensor) → index of a point seen near that bearing, in 1024 bins over
+  /// Bearing (from the sensor) → index of a point seen near that bearing, in 512 bins over
   /// the circle: where a projective correspondence search starts.
   std::vector<std::int32_t> bearing_index;
   std::size_t beams = 0;        ///< beams in the raw scan
