@@ -111,29 +111,30 @@ SolveReport gauss_newton(PoseGraph& graph, const Problem& p, int max_iterations,
   }
   double cost = 0.0;
   for (int it = 0; it < max_iterations; ++it) {
-    ++report.iterations;
     Eigen::VectorXd delta;
     if (!solve_linear(&delta, &cost)) break;
+    ++report.iterations;
     if (it == 0) report.initial_cost = cost;
     double scale = 1.0;
     std::vector<SE2> before(p.free.size());
     for (std::size_t k = 0; k < p.free.size(); ++k) before[k] = graph.pose(p.free[k]);
     apply(graph, p, delta, scale);
-    while (problem_cost(graph, p) > cost * (1.0 + 1e-12) && scale > 1e-3) {
+    double new_cost = problem_cost(graph, p);
+    while (new_cost > cost * (1.0 + 1e-12) && scale > 1e-3) {
       for (std::size_t k = 0; k < p.free.size(); ++k) graph.set_pose(p.free[k], before[k]);
       scale *= 0.5;
       apply(graph, p, delta, scale);
+      new_cost = problem_cost(graph, p);
     }
+    report.final_cost = new_cost;
     // Converged when the step is negligible, or when it no longer lowers the cost (large
     // graphs reach rounding noise before every update is below an absolute tolerance).
-    const double new_cost = problem_cost(graph, p);
     if (delta.cwiseAbs().maxCoeff() * scale < tolerance || cost - new_cost <= 1e-9 * cost) {
       report.converged = true;
       break;
     }
   }
-  report.final_cost = problem_cost(graph, p);
-  if (report.iterations == 0) report.initial_cost = report.final_cost;
+  if (report.iterations == 0) report.initial_cost = report.final_cost = problem_cost(graph, p);
   return report;
 }
 
