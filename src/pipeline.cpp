@@ -2,6 +2,7 @@
 
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <numbers>
@@ -50,8 +51,20 @@ ScanResult Pipeline::add_scan(const Scan& scan, const std::optional<SE2>& odomet
   if (prepared->size() < config_.gicp.min_points) {
     return reject("too few points: " + std::to_string(prepared->size()) + " usable of " + std::to_string(scan.size()));
   }
+  const Prediction predicted = prediction;
+  const auto deskewed_as_predicted = prepared;
   const bool anchored = anchor(scan, &prediction, &prepared, &out);
-  const std::vector<RegistrationResult> results = register_window(*prepared, prediction.pose, anchored);
+  std::vector<RegistrationResult> results = register_window(*prepared, prediction.pose, anchored);
+  const auto succeeded = std::count_if(results.begin(), results.end(),
+                                       [this](const RegistrationResult& r) { return !rejection(r); });
+  if (anchored && 2 * static_cast<std::size_t>(succeeded) < results.size()) {
+    // Most of the window disagrees with the anchor: it found a wrong minimum. Register the
+    // window from the plain prediction instead, with the coarse stage.
+    prediction = predicted;
+    prepared = deskewed_as_predicted;
+    out.recovered = out.redeskewed = false;
+    results = register_window(*prepared, prediction.pose, false);
+  }
   stats_.recoveries += out.recovered ? 1 : 0;
   stats_.redeskews += out.redeskewed ? 1 : 0;
   out.timings.registration = clock.lap_us();
@@ -201,6 +214,13 @@ bool Pipeline::anchor(const Scan& raw, Prediction* prediction, std::shared_ptr<c
   return true;
 }
 
+std::optional<Pipeline::Rejection> Pipeline::rejection(const RegistrationResult& r) const {
+  if (!r.ok()) return Rejection::failed;
+  if (r.degeneracy < config_.factors.min_degeneracy) return Rejection::degenerate;
+  if (r.fitness > config_.factors.max_fitness) return Rejection::poor_fit;
+  return std::nullopt;
+}
+
 std::size_t Pipeline::add_pose_and_factors(const Prediction& prediction, const std::vector<RegistrationResult>& results,
                                            const std::optional<SE2>& odometry, ScanResult* out) {
   const std::size_t pose = graph_.add_pose(out->timestamp, prediction.pose, false);
@@ -220,16 +240,10 @@ std::size_t Pipeline::add_pose_and_factors(const Prediction& prediction, const s
     ++out->registrations;
     ++stats_.registrations;
     stats_.iterations += static_cast<std::size_t>(r.iterations);
-    if (!r.ok()) {
-      ++stats_.failed[to_string(r.status)];
-      continue;
-    }
-    if (r.degeneracy < fs.min_degeneracy) {
-      ++stats_.degenerate;
-      continue;
-    }
-    if (r.fitness > fs.max_fitness) {
-      ++stats_.poor_fit;
+    if (const auto why = rejection(r)) {
+      if (*why == Rejection::failed) ++stats_.failed[to_string(r.status)];
+      if (*why == Rejection::degenerate) ++stats_.degenerate;
+      if (*why == Rejection::poor_fit) ++stats_.poor_fit;
       continue;
     }
     Factor skip;

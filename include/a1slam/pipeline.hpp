@@ -113,6 +113,9 @@ class Pipeline {
   /// prediction to the result; deskews again if the measured motion differs. False when no
   /// registration succeeded (then the window is registered from the plain prediction).
   bool anchor(const Scan& raw, Prediction* prediction, std::shared_ptr<const PreparedScan>* scan, ScanResult* out) const;
+  /// Why a registration makes no skip factor, if it does not.
+  enum class Rejection { failed, degenerate, poor_fit };
+  std::optional<Rejection> rejection(const RegistrationResult& r) const;
   std::size_t add_pose_and_factors(const Prediction& prediction, const std::vector<RegistrationResult>& results,
                                    const std::optional<SE2>& odometry, ScanResult* out);
   void solve_window(std::size_t pose);
