@@ -65,7 +65,8 @@ Command add_map_command(CLI::App& parent) {
   sub->add_option("trajectory", o->trajectory, "Poses for the scans (TUM, e.g. a run's trajectory.tum, or a CARMEN log)")->required();
   sub->add_option("-o,--output", o->output, "Output directory")->required();
   sub->add_option("-c,--config", o->config_file, "YAML config (the map.* settings apply)");
-  sub->add_option("--set", o->assignments, "Override one setting, e.g. map.resolution=0.1");
+  sub->add_option("--set", o->assignments, "Override one setting, e.g. map.resolution=0.1")
+      ->allow_extra_args(false);  // one value per --set: a LOG after it stays the LOG
   sub->add_option("--ground-truth", o->ground_truth, "Also draw this trajectory (TUM or CARMEN)");
   return {sub, [o] { return run_map(*o); }};
 }

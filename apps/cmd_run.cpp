@@ -153,7 +153,8 @@ Command add_run_command(CLI::App& parent) {
   sub->add_option("log", o->input, "Input: ROS1 bag (.bag) or CARMEN log (.log, .clf, .log.gz)");
   sub->add_option("-o,--output", o->output, "Output directory");
   sub->add_option("-c,--config", o->config_file, "YAML config overriding the defaults (see --dump-config)");
-  sub->add_option("--set", o->assignments, "Override one setting: section.key=value (repeatable)");
+  sub->add_option("--set", o->assignments, "Override one setting: section.key=value (repeatable)")
+      ->allow_extra_args(false);  // one value per --set: a LOG after it stays the LOG
   sub->add_flag("--dump-config", o->dump_config, "Print every setting in effect and exit");
   sub->add_flag("--odometry", o->odometry, "Use the log's odometry for prediction and odometry factors");
   sub->add_option("--imu", o->imu_file, "Gyro yaw rates (CSV time,yaw_rate, as simulate writes) for prediction and deskewing");

@@ -35,7 +35,8 @@ TEST(Cli, SimulateRunEvalEndToEnd) {
   test::TempDir dir;
   const std::string sim = (dir / "sim").string(), out = (dir / "out").string();
   ASSERT_EQ(cli("simulate --preset a1_2 --duration 6 -o " + sim).code, 0);
-  const Result run = cli("run " + sim + "/scans.log -o " + out + " --ground-truth " + sim + "/ground_truth.tum");
+  // --set before the log must not swallow it.
+  const Result run = cli("run --set window.size=10 " + sim + "/scans.log -o " + out + " --ground-truth " + sim + "/ground_truth.tum");
   ASSERT_EQ(run.code, 0) << run.output;
   EXPECT_NE(run.output.find("60 scans (60 used"), std::string::npos) << run.output;
   for (const char* file : {"map.pgm", "map.yaml", "map.png", "report.html", "ape_over_time.png"}) {
@@ -51,6 +52,7 @@ TEST(Cli, SimulateRunEvalEndToEnd) {
   EXPECT_EQ(io::read_g2o(out + "/graph.g2o").size(), 60u);
   const auto stats = nlohmann::json::parse(io::read_file(out + "/stats.json"));
   EXPECT_EQ(stats["scans"]["used"], 60);
+  EXPECT_NE(stats["config"].get<std::string>().find("  size: 10  #"), std::string::npos);
   EXPECT_GT(stats["real_time_factor"].get<double>(), 1.0);
   EXPECT_TRUE(stats["timing_us"]["total"].contains("p99"));
   const Result ape = cli("eval ape " + sim + "/ground_truth.tum " + out + "/trajectory.tum --json");
