@@ -58,26 +58,54 @@ geometry_msgs::Pose pose_of(const SE2& p) {
   return out;
 }
 
-// The same settings as the YAML config, from the private namespace, '.' written as '/'.
+// A value under a '/'-separated path in the private namespace's parameter tree, if set.
+const XmlRpc::XmlRpcValue* find_param(const XmlRpc::XmlRpcValue& tree, const std::string& path) {
+  const XmlRpc::XmlRpcValue* node = &tree;
+  std::size_t start = 0;
+  while (start <= path.size()) {
+    const std::size_t end = std::min(path.find('/', start), path.size());
+    const std::string key = path.substr(start, end - start);
+    if (node->getType() != XmlRpc::XmlRpcValue::TypeStruct || !node->hasMember(key)) return nullptr;
+    node = &(*const_cast<XmlRpc::XmlRpcValue*>(node))[key];
+    start = end + 1;
+  }
+  return node;
+}
+
+// The same settings as the YAML config, from the private namespace, '.' written as '/'. The
+// whole namespace is fetched in one call: one master round trip per field made start-up take
+// seconds on a loaded machine.
 SlamConfig load_config(const ros::NodeHandle& pnh) {
   SlamConfig config;
   std::string file;
   if (pnh.getParam("config_file", file) && !file.empty()) io::load_config(file, &config);
+  XmlRpc::XmlRpcValue tree;
+  if (!pnh.getParam(pnh.getNamespace(), tree)) return (config.validate(), config);
   visit_fields(config, [&](std::string_view name, auto& field, std::string_view) {
     std::string key(name);
     std::replace(key.begin(), key.end(), '.', '/');
+    const XmlRpc::XmlRpcValue* value = find_param(tree, key);
+    if (value == nullptr) return;
+    auto& v = *const_cast<XmlRpc::XmlRpcValue*>(value);
     using T = std::decay_t<decltype(field)>;
-    if constexpr (std::is_same_v<T, double> || std::is_same_v<T, bool> || std::is_same_v<T, std::string>) {
-      pnh.param(key, field, field);
+    const auto type = v.getType();
+    const auto wrong = [&] { throw std::invalid_argument("parameter ~" + key + " has the wrong type"); };
+    if constexpr (std::is_same_v<T, double>) {
+      if (type == XmlRpc::XmlRpcValue::TypeDouble) field = static_cast<double>(v);
+      else if (type == XmlRpc::XmlRpcValue::TypeInt) field = static_cast<int>(v);
+      else wrong();
+    } else if constexpr (std::is_same_v<T, bool>) {
+      if (type != XmlRpc::XmlRpcValue::TypeBoolean) wrong();
+      field = static_cast<bool>(v);
+    } else if constexpr (std::is_same_v<T, std::string>) {
+      if (type != XmlRpc::XmlRpcValue::TypeString) wrong();
+      field = static_cast<std::string>(v);
     } else if constexpr (std::is_same_v<T, RobustKernel>) {
-      std::string kernel = to_string(field);
-      pnh.param(key, kernel, kernel);
-      field = robust_kernel_from_string(kernel);
+      if (type != XmlRpc::XmlRpcValue::TypeString) wrong();
+      field = robust_kernel_from_string(static_cast<std::string>(v));
     } else {
-      int value = static_cast<int>(field);
-      pnh.param(key, value, value);
-      if (value < 0) throw std::invalid_argument(key + " must not be negative");
-      field = static_cast<T>(value);
+      if (type != XmlRpc::XmlRpcValue::TypeInt || static_cast<int>(v) < 0) wrong();
+      field = static_cast<T>(static_cast<int>(v));
     }
   });
   config.validate();

@@ -35,7 +35,7 @@ rosparam set use_sim_time true
 setsid "$node" _output_dir:="$work/saved" _motion/use_imu:=true _map_rate:=2.0 > "$work/node.log" 2>&1 &
 node_pid=$!
 pids+=($node_pid)
-for _ in $(seq 1 100); do
+for _ in $(seq 1 300); do  # generous: CI runs other tests beside this one
   rostopic info /slamware_ros_sdk_server_node/scan 2>/dev/null | grep -q a1slam && break
   sleep 0.2
 done
@@ -43,7 +43,12 @@ rostopic info /slamware_ros_sdk_server_node/scan 2>/dev/null | grep -q a1slam ||
 
 setsid rostopic echo -p /pose_estimate > "$work/poses.csv" 2> "$work/echo.log" &
 pids+=($!)
-sleep 1
+# Wait until the recorder is subscribed, or it would miss the first poses.
+for _ in $(seq 1 300); do
+  rostopic info /pose_estimate 2>/dev/null | sed -n '/Subscribers/,$p' | grep -q rostopic && break
+  sleep 0.2
+done
+rostopic info /pose_estimate 2>/dev/null | sed -n '/Subscribers/,$p' | grep -q rostopic || fail "recorder did not subscribe"
 rosbag play --clock -q "$work/sim/run.bag" > "$work/play.log" 2>&1 || fail "rosbag play failed"
 sleep 2
 
