@@ -12,7 +12,7 @@ packages=(
   ros-core libroscpp-dev librosbag-storage-dev libsensor-msgs-dev libnav-msgs-dev
   libgeometry-msgs-dev libtf2-ros-dev libtf2-msgs-dev libstd-srvs-dev
   # Python message classes, for rostopic in the end-to-end test.
-  python3-geometry-msgs python3-nav-msgs python3-sensor-msgs python3-std-srvs
+  python3-geometry-msgs python3-nav-msgs python3-sensor-msgs python3-std-srvs python3-tf2-msgs
 )
 
 if [ "${1:-}" = "--bench" ]; then

@@ -49,6 +49,12 @@ for _ in $(seq 1 300); do
   sleep 0.2
 done
 rostopic info /pose_estimate 2>/dev/null | sed -n '/Subscribers/,$p' | grep -q rostopic || fail "recorder did not subscribe"
+setsid timeout 120 rostopic echo -n 1 /tf > "$work/tf.txt" 2> "$work/tf.log" &
+pids+=($!)
+for _ in $(seq 1 300); do
+  rostopic info /tf 2>/dev/null | sed -n '/Subscribers/,$p' | grep -q rostopic && break
+  sleep 0.2
+done
 rosbag play --clock -q "$work/sim/run.bag" > "$work/play.log" 2>&1 || fail "rosbag play failed"
 sleep 2
 
@@ -65,6 +71,10 @@ w, h, r = int(sys.argv[1]), int(sys.argv[2]), float(sys.argv[3])
 assert abs(r - 0.05) < 1e-6, r
 assert 5.0 <= w * r <= 25.0 and 5.0 <= h * r <= 25.0, (w, h, r)
 PY
+
+# REP 105 without odometry: the node publishes map -> base_link.
+grep -q 'frame_id: "map"' "$work/tf.txt" && grep -q 'child_frame_id: "base_link"' "$work/tf.txt" ||
+  fail "no map -> base_link transform on /tf: $(cat "$work/tf.txt")"
 
 # Published poses (rostopic's CSV) to TUM, then APE against the ground truth.
 awk -F, 'NR == 1 { for (i = 1; i <= NF; ++i) col[$i] = i; next }
