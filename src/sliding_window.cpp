@@ -19,12 +19,9 @@ bool SlidingWindow::wants_keyframe(const SE2& pose, const SE2& newest_keyframe_p
          (settings_.keyframe_angle > 0.0 && std::abs(motion.theta()) >= settings_.keyframe_angle);
 }
 
-std::optional<std::size_t> SlidingWindow::add(Keyframe keyframe) {
+void SlidingWindow::add(Keyframe keyframe) {
   keyframes_.push_back(std::move(keyframe));
-  if (keyframes_.size() <= static_cast<std::size_t>(settings_.size)) return std::nullopt;
-  const std::size_t leaving = keyframes_.front().pose;
-  keyframes_.pop_front();
-  return leaving;
+  if (keyframes_.size() > static_cast<std::size_t>(settings_.size)) keyframes_.pop_front();
 }
 
 }  // namespace a1slam

@@ -73,6 +73,21 @@ TEST_P(Presets, AggressiveMotionAtFiveHertzWithGyroWithinFiveCentimetres) {
 
 INSTANTIATE_TEST_SUITE_P(A1, Presets, ::testing::Values("a1_1", "a1_2", "a1_3", "a1_4"));
 
+TEST(Pipeline, DistanceBasedKeyframesKeepTheAccuracy) {
+  const sim::SimulatedRun sim = sim::simulate(sim::preset("a1_2"));
+  SlamConfig config;
+  config.window.keyframe_distance = 0.1;
+  config.window.keyframe_angle = 0.2;
+  Pipeline pipeline(config);
+  for (const Scan& scan : sim.scans) pipeline.add_scan(scan);
+  EXPECT_EQ(pipeline.stats().accepted, sim.scans.size());
+  EXPECT_LT(pipeline.stats().keyframes, sim.scans.size() / 2);  // 0.34 m/s: about one in three
+  EXPECT_GT(pipeline.stats().keyframes, sim.scans.size() / 8);
+  EXPECT_EQ(pipeline.keyframe_scans().size(), pipeline.stats().keyframes);
+  pipeline.optimize_all();
+  EXPECT_LE(eval::ape(sim.ground_truth, pipeline.trajectory()).translation.rmse, 0.01);
+}
+
 TEST(Pipeline, DeterministicWhateverTheThreadCount) {
   sim::SimulationSettings s = sim::preset("a1_3");
   s.path.duration = 8.0;

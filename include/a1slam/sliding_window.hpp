@@ -4,7 +4,6 @@
 
 #include <deque>
 #include <memory>
-#include <optional>
 
 #include "a1slam/preprocess.hpp"
 #include "a1slam/se2.hpp"
@@ -29,8 +28,8 @@ class SlidingWindow {
   /// Whether a scan estimated at `pose` should become a keyframe, given the newest keyframe's
   /// current estimate.
   bool wants_keyframe(const SE2& pose, const SE2& newest_keyframe_pose) const;
-  /// Adds a keyframe; returns the pose id of the keyframe that left the window, if one did.
-  std::optional<std::size_t> add(Keyframe keyframe);
+  /// Adds a keyframe; the oldest leaves once the window holds `size` (it stays in the graph).
+  void add(Keyframe keyframe);
   const std::deque<Keyframe>& keyframes() const { return keyframes_; }
   bool empty() const { return keyframes_.empty(); }
 
