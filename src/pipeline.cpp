@@ -51,22 +51,7 @@ ScanResult Pipeline::add_scan(const Scan& scan, const std::optional<SE2>& odomet
   if (prepared->size() < config_.gicp.min_points) {
     return reject("too few points: " + std::to_string(prepared->size()) + " usable of " + std::to_string(scan.size()));
   }
-  const Prediction predicted = prediction;
-  const auto deskewed_as_predicted = prepared;
-  const bool anchored = anchor(scan, &prediction, &prepared, &out);
-  std::vector<RegistrationResult> results = register_window(*prepared, prediction.pose, anchored);
-  const auto succeeded = std::count_if(results.begin(), results.end(),
-                                       [this](const RegistrationResult& r) { return !rejection(r); });
-  if (anchored && 2 * static_cast<std::size_t>(succeeded) < results.size()) {
-    // Most of the window disagrees with the anchor: it found a wrong minimum. Register the
-    // window from the plain prediction instead, with the coarse stage.
-    prediction = predicted;
-    prepared = deskewed_as_predicted;
-    out.recovered = out.redeskewed = false;
-    results = register_window(*prepared, prediction.pose, false);
-  }
-  stats_.recoveries += out.recovered ? 1 : 0;
-  stats_.redeskews += out.redeskewed ? 1 : 0;
+  const std::vector<RegistrationResult> results = register_scan(scan, &prediction, &prepared, &out);
   out.timings.registration = clock.lap_us();
   out.pose = add_pose_and_factors(prediction, results, odom, &out);
   solve_window(out.pose);
@@ -74,17 +59,43 @@ ScanResult Pipeline::add_scan(const Scan& scan, const std::optional<SE2>& odomet
   update_window(out.pose, prepared, scan, &out);
   out.accepted = true;
   out.T_world_scan = graph_.pose(out.pose);
-  const Eigen::Matrix3d information = graph_.conditional_information(out.pose);
-  const Eigen::LDLT<Eigen::Matrix3d> ldlt(information);
-  if (ldlt.info() == Eigen::Success && ldlt.isPositive() && information.determinant() > 1e-12) {
-    out.covariance = information.inverse();
-  }
+  out.covariance = pose_covariance(out.pose);
   out.scan = prepared;
   online_.push_back(scan.timestamp, out.T_world_scan);
   ++stats_.accepted;
   out.timings.total = out.timings.preprocess + out.timings.registration + out.timings.solve + clock.lap_us();
   stats_.timings.push_back(out.timings);
   return out;
+}
+
+std::vector<RegistrationResult> Pipeline::register_scan(const Scan& raw, Prediction* prediction,
+                                                        std::shared_ptr<const PreparedScan>* scan, ScanResult* out) {
+  const Prediction predicted = *prediction;
+  const auto deskewed_as_predicted = *scan;
+  const bool anchored = anchor(raw, prediction, scan, out);
+  std::vector<RegistrationResult> results = register_window(**scan, prediction->pose, anchored);
+  const auto usable = std::count_if(results.begin(), results.end(),
+                                    [this](const RegistrationResult& r) { return !rejection(r); });
+  if (anchored && 2 * static_cast<std::size_t>(usable) < results.size()) {
+    // Most of the window disagrees with the anchor: it found a wrong minimum. Register the
+    // window from the plain prediction instead, with the coarse stage.
+    *prediction = predicted;
+    *scan = deskewed_as_predicted;
+    out->recovered = out->redeskewed = false;
+    results = register_window(**scan, prediction->pose, false);
+  }
+  stats_.recoveries += out->recovered ? 1 : 0;
+  stats_.redeskews += out->redeskewed ? 1 : 0;
+  return results;
+}
+
+Eigen::Matrix3d Pipeline::pose_covariance(std::size_t pose) const {
+  const Eigen::Matrix3d information = graph_.conditional_information(pose);
+  const Eigen::LDLT<Eigen::Matrix3d> ldlt(information);
+  if (ldlt.info() != Eigen::Success || !ldlt.isPositive() || information.determinant() <= 1e-12) {
+    return Eigen::Matrix3d::Zero();  // not constrained in every direction
+  }
+  return information.inverse();
 }
 
 std::optional<std::string> Pipeline::check_timestamp(const Scan& scan) const {

@@ -113,6 +113,11 @@ class Pipeline {
   /// prediction to the result; deskews again if the measured motion differs. False when no
   /// registration succeeded (then the window is registered from the plain prediction).
   bool anchor(const Scan& raw, Prediction* prediction, std::shared_ptr<const PreparedScan>* scan, ScanResult* out) const;
+  /// Anchor, then the window; from the plain prediction again if the window disagrees.
+  std::vector<RegistrationResult> register_scan(const Scan& raw, Prediction* prediction,
+                                                std::shared_ptr<const PreparedScan>* scan, ScanResult* out);
+  /// Conditional covariance of a pose (zero when some direction is unconstrained).
+  Eigen::Matrix3d pose_covariance(std::size_t pose) const;
   /// Why a registration makes no skip factor, if it does not.
   enum class Rejection { failed, degenerate, poor_fit };
   std::optional<Rejection> rejection(const RegistrationResult& r) const;
