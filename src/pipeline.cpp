@@ -188,7 +188,7 @@ bool Pipeline::anchor(const Scan& raw, Prediction* prediction, std::shared_ptr<c
   if (window_.empty()) return false;
   const Keyframe& newest = window_.keyframes().back();
   const SE2& keyframe_pose = graph_.pose(newest.pose);
-  RegistrationResult r = register_scans(*newest.scan, **scan, keyframe_pose.between(prediction->pose), config_.gicp);
+  RegistrationResult r = register_scans(*newest.scan, **scan, keyframe_pose.between(prediction->pose), config_.gicp, &parallel_);
   if (!r.ok()) {
     // A sudden turn (a teleoperated robot, a slipping leg) leaves the constant-velocity guess
     // outside GICP's basin: try yaw offsets, keep the best that registers.
@@ -196,7 +196,7 @@ bool Pipeline::anchor(const Scan& raw, Prediction* prediction, std::shared_ptr<c
     for (int k = 1; k <= config_.motion.recovery_yaw_steps && !best; ++k) {
       for (const int sign : {1, -1}) {
         const SE2 turned = prediction->pose * SE2(0, 0, sign * k * config_.motion.recovery_yaw_step_deg * kDeg);
-        const RegistrationResult candidate = register_scans(*newest.scan, **scan, keyframe_pose.between(turned), config_.gicp);
+        const RegistrationResult candidate = register_scans(*newest.scan, **scan, keyframe_pose.between(turned), config_.gicp, &parallel_);
         if (candidate.ok() && (!best || candidate.inlier_ratio > best->inlier_ratio)) best = candidate;
       }
     }
