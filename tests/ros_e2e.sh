@@ -18,7 +18,17 @@ cleanup() {
   rm -rf "$work"
 }
 trap cleanup EXIT
+# `cmd | grep -q` is unreliable under pipefail: grep exits at the first match and cmd may die
+# of SIGPIPE, failing the pipeline. Capture the output, then look at it.
+subscribed() {
+  local info subscribers
+  info=$(rostopic info "$1" 2>/dev/null || true)
+  subscribers=$(sed -n '/Subscribers/,$p' <<< "$info")
+  grep -q -- "$2" <<< "$subscribers"
+}
 fail() { echo "FAIL: $*"; for f in "$work"/*.log; do echo "--- $f"; tail -20 "$f"; done; exit 1; }
+# Any other failing command: say which, with the logs, instead of exiting silently.
+trap 'fail "line $LINENO: $BASH_COMMAND"' ERR
 
 port=$(python3 -c 'import socket; s = socket.socket(); s.bind(("127.0.0.1", 0)); print(s.getsockname()[1])')
 export ROS_MASTER_URI=http://127.0.0.1:$port ROS_IP=127.0.0.1 ROS_HOME=$work/home ROS_LOG_DIR=$work/home/log
@@ -30,36 +40,38 @@ setsid roscore -p "$port" > "$work/roscore.log" 2>&1 &
 pids+=($!)
 for _ in $(seq 1 100); do rostopic list > /dev/null 2>&1 && break; sleep 0.2; done
 rostopic list > /dev/null 2>&1 || fail "rosmaster did not start on port $port"
-rosparam set use_sim_time true
+for _ in $(seq 1 20); do rosparam set use_sim_time true 2> "$work/rosparam.log" && break; sleep 0.5; done
+[ "$(rosparam get use_sim_time 2>/dev/null)" = "true" ] || fail "could not set use_sim_time"
 
 setsid "$node" _output_dir:="$work/saved" _motion/use_imu:=true _map_rate:=2.0 > "$work/node.log" 2>&1 &
 node_pid=$!
 pids+=($node_pid)
 for _ in $(seq 1 300); do  # generous: CI runs other tests beside this one
-  rostopic info /slamware_ros_sdk_server_node/scan 2>/dev/null | grep -q a1slam && break
+  subscribed /slamware_ros_sdk_server_node/scan a1slam && break
   sleep 0.2
 done
-rostopic info /slamware_ros_sdk_server_node/scan 2>/dev/null | grep -q a1slam || fail "node did not subscribe to the scan topic"
+subscribed /slamware_ros_sdk_server_node/scan a1slam || fail "node did not subscribe to the scan topic"
 
 setsid rostopic echo -p /pose_estimate > "$work/poses.csv" 2> "$work/echo.log" &
 pids+=($!)
 # Wait until the recorder is subscribed, or it would miss the first poses.
 for _ in $(seq 1 300); do
-  rostopic info /pose_estimate 2>/dev/null | sed -n '/Subscribers/,$p' | grep -q rostopic && break
+  subscribed /pose_estimate rostopic && break
   sleep 0.2
 done
-rostopic info /pose_estimate 2>/dev/null | sed -n '/Subscribers/,$p' | grep -q rostopic || fail "recorder did not subscribe"
+subscribed /pose_estimate rostopic || fail "recorder did not subscribe"
 setsid timeout 120 rostopic echo -n 1 /tf > "$work/tf.txt" 2> "$work/tf.log" &
 pids+=($!)
 for _ in $(seq 1 300); do
-  rostopic info /tf 2>/dev/null | sed -n '/Subscribers/,$p' | grep -q rostopic && break
+  subscribed /tf rostopic && break
   sleep 0.2
 done
 rosbag play --clock -q "$work/sim/run.bag" > "$work/play.log" 2>&1 || fail "rosbag play failed"
 sleep 2
 
-map_frame=$(timeout 20 rostopic echo -n 1 /map/header/frame_id 2>/dev/null | head -1 | tr -d '"')
-map_info=$(timeout 20 rostopic echo -n 1 /map/info 2>/dev/null)
+map_frame=$(timeout 20 rostopic echo -n 1 /map/header/frame_id 2>/dev/null || true)
+map_frame=$(sed -n '1s/"//gp' <<< "$map_frame")
+map_info=$(timeout 20 rostopic echo -n 1 /map/info 2>/dev/null || true)
 [ "$map_frame" = "map" ] || fail "/map frame is '$map_frame', expected map"
 width=$(awk '/^width:/ {print $2}' <<< "$map_info")
 height=$(awk '/^height:/ {print $2}' <<< "$map_info")
