@@ -110,11 +110,10 @@ int run(const RunOptions& o) {
   progress.finish();
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const PipelineStats& stats = pipeline.stats();
-  if (stats.accepted < 2) {
-    std::string reasons;
-    for (const auto& [why, n] : stats.rejected) reasons += fmt::format("; {} x {}", n, why);
-    throw io::InputError(fmt::format("{}: only {} of {} scans usable{}", o.input, stats.accepted, stats.scans, reasons));
-  }
+  std::string reasons;
+  for (const auto& [why, n] : stats.rejected) reasons += fmt::format("; {} x {}", n, why);
+  const std::string unusable = fmt::format("{}: only {} of {} scans usable{}", o.input, stats.accepted, stats.scans, reasons);
+  if (stats.accepted < 2) throw io::InputError(unusable);
   const auto batch_start = std::chrono::steady_clock::now();
   io::RunInfo info;
   info.batch = pipeline.optimize_all();
@@ -141,6 +140,11 @@ int run(const RunOptions& o) {
     if (rejected > 0) fmt::print("skipped scans: {}\n", rejected);
     fmt::print("wrote {}/{{trajectory.tum, online.tum, graph.g2o, stats.json, map.pgm, map.yaml, map.png, report.html}}\n",
                out.string());
+  }
+  if (2 * stats.accepted < stats.scans) {
+    // The outputs are written, but most of the log was unusable: that is not a success.
+    fmt::print(stderr, "a1slam: error: {} (outputs written for those)\n", unusable);
+    return 1;
   }
   return interrupted ? 130 : 0;
 }

@@ -108,6 +108,15 @@ TEST(Cli, BadInputGivesAClearErrorAndNoCrash) {
   }
 }
 
+TEST(CliShared, BrokenTimestampsInARealLogAreAnErrorNotASilentSuccess) {
+  A1SLAM_REQUIRE_SHARED(path, "carmen/infinite-corridor-corrected.log.gz");  // uint32 wrap after scan 1
+  test::TempDir dir;
+  const Result r = cli("run " + path.string() + " -o " + (dir / "out").string());
+  EXPECT_EQ(r.code, 1) << r.output;
+  EXPECT_NE(r.output.find("only 2 of 1941 scans usable; 1939 x timestamp not increasing"), std::string::npos) << r.output;
+  EXPECT_TRUE(std::filesystem::exists(dir / "out/trajectory.tum"));  // what there was is kept
+}
+
 TEST(Cli, HelpAndDumpConfig) {
   for (const std::string sub : {"", "run ", "simulate ", "eval ", "eval ape ", "map ", "info "}) {
     const Result r = cli(sub + "--help");
