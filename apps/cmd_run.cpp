@@ -60,6 +60,9 @@ int run(const RunOptions& o) {
   }
   if (o.input.empty() || o.output.empty()) throw std::invalid_argument("run needs a LOG and -o DIR (see --help)");
   const std::vector<sim::ImuSample> imu = o.imu_file.empty() ? std::vector<sim::ImuSample>{} : io::read_imu_csv(o.imu_file);
+  io::RunInfo info;
+  // Read before the run: a bad reference must not cost a finished run its outputs.
+  if (!o.ground_truth.empty()) info.ground_truth = io::read_trajectory(o.ground_truth);
   std::size_t warnings = 0;
   io::LogOptions log_options;
   log_options.strict = o.strict;
@@ -115,7 +118,6 @@ int run(const RunOptions& o) {
   const std::string unusable = fmt::format("{}: only {} of {} scans usable{}", o.input, stats.accepted, stats.scans, reasons);
   if (stats.accepted < 2) throw io::InputError(unusable);
   const auto batch_start = std::chrono::steady_clock::now();
-  io::RunInfo info;
   info.batch = pipeline.optimize_all();
   info.batch_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - batch_start).count();
   info.input = o.input;
@@ -123,7 +125,6 @@ int run(const RunOptions& o) {
   const Trajectory& online = pipeline.online_trajectory();
   info.log_duration = online.end_time() - online.start_time();
   info.reader_summary = reader.summary();
-  if (!o.ground_truth.empty()) info.ground_truth = io::read_trajectory(o.ground_truth);
   map_builder.submit(pipeline.map_keyframes());  // the final poses: a rebuild where they moved
   map_builder.wait_idle();
   io::write_run_outputs(out, pipeline, info, *map_builder.latest());

@@ -98,6 +98,8 @@ TEST(Cli, BadInputGivesAClearErrorAndNoCrash) {
       {"run " + (dir / "missing.log").string() + " -o " + out, "missing.log: cannot open"},
       {"run x.log -o " + out + " -c " + (dir / "bad.yaml").string(), "bad.yaml:2: unknown key 'window.sise'"},
       {"run x.log -o " + out + " --set window.size=-1", "window.size must be"},
+      // The reference is read before the log, so a bad one fails before any work is done.
+      {"run x.log -o " + out + " --ground-truth " + (dir / "missing.tum").string(), "missing.tum: cannot open"},
       {"eval ape " + (dir / "missing.tum").string() + " " + (dir / "missing.tum").string(), "missing.tum: cannot open"},
       {"simulate --preset nowhere -o " + out, "unknown preset 'nowhere'"},
   };

@@ -3,7 +3,6 @@
 #include <fmt/format.h>
 
 #include <map>
-#include <sstream>
 
 #include "a1slam/io/atomic_file.hpp"
 #include "a1slam/io/text_fields.hpp"
@@ -48,47 +47,36 @@ void write_g2o(const std::filesystem::path& path, const PoseGraph& graph) {
 }
 
 PoseGraph read_g2o(const std::filesystem::path& path) {
-  std::istringstream lines(read_file(path));
-  std::string line;
-  std::size_t number = 0;
   PoseGraph graph;
   std::vector<Factor> edges;
   std::vector<std::size_t> fixed;
-  while (std::getline(lines, line)) {
-    ++number;
-    FieldCursor f(line);
-    if (f.empty() || line.front() == '#') continue;
-    const auto where = [&] { return fmt::format("{}:{}: ", path.string(), number); };
-    try {
-      const std::string tag(f.word());
-      if (tag == "VERTEX_SE2") {
-        const std::size_t id = f.count(100000000);
-        if (id != graph.size()) throw std::invalid_argument("vertex ids must be 0, 1, 2, ... in order");
-        const double x = f.number(), y = f.number(), theta = f.number();
-        graph.add_pose(static_cast<double>(id), SE2(x, y, theta), true);
-      } else if (tag == "EDGE_SE2") {
-        Factor e;
-        e.from = f.count(100000000);
-        e.to = f.count(100000000);
-        const double x = f.number(), y = f.number(), theta = f.number();
-        e.measurement = SE2(x, y, theta);
-        double v[6];
-        for (double& x6 : v) x6 = f.number();
-        Eigen::Matrix3d info;
-        info << v[0], v[1], v[2], v[1], v[3], v[4], v[2], v[4], v[5];
-        const Eigen::Matrix3d b = frame_change(e.measurement);
-        e.information = b * info * b.transpose();
-        edges.push_back(e);
-      } else if (tag == "FIX") {
-        fixed.push_back(f.count(100000000));
-      } else {
-        throw std::invalid_argument("unsupported line type '" + tag + "' (VERTEX_SE2, EDGE_SE2, FIX)");
-      }
-      if (!f.done()) throw std::invalid_argument("unexpected extra fields");
-    } catch (const std::invalid_argument& e) {
-      throw InputError(where() + e.what());
+  for_each_data_line(read_file(path), path.string(), [&](FieldCursor& f) {
+    const std::string tag(f.word());
+    if (tag == "VERTEX_SE2") {
+      const std::size_t id = f.count(100000000);
+      if (id != graph.size()) throw std::invalid_argument("vertex ids must be 0, 1, 2, ... in order");
+      const double x = f.number(), y = f.number(), theta = f.number();
+      graph.add_pose(static_cast<double>(id), SE2(x, y, theta), true);
+    } else if (tag == "EDGE_SE2") {
+      Factor e;
+      e.from = f.count(100000000);
+      e.to = f.count(100000000);
+      const double x = f.number(), y = f.number(), theta = f.number();
+      e.measurement = SE2(x, y, theta);
+      double v[6];
+      for (double& x6 : v) x6 = f.number();
+      Eigen::Matrix3d info;
+      info << v[0], v[1], v[2], v[1], v[3], v[4], v[2], v[4], v[5];
+      const Eigen::Matrix3d b = frame_change(e.measurement);
+      e.information = b * info * b.transpose();
+      edges.push_back(e);
+    } else if (tag == "FIX") {
+      fixed.push_back(f.count(100000000));
+    } else {
+      throw std::invalid_argument("unsupported line type '" + tag + "' (VERTEX_SE2, EDGE_SE2, FIX)");
     }
-  }
+    if (!f.done()) throw std::invalid_argument("unexpected extra fields");
+  });
   try {
     for (std::size_t id : fixed) {
       Factor prior;

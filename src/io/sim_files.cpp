@@ -128,26 +128,16 @@ std::vector<sim::ImuSample> read_imu_csv(const std::filesystem::path& path) {
 }
 
 std::vector<eval::Relation> read_relations(const std::filesystem::path& path) {
-  std::istringstream lines(read_file(path));
-  std::string line;
   std::vector<eval::Relation> out;
-  std::size_t number = 0;
-  while (std::getline(lines, line)) {
-    ++number;
-    FieldCursor f(line);
-    if (f.empty() || line.front() == '#') continue;
-    try {
-      double v[8];
-      for (double& x : v) x = f.number();
-      if (!f.done()) throw std::invalid_argument("expected 8 fields: t1 t2 x y z roll pitch yaw");
-      for (double x : v) {
-        if (!std::isfinite(x)) throw std::invalid_argument("non-finite value");
-      }
-      out.push_back({v[0], v[1], SE2(v[2], v[3], v[7])});
-    } catch (const std::invalid_argument& e) {
-      throw InputError(fmt::format("{}:{}: {}", path.string(), number, e.what()));
+  for_each_data_line(read_file(path), path.string(), [&](FieldCursor& f) {
+    double v[8];
+    for (double& x : v) x = f.number();
+    if (!f.done()) throw std::invalid_argument("expected 8 fields: t1 t2 x y z roll pitch yaw");
+    for (double x : v) {
+      if (!std::isfinite(x)) throw std::invalid_argument("non-finite value");
     }
-  }
+    out.push_back({v[0], v[1], SE2(v[2], v[3], v[7])});
+  });
   return out;
 }
 

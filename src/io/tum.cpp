@@ -1,9 +1,7 @@
 #include "a1slam/io/tum.hpp"
 
-#include <charconv>
 #include <cmath>
 #include <fmt/format.h>
-#include <sstream>
 #include <vector>
 
 #include "a1slam/io/atomic_file.hpp"
@@ -27,34 +25,20 @@ void write_tum(const std::filesystem::path& path, const Trajectory& trajectory) 
 
 Trajectory parse_tum(const std::string& text, const std::string& name) {
   Trajectory trajectory;
-  std::istringstream lines(text);
-  std::string line;
-  std::size_t line_number = 0;
-  while (std::getline(lines, line)) {
-    ++line_number;
-    FieldCursor fields(line);
-    if (fields.empty() || line.front() == '#') continue;
-    const auto where = [&] { return name + ":" + std::to_string(line_number) + ": "; };
+  for_each_data_line(text, name, [&](FieldCursor& fields) {
     std::vector<double> v;
-    try {
-      while (!fields.done()) v.push_back(fields.number());
-    } catch (const std::invalid_argument& e) {
-      throw InputError(where() + e.what());
-    }
+    while (!fields.done()) v.push_back(fields.number());
     if (v.size() != 8) {
-      throw InputError(where() + "expected 8 numbers (t x y z qx qy qz qw), found " +
-                       std::to_string(v.size()));
+      throw std::invalid_argument("expected 8 numbers (t x y z qx qy qz qw), found " + std::to_string(v.size()));
     }
     for (double x : v) {
-      if (!std::isfinite(x)) throw InputError(where() + "non-finite value");
+      if (!std::isfinite(x)) throw std::invalid_argument("non-finite value");
     }
-    const double yaw = yaw_from_quaternion({v[4], v[5], v[6], v[7]});
     if (!trajectory.empty() && !(v[0] > trajectory.end_time())) {
-      throw InputError(where() + fmt::format("time {} is not after the previous {}", v[0],
-                                             trajectory.end_time()));
+      throw std::invalid_argument(fmt::format("time {} is not after the previous {}", v[0], trajectory.end_time()));
     }
-    trajectory.push_back(v[0], SE2(v[1], v[2], yaw));
-  }
+    trajectory.push_back(v[0], SE2(v[1], v[2], yaw_from_quaternion({v[4], v[5], v[6], v[7]})));
+  });
   return trajectory;
 }
 

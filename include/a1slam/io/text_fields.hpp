@@ -3,9 +3,12 @@
 #pragma once
 
 #include <charconv>
+#include <sstream>
 #include <stdexcept>
 #include <string>
 #include <string_view>
+
+#include "a1slam/io/atomic_file.hpp"
 
 namespace a1slam::io {
 
@@ -52,5 +55,25 @@ class FieldCursor {
   }
   std::string_view rest_;
 };
+
+/// Calls f(fields) for each data line of `text`: blank lines and lines starting with '#' are
+/// skipped. A std::invalid_argument thrown while a line is handled becomes an InputError
+/// "name:line: what", so readers only say what is wrong, not where.
+template <class F>
+void for_each_data_line(const std::string& text, const std::string& name, F f) {
+  std::istringstream lines(text);
+  std::string line;
+  std::size_t number = 0;
+  while (std::getline(lines, line)) {
+    ++number;
+    FieldCursor fields(line);
+    if (fields.empty() || line.front() == '#') continue;
+    try {
+      f(fields);
+    } catch (const std::invalid_argument& e) {
+      throw InputError(name + ":" + std::to_string(number) + ": " + e.what());
+    }
+  }
+}
 
 }  // namespace a1slam::io
