@@ -85,6 +85,17 @@ void BM_a1slam_prepare(benchmark::State& state) {
   }
 }
 
+// As a1slam_prepare, deskewed for a walk with a turn (0.8 m/s, 1 rad/s): the pipeline's case.
+void BM_a1slam_prepare_deskew(benchmark::State& state) {
+  const auto& ps = pairs(static_cast<int>(state.range(0)));
+  const SweepMotion walking{Eigen::Vector3d(0.8, 0.0, 1.0), {}};
+  std::size_t k = 0;
+  for (auto _ : state) {
+    PreparedScan prepared = preprocess(ps[k++ % ps.size()].source, PreprocessSettings{}, walking);
+    benchmark::DoNotOptimize(prepared);
+  }
+}
+
 // Registration alone, both scans prepared beforehand (the sliding window's case).
 void BM_a1slam_align(benchmark::State& state) {
   const auto& ps = pairs(static_cast<int>(state.range(0)));
@@ -223,6 +234,7 @@ void beam_args(benchmark::internal::Benchmark* b, bool threads) {
 
 BENCHMARK(BM_a1slam)->Name("a1slam")->Apply([](auto* b) { beam_args(b, true); });
 BENCHMARK(BM_a1slam_prepare)->Name("a1slam_prepare")->Apply([](auto* b) { beam_args(b, false); });
+BENCHMARK(BM_a1slam_prepare_deskew)->Name("a1slam_prepare_deskew")->Apply([](auto* b) { beam_args(b, false); });
 BENCHMARK(BM_a1slam_align)->Name("a1slam_align")->Apply([](auto* b) { beam_args(b, true); });
 BENCHMARK(BM_icp)->Name("icp")->Apply([](auto* b) { beam_args(b, false); });
 #ifdef A1SLAM_BENCH_PCL

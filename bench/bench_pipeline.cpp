@@ -2,6 +2,7 @@
 // blocks of 1000 scans (it must stay flat as the trajectory grows), real-time factor, the
 // final batch solve and peak memory. Prints JSON.
 //   bench_pipeline [--scans 10000] [--beams 720] [--rate 10] [--window 12] [--threads 2]
+//                  [--set section.key=value]...   (any setting, as `a1slam run --set`)
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -11,6 +12,7 @@
 #include <string>
 
 #include "a1slam/eval/metrics.hpp"
+#include "a1slam/io/config_yaml.hpp"
 #include "a1slam/io/run_outputs.hpp"
 #include "a1slam/pipeline.hpp"
 #include "a1slam/sim/simulator.hpp"
@@ -30,10 +32,12 @@ int main(int argc, char** argv) {
   std::size_t scans = 10000;
   int beams = 720, window = 12, threads = 2;
   double rate = 10.0;
+  std::vector<std::string> assignments;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
     const double value = std::atof(argv[i + 1]);
-    if (flag == "--scans") scans = static_cast<std::size_t>(value);
+    if (flag == "--set") assignments.emplace_back(argv[i + 1]);
+    else if (flag == "--scans") scans = static_cast<std::size_t>(value);
     else if (flag == "--beams") beams = static_cast<int>(value);
     else if (flag == "--rate") rate = value;
     else if (flag == "--window") window = static_cast<int>(value);
@@ -55,6 +59,12 @@ int main(int argc, char** argv) {
   SlamConfig config;
   config.window.size = window;
   config.threads = threads;
+  try {
+    for (const auto& a : assignments) io::set_config_value(a, &config);
+  } catch (const std::exception& e) {
+    std::cerr << "bench_pipeline: " << e.what() << "\n";
+    return 2;
+  }
   Pipeline pipeline(config);
   std::vector<ScanResult> results;
   results.reserve(run.scans.size());
@@ -85,7 +95,7 @@ int main(int argc, char** argv) {
   nlohmann::json out = {
       {"benchmark", "pipeline"},
       {"workload", {{"scans", run.scans.size()}, {"beams", beams}, {"rate_hz", rate}, {"window", window},
-                    {"threads", threads}, {"world", s.world.name}, {"path_m", run.ground_truth.path_length()}}},
+                    {"threads", threads}, {"settings", assignments}, {"world", s.world.name}, {"path_m", run.ground_truth.path_length()}}},
       {"simulation_seconds", sim_seconds},
       {"wall_seconds", wall},
       {"ms_per_scan", 1000.0 * wall / static_cast<double>(run.scans.size())},

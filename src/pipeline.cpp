@@ -215,11 +215,19 @@ bool Pipeline::anchor(const Scan& raw, Prediction* prediction, std::shared_ptr<c
     const double sweep = raw.sweep_duration();
     const SE2 drift = SE2::exp(prediction->twist * sweep).between(SE2::exp(twist * sweep));
     const double threshold = config_.motion.redeskew_threshold;
+    prediction->pose = registered;
     if (drift.translation().norm() >= threshold || std::abs(drift.theta()) >= threshold) {
-      *scan = std::make_shared<const PreparedScan>(preprocess(raw, config_.preprocess, sweep_motion(twist, raw)));
+      const SweepMotion before = sweep_motion(prediction->twist, raw), after = sweep_motion(twist, raw);
+      *scan = std::make_shared<const PreparedScan>(redeskew(**scan, before, after));
       out->redeskewed = true;
+      // The registration fitted the sweep as first deskewed; deskewing again moves each point
+      // by after(τ)·before(τ)⁻¹, so the pose that fits the new points moves back by that
+      // motion at mid-sweep (the points' mean time).
+      const double mid = 0.5 * sweep;
+      prediction->pose = registered * (after.at(mid) * before.at(mid).inverse()).inverse();
     }
     prediction->twist = twist;
+    return true;
   }
   prediction->pose = registered;
   return true;

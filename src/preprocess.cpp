@@ -23,38 +23,57 @@ struct CloudAdaptor {
 using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, CloudAdaptor>,
                                                    CloudAdaptor, 2, std::size_t>;
 
-// Merges points that share a voxel into their mean, keeping the sweep order of each voxel's
-// first point (neighbourhoods below come from that order). A small open-addressing table:
-// a scan has at most a few thousand points, and std::unordered_map costs more than the rest.
-std::vector<Eigen::Vector2d> voxel_downsample(const std::vector<Eigen::Vector2d>& in, double voxel) {
-  if (voxel <= 0.0 || in.size() < 2) return in;
+// Points in sweep order with the time of each (s after the sweep start).
+struct TimedPoints {
+  std::vector<Eigen::Vector2d> points;
+  std::vector<double> times;
+};
+
+// Merges points that share a voxel into their mean (and their times into the mean time),
+// keeping the sweep order of each voxel's first point (neighbourhoods below come from that
+// order). A small open-addressing table: a scan has at most a few thousand points, and
+// std::unordered_map costs more than the rest.
+TimedPoints voxel_downsample(TimedPoints timed, double voxel) {
+  const std::vector<Eigen::Vector2d>& in = timed.points;
+  if (voxel <= 0.0 || in.size() < 2) return timed;
   std::size_t capacity = 16;
-  while (capacity < 2 * in.size()) capacity *= 2;
+  int bits = 4;
+  while (capacity < 2 * in.size()) capacity *= 2, ++bits;
   std::vector<std::uint64_t> keys(capacity, ~std::uint64_t{0});
   std::vector<std::uint32_t> slots(capacity, 0);
   std::vector<Eigen::Vector2d> sums;
+  std::vector<double> time_sums;
   std::vector<std::uint32_t> counts;
   sums.reserve(in.size());
+  time_sums.reserve(in.size());
   counts.reserve(in.size());
   const double inv = 1.0 / voxel;
-  for (const auto& p : in) {
+  for (std::size_t i = 0; i < in.size(); ++i) {
+    const Eigen::Vector2d& p = in[i];
     const auto ix = static_cast<std::int64_t>(std::floor(p.x() * inv));
     const auto iy = static_cast<std::int64_t>(std::floor(p.y() * inv));
     const std::uint64_t key = (static_cast<std::uint64_t>(ix) << 32) ^ (static_cast<std::uint64_t>(iy) & 0xffffffffu);
-    std::size_t h = (key * 0x9E3779B97F4A7C15ull) >> 20 & (capacity - 1);
+    // Fibonacci hashing: the product's top bits depend on every bit of the key (its low bits
+    // would ignore the x cell, and a wall along x would fill one long probe chain).
+    std::size_t h = (key * 0x9E3779B97F4A7C15ull) >> (64 - bits);
     while (keys[h] != ~std::uint64_t{0} && keys[h] != key) h = (h + 1) & (capacity - 1);
     if (keys[h] == key) {
       sums[slots[h]] += p;
+      time_sums[slots[h]] += timed.times[i];
       ++counts[slots[h]];
     } else {
       keys[h] = key;
       slots[h] = static_cast<std::uint32_t>(sums.size());
       sums.push_back(p);
+      time_sums.push_back(timed.times[i]);
       counts.push_back(1);
     }
   }
-  for (std::size_t i = 0; i < sums.size(); ++i) sums[i] /= static_cast<double>(counts[i]);
-  return sums;
+  for (std::size_t i = 0; i < sums.size(); ++i) {
+    sums[i] /= static_cast<double>(counts[i]);
+    time_sums[i] /= static_cast<double>(counts[i]);
+  }
+  return {std::move(sums), std::move(time_sums)};
 }
 
 // GICP's plane regularisation in 2D (Segal et al. 2009, sec. III-B): keep the local line's
@@ -90,11 +109,12 @@ class WindowMoments {
       if (i > 0) path_[i] = path_[i - 1] + (points[i] - points[i - 1]).norm();
     }
   }
-  /// Whether the path through the points from lo to hi is at most `radius` long: then every
-  /// point of the window is within the radius of every other (triangle inequality), the same
-  /// set the point-by-point sum would keep.
-  bool span_within(std::ptrdiff_t lo, std::ptrdiff_t hi, double radius) const {
-    return path_[static_cast<std::size_t>(hi)] - path_[static_cast<std::size_t>(lo)] <= radius;
+  /// Whether the path through the points from `center` to either end of [lo, hi] is at most
+  /// `radius` long: then every point of the window is within the radius of the centre
+  /// (triangle inequality), the same set the point-by-point sum would keep.
+  bool span_within(std::ptrdiff_t lo, std::ptrdiff_t center, std::ptrdiff_t hi, double radius) const {
+    const double at = path_[static_cast<std::size_t>(center)];
+    return at - path_[static_cast<std::size_t>(lo)] <= radius && path_[static_cast<std::size_t>(hi)] - at <= radius;
   }
   void window(std::ptrdiff_t lo, std::ptrdiff_t hi, Eigen::Vector2d* mean, Eigen::Matrix2d* cov) const {
     const auto a = static_cast<std::size_t>(lo), b = static_cast<std::size_t>(hi) + 1;
@@ -244,11 +264,14 @@ std::optional<std::size_t> PreparedScan::seen_towards(const Eigen::Vector2d& que
   return static_cast<std::size_t>(bearing_index[static_cast<std::size_t>(bearing_bin(query))]);
 }
 
-std::vector<Eigen::Vector2d> deskewed_points(const Scan& scan, const SweepMotion& motion,
-                                             double range_min, double range_max) {
+namespace {
+
+// The gated beams as points, deskewed, with their times (0 where the scan has none).
+TimedPoints timed_points(const Scan& scan, const SweepMotion& motion, double range_min, double range_max) {
   scan.check_consistent();
-  std::vector<Eigen::Vector2d> points;
-  points.reserve(scan.size());
+  TimedPoints out;
+  out.points.reserve(scan.size());
+  out.times.reserve(scan.size());
   const bool moving = motion.moving();
   BeamDirections directions(scan);
   for (std::size_t i = 0; i < scan.size(); ++i) {
@@ -257,20 +280,53 @@ std::vector<Eigen::Vector2d> deskewed_points(const Scan& scan, const SweepMotion
     const double r = scan.ranges[i];
     if (r < range_min || r > range_max) continue;
     const Eigen::Vector2d p = r * direction;
-    const double tau = scan.relative_times[i];
-    points.push_back(moving && std::isfinite(tau) ? motion.at(tau) * p : p);
+    const double tau = std::isfinite(scan.relative_times[i]) ? scan.relative_times[i] : 0.0;
+    out.points.push_back(moving ? motion.at(tau) * p : p);
+    out.times.push_back(tau);
   }
-  return points;
+  return out;
+}
+
+// Builds what a scan needs to be a registration target: the nearest-neighbour index and the
+// bearing table.
+void index_points(PreparedScan* scan) {
+  scan->index = scan->points.empty() ? nullptr : std::make_shared<NeighborIndex>(scan->points);
+  scan->bearing_index = build_bearing_index(scan->points);
+}
+
+}  // namespace
+
+std::vector<Eigen::Vector2d> deskewed_points(const Scan& scan, const SweepMotion& motion,
+                                             double range_min, double range_max) {
+  return timed_points(scan, motion, range_min, range_max).points;
+}
+
+PreparedScan redeskew(const PreparedScan& prepared, const SweepMotion& before, const SweepMotion& after) {
+  PreparedScan out;
+  out.timestamp = prepared.timestamp;
+  out.beams = prepared.beams;
+  out.valid_beams = prepared.valid_beams;
+  out.times = prepared.times;
+  out.points.reserve(prepared.size());
+  out.covariances.reserve(prepared.size());
+  for (std::size_t i = 0; i < prepared.size(); ++i) {
+    const SE2 move = after.at(prepared.times[i]) * before.at(prepared.times[i]).inverse();
+    const Eigen::Matrix2d rotation = move.rotation();
+    out.points.push_back(move * prepared.points[i]);
+    out.covariances.push_back(rotation * prepared.covariances[i] * rotation.transpose());
+  }
+  index_points(&out);
+  return out;
 }
 
 PreparedScan preprocess(const Scan& scan, const PreprocessSettings& settings, const SweepMotion& motion) {
   PreparedScan out;
   out.timestamp = scan.timestamp;
   out.beams = scan.size();
-  const std::vector<Eigen::Vector2d> gated = deskewed_points(
-      scan, settings.deskew ? motion : SweepMotion{}, settings.range_min, settings.range_max);
-  out.valid_beams = gated.size();
-  const std::vector<Eigen::Vector2d> points = voxel_downsample(gated, settings.voxel_size);
+  TimedPoints gated = timed_points(scan, settings.deskew ? motion : SweepMotion{}, settings.range_min, settings.range_max);
+  out.valid_beams = gated.points.size();
+  const TimedPoints timed = voxel_downsample(std::move(gated), settings.voxel_size);
+  const std::vector<Eigen::Vector2d>& points = timed.points;
   const auto n = static_cast<std::ptrdiff_t>(points.size());
   const std::ptrdiff_t half = std::max(settings.covariance_neighbors, 3) / 2;
   const double radius_sq = settings.neighbor_radius * settings.neighbor_radius;
@@ -286,7 +342,7 @@ PreparedScan preprocess(const Scan& scan, const PreprocessSettings& settings, co
     Eigen::Vector2d mean;
     Eigen::Matrix2d cov;
     int count = 0;
-    if (moments.span_within(lo, hi, settings.neighbor_radius)) {
+    if (moments.span_within(lo, i, hi, settings.neighbor_radius)) {
       count = static_cast<int>(hi - lo + 1);
       moments.window(lo, hi, &mean, &cov);
     } else {
@@ -304,10 +360,10 @@ PreparedScan preprocess(const Scan& scan, const PreprocessSettings& settings, co
       cov = sum_sq / count - mean * mean.transpose();
     }
     out.points.push_back(points[i]);
+    out.times.push_back(timed.times[i]);
     out.covariances.push_back(regularized_covariance(cov, settings.covariance_epsilon));
   }
-  if (!out.points.empty()) out.index = std::make_shared<NeighborIndex>(out.points);
-  out.bearing_index = build_bearing_index(out.points);
+  index_points(&out);
   return out;
 }
 

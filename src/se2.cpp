@@ -18,12 +18,12 @@ double yaw_from_quaternion(const Quaternion& q) {
   return std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
 }
 
-SE2::SE2(double x, double y, double theta) : x_(x), y_(y), theta_(normalize_angle(theta)) {}
+SE2::SE2(double x, double y, double theta)
+    : x_(x), y_(y), theta_(normalize_angle(theta)), cos_(std::cos(theta_)), sin_(std::sin(theta_)) {}
 
 Eigen::Matrix2d SE2::rotation() const {
-  const double c = std::cos(theta_), s = std::sin(theta_);
   Eigen::Matrix2d r;
-  r << c, -s, s, c;
+  r << cos_, -sin_, sin_, cos_;
   return r;
 }
 
@@ -35,44 +35,49 @@ SE2::Matrix3 SE2::matrix() const {
 }
 
 SE2 SE2::operator*(const SE2& other) const {
-  const double c = std::cos(theta_), s = std::sin(theta_);
+  const double c = cos_, s = sin_;
   return {x_ + c * other.x_ - s * other.y_, y_ + s * other.x_ + c * other.y_,
-          theta_ + other.theta_};
+          normalize_angle(theta_ + other.theta_), c * other.cos_ - s * other.sin_, s * other.cos_ + c * other.sin_};
 }
 
 SE2 SE2::inverse() const {
-  const double c = std::cos(theta_), s = std::sin(theta_);
-  return {-c * x_ - s * y_, s * x_ - c * y_, -theta_};
+  const double c = cos_, s = sin_;
+  // −θ is outside (−π, π] only for θ = π, whose inverse is π again.
+  const double theta = theta_ < std::numbers::pi ? -theta_ : theta_;
+  return {-c * x_ - s * y_, s * x_ - c * y_, theta, c, theta_ < std::numbers::pi ? -s : s};
 }
 
 Eigen::Vector2d SE2::operator*(const Eigen::Vector2d& point) const {
-  const double c = std::cos(theta_), s = std::sin(theta_);
-  return {x_ + c * point.x() - s * point.y(), y_ + s * point.x() + c * point.y()};
+  return {x_ + cos_ * point.x() - sin_ * point.y(), y_ + sin_ * point.x() + cos_ * point.y()};
 }
 
 namespace {
 // Coefficients of the SE(2) left Jacobian V(ω) = [[a, -b], [b, a]] with a = sin ω / ω and
-// b = (1 - cos ω) / ω, by Taylor series near ω = 0 where the closed forms lose precision.
-void v_coefficients(double omega, double* a, double* b) {
+// b = (1 - cos ω) / ω, from ω's cosine and sine; by Taylor series near ω = 0 where the closed
+// forms lose precision.
+void v_coefficients(double omega, double cos_omega, double sin_omega, double* a, double* b) {
   if (std::abs(omega) < 1e-6) {
     *a = 1.0 - omega * omega / 6.0;
     *b = omega / 2.0;
   } else {
-    *a = std::sin(omega) / omega;
-    *b = (1.0 - std::cos(omega)) / omega;
+    *a = sin_omega / omega;
+    *b = (1.0 - cos_omega) / omega;
   }
 }
 }  // namespace
 
 SE2 SE2::exp(const Vector3& twist) {
+  const double omega = twist.z(), c = std::cos(omega), s = std::sin(omega);
   double a = 0.0, b = 0.0;
-  v_coefficients(twist.z(), &a, &b);
-  return {a * twist.x() - b * twist.y(), b * twist.x() + a * twist.y(), twist.z()};
+  v_coefficients(omega, c, s, &a, &b);
+  const double x = a * twist.x() - b * twist.y(), y = b * twist.x() + a * twist.y();
+  if (omega > -std::numbers::pi && omega <= std::numbers::pi) return {x, y, omega, c, s};
+  return {x, y, omega};
 }
 
 SE2::Vector3 SE2::log() const {
   double a = 0.0, b = 0.0;
-  v_coefficients(theta_, &a, &b);
+  v_coefficients(theta_, cos_, sin_, &a, &b);
   // V⁻¹ = 1/(a² + b²) [[a, b], [-b, a]].
   const double det = a * a + b * b;
   return {(a * x_ + b * y_) / det, (-b * x_ + a * y_) / det, theta_};
@@ -87,7 +92,7 @@ SE2::Matrix3 SE2::adjoint() const {
 }
 
 void SE2::compose_jacobians(const SE2& a, const SE2& b, Matrix3* d_a, Matrix3* d_b) {
-  const double c = std::cos(a.theta_), s = std::sin(a.theta_);
+  const double c = a.cos_, s = a.sin_;
   if (d_a != nullptr) {
     *d_a = Matrix3::Identity();
     (*d_a)(0, 2) = -s * b.x_ - c * b.y_;
@@ -107,7 +112,7 @@ void SE2::between_jacobians(const SE2& a, const SE2& b, Matrix3* d_a, Matrix3* d
     *d_a = -Matrix3::Identity();
     d_a->topLeftCorner<2, 2>() = -rt;
     // d(Rᵀ)/dθ · delta = [[-s, c], [-c, -s]] delta.
-    const double c = std::cos(a.theta_), s = std::sin(a.theta_);
+    const double c = a.cos_, s = a.sin_;
     (*d_a)(0, 2) = -s * delta.x() + c * delta.y();
     (*d_a)(1, 2) = -c * delta.x() - s * delta.y();
   }

@@ -42,6 +42,7 @@ struct PreparedScan {
   double timestamp = 0.0;
   std::vector<Eigen::Vector2d> points;       ///< m
   std::vector<Eigen::Matrix2d> covariances;  ///< regularised, unitless (tangent 1, normal ε)
+  std::vector<double> times;  ///< s after the sweep start at which each point was seen (mean of merged beams)
   std::shared_ptr<const NeighborIndex> index;
   /// Bearing (from the sensor) → index of a point seen near that bearing, in 512 bins over
   /// the circle: where a projective correspondence search starts.
@@ -62,6 +63,11 @@ struct PreparedScan {
 /// result is an empty scan.
 PreparedScan preprocess(const Scan& scan, const PreprocessSettings& settings,
                         const SweepMotion& motion = {});
+
+/// The same scan as deskewed with `after` instead of `before` (the motions it was prepared
+/// with): each point moved by after(τ)·before(τ)⁻¹ at its time τ, its covariance turned with
+/// it. Much cheaper than preprocessing again: gating, voxels and neighbourhoods are kept.
+PreparedScan redeskew(const PreparedScan& prepared, const SweepMotion& before, const SweepMotion& after);
 
 /// Points of a scan in the sensor frame at its start, each beam moved by the motion the
 /// sensor made by the beam's time. Invalid beams are left out.

@@ -2,7 +2,8 @@
 //
 // A pose T_a_b maps points from frame b into frame a: p_a = R(θ) p_b + t. Angles are always
 // kept in (-π, π]. Jacobians are with respect to the additive parameterisation (x, y, θ) that
-// the solvers update, in that order.
+// the solvers update, in that order. A pose keeps cos θ and sin θ alongside θ: composing
+// poses then needs no trigonometry (angle-addition formulas), only building one from θ does.
 #pragma once
 
 #include <Eigen/Core>
@@ -68,9 +69,15 @@ class SE2 {
   bool is_finite() const;
 
  private:
+  /// `cos_theta`, `sin_theta` must be those of `theta` (already normalised).
+  SE2(double x, double y, double theta, double cos_theta, double sin_theta)
+      : x_(x), y_(y), theta_(theta), cos_(cos_theta), sin_(sin_theta) {}
+
   double x_ = 0.0;
   double y_ = 0.0;
   double theta_ = 0.0;
+  double cos_ = 1.0;
+  double sin_ = 0.0;
 };
 
 }  // namespace a1slam
