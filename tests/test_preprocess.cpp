@@ -73,5 +73,33 @@ TEST(Preprocess, DeskewingUndoesMotionDuringTheSweep) {
   EXPECT_LT(fixed, 0.003);
 }
 
+TEST(Preprocess, RedeskewMovesPointsAsPreprocessingWithTheNewMotionWould) {
+  sim::SimulationSettings s = sim::preset("a1_2");
+  s.path.duration = 2.0;
+  const sim::SimulatedRun run = sim::simulate(s);
+  const Scan& scan = run.scans.back();
+  const SweepMotion before{Eigen::Vector3d(0.3, 0.0, 0.2), {}}, after{Eigen::Vector3d(0.5, 0.1, 1.5), {}};
+  PreprocessSettings settings;
+  settings.voxel_size = 0.0;  // one point per beam, so both results line up point by point
+  const PreparedScan first = preprocess(scan, settings, before);
+  const PreparedScan moved = redeskew(first, before, after);
+  const PreparedScan direct = preprocess(scan, settings, after);
+  ASSERT_EQ(moved.size(), direct.size());
+  ASSERT_EQ(moved.times.size(), moved.size());
+  double worst_point = 0.0, covariance_change = 0.0, old_offset = 0.0;
+  for (std::size_t i = 0; i < moved.size(); ++i) {
+    worst_point = std::max(worst_point, (direct.points[i] - moved.points[i]).norm());
+    covariance_change += (direct.covariances[i] - moved.covariances[i]).norm() / static_cast<double>(moved.size());
+    old_offset = std::max(old_offset, (direct.points[i] - first.points[i]).norm());
+  }
+  EXPECT_GT(old_offset, 0.01);  // the two motions deskew visibly differently ...
+  EXPECT_LT(worst_point, 1e-9);  // ... and the moved points are where the new one puts them
+  // Lines turned with the points; neighbours seen at other times move a little differently
+  // (1 rad/s more turn here: a fraction of a degree for most lines).
+  EXPECT_LT(covariance_change, 0.02);
+  EXPECT_TRUE(moved.index);
+  EXPECT_EQ(moved.bearing_index, direct.bearing_index);
+}
+
 }  // namespace
 }  // namespace a1slam
