@@ -107,6 +107,8 @@ int main(int argc, char** argv) {
       {"ape_final_m", eval::ape(run.ground_truth, pipeline.trajectory()).translation.rmse},
       {"peak_memory_mib", io::peak_memory_mib()},
       {"redeskews", pipeline.stats().redeskews},
+      {"window_iterations_per_scan",
+       static_cast<double>(pipeline.stats().window_iterations) / std::max<double>(1.0, static_cast<double>(pipeline.stats().accepted))},
       {"gicp_iterations_per_registration",
        static_cast<double>(pipeline.stats().iterations) / std::max<double>(1.0, static_cast<double>(pipeline.stats().registrations))}};
   std::cout << out.dump(2) << "\n";

@@ -300,7 +300,8 @@ void Pipeline::solve_window(std::size_t pose) {
   std::vector<std::size_t> free{pose};
   for (const Keyframe& k : window_.keyframes()) free.push_back(k.pose);
   // The first keyframe of a run is held by the prior; later ones stay free in the window.
-  window_solver_.solve(graph_, free, config_.solver.window_iterations, config_.solver.tolerance);
+  const SolveReport report = window_solver_.solve(graph_, free, config_.solver.window_iterations, config_.solver.tolerance);
+  stats_.window_iterations += static_cast<std::size_t>(report.iterations);
 }
 
 void Pipeline::update_window(std::size_t pose, std::shared_ptr<const PreparedScan> scan, const Scan& raw,

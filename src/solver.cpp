@@ -62,16 +62,17 @@ double linearize(const PoseGraph& graph, const Problem& p, Eigen::VectorXd* b, A
     const Eigen::Matrix3d omega = robust_weight(f.kernel, f.kernel_width, s) * f.information;
     const int si = p.slot(f.from);
     const int sj = f.is_prior() ? -1 : p.slot(f.to);
+    const Eigen::Matrix3d a_i = d_i.transpose() * omega, a_j = d_j.transpose() * omega;  // Jᵀ Ω
     if (si >= 0) {
-      add_block(si, si, d_i.transpose() * omega * d_i);
-      b->segment<3>(3 * si) += d_i.transpose() * omega * e;
+      add_block(si, si, a_i * d_i);
+      b->segment<3>(3 * si) += a_i * e;
     }
     if (sj >= 0) {
-      add_block(sj, sj, d_j.transpose() * omega * d_j);
-      b->segment<3>(3 * sj) += d_j.transpose() * omega * e;
+      add_block(sj, sj, a_j * d_j);
+      b->segment<3>(3 * sj) += a_j * e;
     }
     if (si >= 0 && sj >= 0) {
-      const Eigen::Matrix3d cross = d_i.transpose() * omega * d_j;
+      const Eigen::Matrix3d cross = a_i * d_j;
       add_block(si, sj, cross);
       add_block(sj, si, cross.transpose());
     }
@@ -97,8 +98,9 @@ void apply(PoseGraph& graph, const Problem& p, const Eigen::VectorXd& delta, dou
   }
 }
 
-// Gauss-Newton with step halving when a step raises the cost. `solve_linear(b, cost)` builds
-// and solves the system at the current poses, returning δ.
+// Gauss-Newton with step halving when a step raises the cost. `solve_linear(δ, cost)` builds
+// and solves the system at the current poses, returning δ and the cost there; so each
+// iteration linearises once, and the cost a step reached is known at the next linearisation.
 template <class SolveLinear>
 SolveReport gauss_newton(PoseGraph& graph, const Problem& p, int max_iterations, double tolerance,
                          SolveLinear solve_linear) {
@@ -109,32 +111,49 @@ SolveReport gauss_newton(PoseGraph& graph, const Problem& p, int max_iterations,
     report.converged = true;
     return report;
   }
-  double cost = 0.0;
+  std::vector<SE2> accepted(p.free.size());  // the poses of the best point so far
+  Eigen::VectorXd step;                      // the step last taken from there, unscaled
+  double scale = 1.0;
+  bool unchecked = false;  // a step was taken whose cost no linearisation has seen yet
   for (int it = 0; it < max_iterations; ++it) {
     Eigen::VectorXd delta;
-    if (!solve_linear(&delta, &cost)) break;
+    double cost = 0.0;
+    const bool solved = solve_linear(&delta, &cost);
+    unchecked = false;
     ++report.iterations;
-    if (it == 0) report.initial_cost = cost;
-    double scale = 1.0;
-    std::vector<SE2> before(p.free.size());
-    for (std::size_t k = 0; k < p.free.size(); ++k) before[k] = graph.pose(p.free[k]);
-    apply(graph, p, delta, scale);
-    double new_cost = problem_cost(graph, p);
-    while (new_cost > cost * (1.0 + 1e-12) && scale > 1e-3) {
-      for (std::size_t k = 0; k < p.free.size(); ++k) graph.set_pose(p.free[k], before[k]);
+    if (it == 0) report.initial_cost = report.final_cost = cost;
+    if (it > 0 && cost > report.final_cost * (1.0 + 1e-12)) {
+      // The last step raised the cost: back to the best point, and half the step.
+      for (std::size_t k = 0; k < p.free.size(); ++k) graph.set_pose(p.free[k], accepted[k]);
       scale *= 0.5;
-      apply(graph, p, delta, scale);
-      new_cost = problem_cost(graph, p);
+      if (scale < 1e-3) break;
+      apply(graph, p, step, scale);
+      unchecked = true;
+      continue;
     }
-    report.final_cost = new_cost;
-    // Converged when the step is negligible, or when it no longer lowers the cost (large
-    // graphs reach rounding noise before every update is below an absolute tolerance).
-    if (delta.cwiseAbs().maxCoeff() * scale < tolerance || cost - new_cost <= 1e-9 * cost) {
+    // Converged when the step is negligible, or when the last one no longer lowered the cost
+    // (large graphs reach rounding noise before every update is below an absolute tolerance).
+    const bool stalled = it > 0 && report.final_cost - cost <= 1e-9 * report.final_cost;
+    report.final_cost = cost;
+    if (!solved) break;
+    if (stalled || delta.cwiseAbs().maxCoeff() < tolerance) {
       report.converged = true;
       break;
     }
+    for (std::size_t k = 0; k < p.free.size(); ++k) accepted[k] = graph.pose(p.free[k]);
+    step = std::move(delta);
+    scale = 1.0;
+    apply(graph, p, step, scale);
+    unchecked = true;
   }
-  if (report.iterations == 0) report.initial_cost = report.final_cost = problem_cost(graph, p);
+  if (unchecked) {  // out of iterations right after a step: keep it only if it helped
+    const double cost = problem_cost(graph, p);
+    if (cost > report.final_cost) {
+      for (std::size_t k = 0; k < p.free.size(); ++k) graph.set_pose(p.free[k], accepted[k]);
+    } else {
+      report.final_cost = cost;
+    }
+  }
   return report;
 }
 
@@ -157,9 +176,9 @@ SolveReport DenseSolver::solve(PoseGraph& graph, const std::vector<std::size_t>&
       h.block<3, 3>(3 * r, 3 * c) += block;
     });
     h.diagonal() += kDamping * (h.diagonal().array() + 1.0).matrix();
-    const Eigen::LDLT<Eigen::MatrixXd> ldlt(h);
-    if (ldlt.info() != Eigen::Success) return false;
-    *delta = ldlt.solve(-b);
+    const Eigen::LLT<Eigen::MatrixXd> llt(h);  // positive definite with the damping; no pivoting needed
+    if (llt.info() != Eigen::Success) return false;
+    *delta = llt.solve(-b);
     return delta->allFinite();
   });
 }

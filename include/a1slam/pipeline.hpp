@@ -65,6 +65,7 @@ struct PipelineStats {
   std::size_t recoveries = 0;
   std::size_t redeskews = 0;
   std::size_t motion_only = 0;
+  std::size_t window_iterations = 0;  ///< Gauss-Newton iterations of the window solves
   std::vector<ScanTimings> timings;  ///< per accepted scan
 };
 

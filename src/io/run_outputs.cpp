@@ -52,6 +52,7 @@ std::string format_stats_json(const Pipeline& pipeline, const RunInfo& info) {
                         {"degenerate", s.degenerate}, {"poor_fit", s.poor_fit}};
   j["motion"] = {{"recoveries", s.recoveries}, {"redeskews", s.redeskews}, {"motion_only_scans", s.motion_only}};
   j["graph"] = {{"poses", pipeline.graph().size()}, {"factors", pipeline.graph().factors().size()}};
+  j["window_solve"] = {{"iterations", s.window_iterations}};
   j["batch_solve"] = {{"iterations", info.batch.iterations}, {"converged", info.batch.converged},
                       {"initial_cost", info.batch.initial_cost}, {"final_cost", info.batch.final_cost},
                       {"seconds", info.batch_seconds}};
