@@ -14,8 +14,8 @@ gicp:
   max_correspondence_distance: 0.2  # m, search radius for correspondences
   coarse_correspondence_distance: 0.6  # m, radius of a first coarse stage (0 = none)
   max_iterations: 30  # Gauss-Newton iterations per stage
-  translation_tolerance: 0.0003  # m; converged when an update is below both tolerances
-  rotation_tolerance: 0.0003  # rad
+  translation_tolerance: 0.001  # m; converged when an update is below both tolerances
+  rotation_tolerance: 0.001  # rad
   kernel: cauchy  # robust kernel on correspondences: none, huber, cauchy
   kernel_width: 1  # of that kernel, in Mahalanobis units
   min_points: 20  # fewer points in either scan: the registration fails

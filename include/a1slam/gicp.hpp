@@ -18,8 +18,8 @@ struct GicpSettings {
   double max_correspondence_distance = 0.2;  ///< m, final search radius for correspondences
   double coarse_correspondence_distance = 0.6;  ///< m, radius of a first coarse stage; 0 = none
   int max_iterations = 30;          ///< per stage
-  double translation_tolerance = 3e-4;  ///< m; converged when an update is below both ...
-  double rotation_tolerance = 3e-4;     ///< rad; ... tolerances (or the pose cycles within them)
+  double translation_tolerance = 1e-3;  ///< m; converged when an update is below both ...
+  double rotation_tolerance = 1e-3;     ///< rad; ... tolerances (or the pose cycles within them)
   RobustKernel kernel = RobustKernel::cauchy;
   double kernel_width = 1.0;  ///< in Mahalanobis units (√(rᵀ W r)) of the regularised covariances
   std::size_t min_points = 20;   ///< fewer points in either scan: too_few_points
