@@ -83,11 +83,15 @@ Normal linearize_range(const PreparedScan& target, const PreparedScan& source, c
     if (match == kNoMatch) continue;
     const Eigen::Vector2d r = target.points[match] - q;
     if (r.squaredNorm() > max_distance * max_distance) continue;
-    const Eigen::Matrix2d w = (target.covariances[match] + rot * source.covariances[i] * rot.transpose()).inverse();
-    const double weight = robust_weight(s.kernel, s.kernel_width, r.dot(w * r));
+    // W = C⁻¹ = adj(C) / det(C), the division shared with the weight's scale.
+    const Eigen::Matrix2d c = target.covariances[match] + rot * source.covariances[i] * rot.transpose();
+    Eigen::Matrix2d adjugate;
+    adjugate << c(1, 1), -c(0, 1), -c(1, 0), c(0, 0);
+    const double inverse_det = 1.0 / (c(0, 0) * c(1, 1) - c(0, 1) * c(1, 0));
+    const double weight = robust_weight(s.kernel, s.kernel_width, r.dot(adjugate * r) * inverse_det);
     // J = [−I | g] with g = ((Rp)_y, −(Rp)_x), so JᵀWJ = [[W, −Wg], [−gᵀW, gᵀWg]] and
     // JᵀWr = [−Wr, gᵀWr]: accumulated directly, without general 3×2 products.
-    const Eigen::Matrix2d ww = weight * w;
+    const Eigen::Matrix2d ww = (weight * inverse_det) * adjugate;
     const Eigen::Vector2d g(rp.y(), -rp.x());
     const Eigen::Vector2d wg = ww * g, wr = ww * r;
     n.h.topLeftCorner<2, 2>() += ww;

@@ -22,7 +22,7 @@ inline double robust_weight(RobustKernel kernel, double width, double s) {
       return e <= width ? 1.0 : width / e;
     }
     case RobustKernel::cauchy:
-      return 1.0 / (1.0 + s / (width * width));
+      return width * width / (width * width + s);  // one division: it sits in GICP's inner loop
     case RobustKernel::none:
       break;
   }
