@@ -60,7 +60,7 @@ motion:
 solver:
   window_iterations: 5  # Gauss-Newton iterations per scan in the fixed-lag window
   batch_iterations: 30  # Gauss-Newton iterations of the final whole-graph solve
-  tolerance: 1e-07  # m and rad; stop when every update is below this
+  tolerance: 1e-06  # m and rad; stop when every update is below this
 
 map:
   resolution: 0.05  # m per cell of the occupancy grid

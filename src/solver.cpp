@@ -14,6 +14,9 @@ namespace {
 // the system positive definite, too small to bias a well-posed solve.
 constexpr double kDamping = 1e-9;
 
+// A relative change of the cost below this is rounding noise: the solve has converged.
+constexpr double kNegligible = 1e-9;
+
 struct Problem {
   std::vector<std::size_t> free;     // sorted pose ids
   std::vector<std::size_t> factors;  // ids of the factors used
@@ -98,9 +101,10 @@ void apply(PoseGraph& graph, const Problem& p, const Eigen::VectorXd& delta, dou
   }
 }
 
-// Gauss-Newton with step halving when a step raises the cost. `solve_linear(δ, cost)` builds
-// and solves the system at the current poses, returning δ and the cost there; so each
-// iteration linearises once, and the cost a step reached is known at the next linearisation.
+// Gauss-Newton with step halving when a step raises the cost. `solve_linear(δ, cost, gain)`
+// builds and solves the system at the current poses, returning δ, the cost there and the
+// decrease the linear model predicts for δ (½ δᵀHδ); so each iteration linearises once, and
+// the cost a step reached is known at the next linearisation.
 template <class SolveLinear>
 SolveReport gauss_newton(PoseGraph& graph, const Problem& p, int max_iterations, double tolerance,
                          SolveLinear solve_linear) {
@@ -117,8 +121,8 @@ SolveReport gauss_newton(PoseGraph& graph, const Problem& p, int max_iterations,
   bool unchecked = false;  // a step was taken whose cost no linearisation has seen yet
   for (int it = 0; it < max_iterations; ++it) {
     Eigen::VectorXd delta;
-    double cost = 0.0;
-    const bool solved = solve_linear(&delta, &cost);
+    double cost = 0.0, gain = 0.0;
+    const bool solved = solve_linear(&delta, &cost, &gain);
     unchecked = false;
     ++report.iterations;
     if (it == 0) report.initial_cost = report.final_cost = cost;
@@ -131,12 +135,13 @@ SolveReport gauss_newton(PoseGraph& graph, const Problem& p, int max_iterations,
       unchecked = true;
       continue;
     }
-    // Converged when the step is negligible, or when the last one no longer lowered the cost
-    // (large graphs reach rounding noise before every update is below an absolute tolerance).
-    const bool stalled = it > 0 && report.final_cost - cost <= 1e-9 * report.final_cost;
+    // Converged when the step is negligible, when the next one would gain (or the last one
+    // gained) next to nothing (large graphs reach rounding noise before every update is below
+    // an absolute tolerance).
+    const bool stalled = it > 0 && report.final_cost - cost <= kNegligible * report.final_cost;
     report.final_cost = cost;
     if (!solved) break;
-    if (stalled || delta.cwiseAbs().maxCoeff() < tolerance) {
+    if (stalled || gain <= kNegligible * cost || delta.cwiseAbs().maxCoeff() < tolerance) {
       report.converged = true;
       break;
     }
@@ -169,7 +174,7 @@ SolveReport DenseSolver::solve(PoseGraph& graph, const std::vector<std::size_t>&
                                double tolerance) const {
   const Problem p = make_problem(graph, free_poses);
   const auto n = static_cast<Eigen::Index>(3 * p.free.size());
-  return gauss_newton(graph, p, max_iterations, tolerance, [&](Eigen::VectorXd* delta, double* cost) {
+  return gauss_newton(graph, p, max_iterations, tolerance, [&](Eigen::VectorXd* delta, double* cost, double* gain) {
     Eigen::MatrixXd h = Eigen::MatrixXd::Zero(n, n);
     Eigen::VectorXd b;
     *cost = linearize(graph, p, &b, [&](int r, int c, const Eigen::Matrix3d& block) {
@@ -179,6 +184,7 @@ SolveReport DenseSolver::solve(PoseGraph& graph, const std::vector<std::size_t>&
     const Eigen::LLT<Eigen::MatrixXd> llt(h);  // positive definite with the damping; no pivoting needed
     if (llt.info() != Eigen::Success) return false;
     *delta = llt.solve(-b);
+    *gain = -0.5 * b.dot(*delta);
     return delta->allFinite();
   });
 }
@@ -189,7 +195,7 @@ SolveReport SparseSolver::solve(PoseGraph& graph, const std::vector<std::size_t>
   const auto n = static_cast<Eigen::Index>(3 * p.free.size());
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
   bool analyzed = false;
-  return gauss_newton(graph, p, max_iterations, tolerance, [&](Eigen::VectorXd* delta, double* cost) {
+  return gauss_newton(graph, p, max_iterations, tolerance, [&](Eigen::VectorXd* delta, double* cost, double* gain) {
     std::vector<Eigen::Triplet<double>> triplets;
     triplets.reserve(9 * 4 * p.factors.size() + static_cast<std::size_t>(n));
     Eigen::VectorXd b;
@@ -208,6 +214,7 @@ SolveReport SparseSolver::solve(PoseGraph& graph, const std::vector<std::size_t>
     ldlt.factorize(h);
     if (ldlt.info() != Eigen::Success) return false;
     *delta = ldlt.solve(-b);
+    *gain = -0.5 * b.dot(*delta);
     return delta->allFinite();
   });
 }

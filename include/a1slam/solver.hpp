@@ -12,7 +12,7 @@ namespace a1slam {
 struct SolverSettings {
   int window_iterations = 5;   ///< Gauss-Newton iterations per scan in the window
   int batch_iterations = 30;   ///< Gauss-Newton iterations of a whole-graph solve
-  double tolerance = 1e-7;     ///< stop when every update is below this (m, rad)
+  double tolerance = 1e-6;     ///< stop when every update is below this (m, rad)
 };
 
 struct SolveReport {
