@@ -1,9 +1,11 @@
 #include "a1slam/preprocess.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <mutex>
+#include <optional>
 #include <nanoflann.hpp>
 
 #include "a1slam/se2.hpp"
@@ -266,13 +268,80 @@ std::optional<std::size_t> PreparedScan::seen_towards(const Eigen::Vector2d& que
 
 namespace {
 
+// A motion over a sweep sampled at evenly spaced times; in between, translation and rotation
+// are interpolated linearly, the rotation brought back to unit length. Within micrometres of
+// the exact motion for any turn a robot makes in one sweep (64 samples: a few milliradians
+// apart at 3 rad/s), without trigonometry per beam.
+class SampledSweep {
+ public:
+  template <class PoseAt>
+  SampledSweep(double begin, double end, PoseAt pose_at) : begin_(begin) {
+    const double span = std::max(end - begin, 0.0);
+    step_ = span / kIntervals;
+    for (int k = 0; k <= kIntervals; ++k) {
+      const SE2 pose = pose_at(begin + span * k / kIntervals);
+      const Eigen::Matrix2d r = pose.rotation();
+      samples_[k] = {pose.x(), pose.y(), r(0, 0), r(1, 0)};
+    }
+  }
+  /// The motion at τ (clamped to the sampled span) applied to `point`.
+  Eigen::Vector2d apply(double tau, const Eigen::Vector2d& point) const {
+    const Sample m = at(tau);
+    return {m.x + m.c * point.x() - m.s * point.y(), m.y + m.s * point.x() + m.c * point.y()};
+  }
+  Eigen::Matrix2d rotation(double tau) const {
+    const Sample m = at(tau);
+    Eigen::Matrix2d r;
+    r << m.c, -m.s, m.s, m.c;
+    return r;
+  }
+
+ private:
+  static constexpr int kIntervals = 64;
+  struct Sample {
+    double x, y, c, s;
+  };
+  Sample at(double tau) const {
+    const double u = step_ > 0.0 ? std::clamp((tau - begin_) / step_, 0.0, static_cast<double>(kIntervals)) : 0.0;
+    const int k = std::min(static_cast<int>(u), kIntervals - 1);
+    const double t = u - k;
+    const Sample& a = samples_[k];
+    const Sample& b = samples_[k + 1];
+    Sample m{a.x + t * (b.x - a.x), a.y + t * (b.y - a.y), a.c + t * (b.c - a.c), a.s + t * (b.s - a.s)};
+    // One Newton step towards unit length: the chord is short by at most 1e-5 here.
+    const double f = 1.5 - 0.5 * (m.c * m.c + m.s * m.s);
+    m.c *= f;
+    m.s *= f;
+    return m;
+  }
+  double begin_ = 0.0, step_ = 0.0;
+  std::array<Sample, kIntervals + 1> samples_{};
+};
+
+// The span of a scan's beam times (0, 0 when it has none).
+std::pair<double, double> time_span(const std::vector<double>& times) {
+  double lo = 0.0, hi = 0.0;
+  bool any = false;
+  for (const double t : times) {
+    if (!std::isfinite(t)) continue;
+    lo = any ? std::min(lo, t) : t;
+    hi = any ? std::max(hi, t) : t;
+    any = true;
+  }
+  return {lo, hi};
+}
+
 // The gated beams as points, deskewed, with their times (0 where the scan has none).
 TimedPoints timed_points(const Scan& scan, const SweepMotion& motion, double range_min, double range_max) {
   scan.check_consistent();
   TimedPoints out;
   out.points.reserve(scan.size());
   out.times.reserve(scan.size());
-  const bool moving = motion.moving();
+  std::optional<SampledSweep> sweep;
+  if (motion.moving()) {
+    const auto [begin, end] = time_span(scan.relative_times);
+    sweep.emplace(std::min(begin, 0.0), std::max(end, 0.0), [&](double tau) { return motion.at(tau); });
+  }
   BeamDirections directions(scan);
   for (std::size_t i = 0; i < scan.size(); ++i) {
     const Eigen::Vector2d direction = directions.next();
@@ -281,7 +350,7 @@ TimedPoints timed_points(const Scan& scan, const SweepMotion& motion, double ran
     if (r < range_min || r > range_max) continue;
     const Eigen::Vector2d p = r * direction;
     const double tau = std::isfinite(scan.relative_times[i]) ? scan.relative_times[i] : 0.0;
-    out.points.push_back(moving ? motion.at(tau) * p : p);
+    out.points.push_back(sweep ? sweep->apply(tau, p) : p);
     out.times.push_back(tau);
   }
   return out;
@@ -309,10 +378,11 @@ PreparedScan redeskew(const PreparedScan& prepared, const SweepMotion& before, c
   out.times = prepared.times;
   out.points.reserve(prepared.size());
   out.covariances.reserve(prepared.size());
+  const auto [begin, end] = time_span(prepared.times);
+  const SampledSweep move(begin, end, [&](double tau) { return after.at(tau) * before.at(tau).inverse(); });
   for (std::size_t i = 0; i < prepared.size(); ++i) {
-    const SE2 move = after.at(prepared.times[i]) * before.at(prepared.times[i]).inverse();
-    const Eigen::Matrix2d rotation = move.rotation();
-    out.points.push_back(move * prepared.points[i]);
+    const Eigen::Matrix2d rotation = move.rotation(prepared.times[i]);
+    out.points.push_back(move.apply(prepared.times[i], prepared.points[i]));
     out.covariances.push_back(rotation * prepared.covariances[i] * rotation.transpose());
   }
   index_points(&out);
