@@ -232,15 +232,36 @@ std::vector<std::int32_t> build_bearing_index(const std::vector<Eigen::Vector2d>
 
 }  // namespace
 
+namespace {
+
+// nanoflann's result-set interface for the one nearest point within a radius: the radius
+// bounds the search from the start, so a query with nothing near returns after a few nodes
+// (the usual case when registration asks the tree: the point's surface is not in the target).
+class NearestWithin {
+ public:
+  explicit NearestWithin(double radius) : best_sq_(radius * radius) {}
+  std::size_t size() const { return found_ ? 1 : 0; }
+  bool full() const { return true; }
+  double worstDist() const { return best_sq_; }
+  bool addPoint(double distance_sq, std::size_t index) {
+    if (distance_sq < best_sq_) best_sq_ = distance_sq, index_ = index, found_ = true;
+    return true;
+  }
+  std::optional<std::size_t> index() const { return found_ ? std::optional(index_) : std::nullopt; }
+
+ private:
+  double best_sq_;
+  std::size_t index_ = 0;
+  bool found_ = false;
+};
+
+}  // namespace
+
 std::optional<std::size_t> PreparedScan::nearest(const Eigen::Vector2d& query, double max_distance) const {
-  if (!index || points.empty()) return std::nullopt;
-  std::size_t found = 0;
-  double distance_sq = 0.0;
-  nanoflann::KNNResultSet<double, std::size_t> result(1);
-  result.init(&found, &distance_sq);
+  if (!index || points.empty() || !(max_distance > 0.0)) return std::nullopt;
+  NearestWithin result(max_distance);
   index->tree().findNeighbors(result, query.data(), nanoflann::SearchParams());
-  if (result.size() == 0 || distance_sq > max_distance * max_distance) return std::nullopt;
-  return found;
+  return result.index();
 }
 
 SE2 SweepMotion::at(double tau) const {
