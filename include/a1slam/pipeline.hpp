@@ -110,7 +110,8 @@ class Pipeline {
   /// Registers against every window keyframe from `predicted`; after a successful anchor
   /// without the coarse stage (the guesses are already in the basin).
   std::vector<RegistrationResult> register_window(const PreparedScan& scan, const SE2& predicted, bool anchored) const;
-  /// Registers against the newest keyframe (with a yaw search if that fails) and moves the
+  /// Registers against the newest keyframe (fine stage only, then coarse to fine, then with a
+  /// yaw search, until one succeeds) and moves the
   /// prediction to the result; deskews again if the measured motion differs. False when no
   /// registration succeeded (then the window is registered from the plain prediction).
   bool anchor(const Scan& raw, Prediction* prediction, std::shared_ptr<const PreparedScan>* scan, ScanResult* out) const;
