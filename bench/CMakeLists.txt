@@ -29,3 +29,12 @@ endif()
 
 add_executable(bench_pipeline bench_pipeline.cpp)
 target_link_libraries(bench_pipeline PRIVATE a1slam_io nlohmann_json::nlohmann_json a1slam_warnings)
+
+# Ceres (make bench-deps installs it): bench_solver compares our solvers against it. Built
+# whenever Ceres is found; the project itself never links it.
+find_package(Ceres QUIET)
+if(Ceres_FOUND)
+  add_executable(bench_solver bench_solver.cpp)
+  target_link_libraries(bench_solver PRIVATE a1slam_core Ceres::ceres benchmark::benchmark a1slam_warnings)
+  message(STATUS "bench_solver: comparing against Ceres ${Ceres_VERSION}")
+endif()

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages a1slam needs to build, test and run (ROS1 included).
 # Idempotent and quiet: does nothing when everything is already installed. Run as root.
-# --bench also installs PCL (large), which bench_gicp compares against when present.
+# --bench also installs PCL (large) and Ceres, which bench_gicp and bench_solver compare against.
 set -euo pipefail
 
 packages=(
@@ -16,7 +16,7 @@ packages=(
 )
 
 if [ "${1:-}" = "--bench" ]; then
-  packages+=(libpcl-dev)
+  packages+=(libpcl-dev libceres-dev)
 fi
 
 missing=()

@@ -189,29 +189,80 @@ SolveReport DenseSolver::solve(PoseGraph& graph, const std::vector<std::size_t>&
   });
 }
 
+namespace {
+
+// The lower triangle of the sparse normal matrix, 3×3 blocks, its pattern fixed once per solve
+// from the factors: each linearisation adds into the stored values in place, instead of
+// building (and sorting) millions of triplets per iteration.
+class LowerBlockMatrix {
+ public:
+  LowerBlockMatrix(const PoseGraph& graph, const Problem& p) {
+    const auto n = static_cast<Eigen::Index>(3 * p.free.size());
+    std::vector<std::pair<int, int>> blocks;  // (block row, block column), row >= column
+    blocks.reserve(p.free.size() + p.factors.size());
+    for (std::size_t k = 0; k < p.free.size(); ++k) blocks.emplace_back(static_cast<int>(k), static_cast<int>(k));
+    for (std::size_t id : p.factors) {
+      const Factor& f = graph.factors()[id];
+      const int si = p.slot(f.from), sj = f.is_prior() ? -1 : p.slot(f.to);
+      if (si >= 0 && sj >= 0 && si != sj) blocks.emplace_back(std::max(si, sj), std::min(si, sj));
+    }
+    std::sort(blocks.begin(), blocks.end());
+    blocks.erase(std::unique(blocks.begin(), blocks.end()), blocks.end());
+    std::vector<Eigen::Triplet<double>> zeros;
+    zeros.reserve(9 * blocks.size());
+    for (const auto& [r, c] : blocks) {
+      for (int i = 0; i < 3; ++i) {
+        for (int j = 0; j < 3; ++j) {
+          if (3 * r + i >= 3 * c + j) zeros.emplace_back(3 * r + i, 3 * c + j, 0.0);
+        }
+      }
+    }
+    matrix_.resize(n, n);
+    matrix_.setFromTriplets(zeros.begin(), zeros.end());
+    matrix_.makeCompressed();
+  }
+
+  void set_zero() { std::fill(matrix_.valuePtr(), matrix_.valuePtr() + matrix_.nonZeros(), 0.0); }
+  /// Adds block (r, c) of the full matrix; blocks above the diagonal are skipped (their
+  /// transposes arrive as (c, r)).
+  void add(int r, int c, const Eigen::Matrix3d& block) {
+    if (r < c) return;
+    for (int j = 0; j < 3; ++j) {
+      const int column = 3 * c + j;
+      const int* rows = matrix_.innerIndexPtr();
+      const int begin = matrix_.outerIndexPtr()[column], end = matrix_.outerIndexPtr()[column + 1];
+      const int first_row = r == c ? column : 3 * r;  // the diagonal block's lower part only
+      const int at = static_cast<int>(std::lower_bound(rows + begin, rows + end, first_row) - rows);
+      for (int row = first_row; row < 3 * r + 3; ++row) matrix_.valuePtr()[at + row - first_row] += block(row - 3 * r, j);
+    }
+  }
+  /// Adds `relative` times (diagonal + 1) to the diagonal: the first stored entry of each column.
+  void damp(double relative) {
+    for (Eigen::Index j = 0; j < matrix_.cols(); ++j) {
+      double& d = matrix_.valuePtr()[matrix_.outerIndexPtr()[j]];
+      d += relative * (d + 1.0);
+    }
+  }
+  const Eigen::SparseMatrix<double>& matrix() const { return matrix_; }
+
+ private:
+  Eigen::SparseMatrix<double> matrix_;
+};
+
+}  // namespace
+
 SolveReport SparseSolver::solve(PoseGraph& graph, const std::vector<std::size_t>& free_poses, int max_iterations,
                                 double tolerance) const {
   const Problem p = make_problem(graph, free_poses);
-  const auto n = static_cast<Eigen::Index>(3 * p.free.size());
-  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>> ldlt;
-  bool analyzed = false;
+  LowerBlockMatrix h(graph, p);
+  Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> ldlt;
+  ldlt.analyzePattern(h.matrix());
   return gauss_newton(graph, p, max_iterations, tolerance, [&](Eigen::VectorXd* delta, double* cost, double* gain) {
-    std::vector<Eigen::Triplet<double>> triplets;
-    triplets.reserve(9 * 4 * p.factors.size() + static_cast<std::size_t>(n));
+    h.set_zero();
     Eigen::VectorXd b;
-    *cost = linearize(graph, p, &b, [&](int r, int c, const Eigen::Matrix3d& block) {
-      for (int i = 0; i < 3; ++i) {
-        for (int j = 0; j < 3; ++j) triplets.emplace_back(3 * r + i, 3 * c + j, block(i, j));
-      }
-    });
-    Eigen::SparseMatrix<double> h(n, n);
-    h.setFromTriplets(triplets.begin(), triplets.end());
-    for (Eigen::Index i = 0; i < n; ++i) h.coeffRef(i, i) += kDamping * (h.coeff(i, i) + 1.0);
-    if (!analyzed) {
-      ldlt.analyzePattern(h);
-      analyzed = true;
-    }
-    ldlt.factorize(h);
+    *cost = linearize(graph, p, &b, [&](int r, int c, const Eigen::Matrix3d& block) { h.add(r, c, block); });
+    h.damp(kDamping);
+    ldlt.factorize(h.matrix());
     if (ldlt.info() != Eigen::Success) return false;
     *delta = ldlt.solve(-b);
     *gain = -0.5 * b.dot(*delta);
