@@ -54,6 +54,8 @@ motion:
   redeskew_threshold: 0.005  # m and rad: deskew and register again when the registered motion moves the end of the sweep this much from the prediction
   recovery_yaw_step_deg: 12  # deg, yaw offsets tried when registration against the newest keyframe fails
   recovery_yaw_steps: 3  # offsets tried on each side (0 = no recovery search)
+  turn_rate_step: 1  # rad/s; when most of the window fails to register (a turn burst bent the sweep), the scan is tried again as if the robot had turned this much faster or slower since the last scan, deskewed and predicted so
+  turn_rate_steps: 3  # such hypotheses on each side (0: none); the one most of the window agrees with is kept
   fallback_sigma_xy: 0.2  # m, motion-model factor when no registration succeeded
   fallback_sigma_theta_deg: 15  # deg, of that factor
 

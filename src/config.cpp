@@ -55,6 +55,8 @@ void SlamConfig::validate() const {
   require(positive(motion.recovery_yaw_step_deg), "motion.recovery_yaw_step_deg", "must be > 0");
   require(motion.recovery_yaw_steps >= 0 && motion.recovery_yaw_steps <= 30, "motion.recovery_yaw_steps",
           "must be between 0 and 30");
+  require(positive(motion.turn_rate_step), "motion.turn_rate_step", "must be > 0");
+  require(motion.turn_rate_steps >= 0 && motion.turn_rate_steps <= 10, "motion.turn_rate_steps", "must be between 0 and 10");
   require(positive(motion.fallback_sigma_xy), "motion.fallback_sigma_xy", "must be > 0");
   require(positive(motion.fallback_sigma_theta_deg), "motion.fallback_sigma_theta_deg", "must be > 0");
   require(solver.window_iterations >= 1, "solver.window_iterations", "must be >= 1");

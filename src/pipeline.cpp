@@ -74,9 +74,7 @@ std::vector<RegistrationResult> Pipeline::register_scan(const Scan& raw, Predict
   const auto deskewed_as_predicted = *scan;
   const bool anchored = anchor(raw, prediction, scan, out);
   std::vector<RegistrationResult> results = register_window(**scan, prediction->pose, anchored);
-  const auto usable = std::count_if(results.begin(), results.end(),
-                                    [this](const RegistrationResult& r) { return !rejection(r); });
-  if (anchored && 2 * static_cast<std::size_t>(usable) < results.size()) {
+  if (anchored && !most_usable(results)) {
     // Most of the window disagrees with the anchor: it found a wrong minimum. Register the
     // window from the plain prediction instead, with the coarse stage.
     *prediction = predicted;
@@ -84,9 +82,56 @@ std::vector<RegistrationResult> Pipeline::register_scan(const Scan& raw, Predict
     out->recovered = out->redeskewed = false;
     results = register_window(**scan, prediction->pose, false);
   }
+  if (!most_usable(results)) try_turn_rates(raw, predicted, prediction, scan, &results, out);
   stats_.recoveries += out->recovered ? 1 : 0;
   stats_.redeskews += out->redeskewed ? 1 : 0;
+  stats_.turn_hypotheses += out->turn_hypothesis ? 1 : 0;
   return results;
+}
+
+std::size_t Pipeline::usable(const std::vector<RegistrationResult>& results) const {
+  return static_cast<std::size_t>(
+      std::count_if(results.begin(), results.end(), [this](const RegistrationResult& r) { return !rejection(r); }));
+}
+
+bool Pipeline::most_usable(const std::vector<RegistrationResult>& results) const {
+  return 2 * usable(results) >= results.size();
+}
+
+void Pipeline::try_turn_rates(const Scan& raw, const Prediction& predicted, Prediction* prediction,
+                              std::shared_ptr<const PreparedScan>* scan, std::vector<RegistrationResult>* results,
+                              ScanResult* out) {
+  const MotionSettings& m = config_.motion;
+  // With a gyro or odometry the turn is measured, not guessed.
+  if (m.turn_rate_steps <= 0 || results->empty() || (m.use_imu && !imu_.empty()) || (m.use_odometry && last_odometry_)) return;
+  // A turn burst that began after the last scan bends this sweep and moved its start: both
+  // the deskew and the prediction are off. Try the scan as if the robot had been turning
+  // faster or slower since the last scan, and keep the hypothesis that the most of the window
+  // agrees with (on a tie the one nearest the prediction: breaking ties by fitness instead
+  // chose wrong turns on the 5 Hz aggressive presets).
+  std::size_t best = usable(*results);
+  const double dt = raw.timestamp - graph_.time(graph_.size() - 1);
+  for (int k = 1; k <= m.turn_rate_steps; ++k) {
+    for (const int sign : {1, -1}) {
+      const double offset = sign * k * m.turn_rate_step;
+      Prediction trial = predicted;
+      trial.twist.z() += offset;
+      trial.pose = predicted.pose * SE2(0.0, 0.0, offset * dt);
+      auto trial_scan = std::make_shared<const PreparedScan>(preprocess(raw, config_.preprocess, sweep_motion(trial.twist, raw)));
+      ScanResult trial_out;
+      const bool anchored = anchor(raw, &trial, &trial_scan, &trial_out);
+      std::vector<RegistrationResult> trial_results = register_window(*trial_scan, trial.pose, anchored);
+      const auto trial_usable = usable(trial_results);
+      if (trial_usable <= best) continue;
+      best = trial_usable;
+      *prediction = trial;
+      *scan = std::move(trial_scan);
+      *results = std::move(trial_results);
+      out->recovered = trial_out.recovered;
+      out->redeskewed = trial_out.redeskewed;
+      out->turn_hypothesis = true;
+    }
+  }
 }
 
 Eigen::Matrix3d Pipeline::pose_covariance(std::size_t pose) const {

@@ -4,6 +4,8 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+
 #include "a1slam/eval/metrics.hpp"
 #include "a1slam/io/log_reader.hpp"
 #include "a1slam/sim/simulator.hpp"
@@ -72,6 +74,25 @@ TEST_P(Presets, AggressiveMotionAtFiveHertzWithGyroWithinFiveCentimetres) {
 }
 
 INSTANTIATE_TEST_SUITE_P(A1, Presets, ::testing::Values("a1_1", "a1_2", "a1_3", "a1_4"));
+
+// Without a gyro, a 0.2 s sweep bent by a turn burst is found by turn-rate hypotheses (the
+// pipeline without them: 0.75-2.2 m on these runs). They reach ±0.6 rad of turn between
+// scans; a reversal beyond that (a1_4 here) still costs a few decimetres: not yet the 5 cm the
+// gyro gives on every preset.
+TEST(Pipeline, AggressiveMotionAtFiveHertzFromScansAlone) {
+  std::vector<double> apes;
+  for (const std::string preset : {"a1_1", "a1_2", "a1_3", "a1_4"}) {
+    sim::SimulationSettings s = sim::preset(preset, false, true);
+    s.lidar.rate = 5.0;
+    const Outcome o = run(sim::simulate(s), SlamConfig{});
+    EXPECT_EQ(o.accepted, o.scans) << preset;
+    apes.push_back(o.final_ape);
+  }
+  const auto within = std::count_if(apes.begin(), apes.end(), [](double e) { return e <= 0.05; });
+  EXPECT_GE(within, 3) << "final APE (m): " << ::testing::PrintToString(apes);
+  EXPECT_LE(*std::max_element(apes.begin(), apes.end()), 0.2) << ::testing::PrintToString(apes);
+  RecordProperty("final_ape_m", ::testing::PrintToString(apes));
+}
 
 TEST(Pipeline, DistanceBasedKeyframesKeepTheAccuracy) {
   const sim::SimulatedRun sim = sim::simulate(sim::preset("a1_2"));

@@ -46,6 +46,8 @@ struct MotionSettings {
   double redeskew_threshold = 0.005;  ///< m (and rad): deskew again when the registered motion moves the sweep's end this much
   double recovery_yaw_step_deg = 12.0;  ///< yaw offsets tried when registration against the newest keyframe fails
   int recovery_yaw_steps = 3;  ///< offsets tried on each side (0: no recovery search)
+  double turn_rate_step = 1.0;  ///< rad/s; turn-rate hypotheses tried when most of the window fails to register
+  int turn_rate_steps = 3;      ///< hypotheses on each side (0: none)
   double fallback_sigma_xy = 0.2;  ///< m, motion-model factor when no registration succeeded
   double fallback_sigma_theta_deg = 15.0;  ///< deg, of that factor
 };
@@ -119,6 +121,8 @@ void visit_fields(Config& c, Visitor&& v) {
   v("motion.redeskew_threshold", m.redeskew_threshold, "m and rad: deskew and register again when the registered motion moves the end of the sweep this much from the prediction");
   v("motion.recovery_yaw_step_deg", m.recovery_yaw_step_deg, "deg, yaw offsets tried when registration against the newest keyframe fails");
   v("motion.recovery_yaw_steps", m.recovery_yaw_steps, "offsets tried on each side (0 = no recovery search)");
+  v("motion.turn_rate_step", m.turn_rate_step, "rad/s; when most of the window fails to register (a turn burst bent the sweep), the scan is tried again as if the robot had turned this much faster or slower since the last scan, deskewed and predicted so");
+  v("motion.turn_rate_steps", m.turn_rate_steps, "such hypotheses on each side (0: none); the one most of the window agrees with is kept");
   v("motion.fallback_sigma_xy", m.fallback_sigma_xy, "m, motion-model factor when no registration succeeded");
   v("motion.fallback_sigma_theta_deg", m.fallback_sigma_theta_deg, "deg, of that factor");
   auto& s = c.solver;

@@ -48,6 +48,7 @@ struct ScanResult {
   bool recovered = false;  ///< the anchor registration needed the yaw recovery search
   bool redeskewed = false;  ///< deskewed again with the motion the anchor registration measured
   bool motion_only = false;  ///< no registration succeeded: held by the motion model alone
+  bool turn_hypothesis = false;  ///< registered under a turn-rate hypothesis (most of the window failed otherwise)
   ScanTimings timings;
 };
 
@@ -65,6 +66,7 @@ struct PipelineStats {
   std::size_t recoveries = 0;
   std::size_t redeskews = 0;
   std::size_t motion_only = 0;
+  std::size_t turn_hypotheses = 0;  ///< scans registered under a turn-rate hypothesis
   std::size_t window_iterations = 0;  ///< Gauss-Newton iterations of the window solves
   std::vector<ScanTimings> timings;  ///< per accepted scan
 };
@@ -118,6 +120,14 @@ class Pipeline {
   /// Anchor, then the window; from the plain prediction again if the window disagrees.
   std::vector<RegistrationResult> register_scan(const Scan& raw, Prediction* prediction,
                                                 std::shared_ptr<const PreparedScan>* scan, ScanResult* out);
+  /// Registrations that make skip factors.
+  std::size_t usable(const std::vector<RegistrationResult>& results) const;
+  /// Whether at least half of the registrations make skip factors.
+  bool most_usable(const std::vector<RegistrationResult>& results) const;
+  /// When most of the window failed: re-registers under turn-rate hypotheses (motion.turn_rate_*)
+  /// and keeps the one with the most usable registrations, if better than `results`.
+  void try_turn_rates(const Scan& raw, const Prediction& predicted, Prediction* prediction,
+                      std::shared_ptr<const PreparedScan>* scan, std::vector<RegistrationResult>* results, ScanResult* out);
   /// Conditional covariance of a pose (zero when some direction is unconstrained).
   Eigen::Matrix3d pose_covariance(std::size_t pose) const;
   /// Why a registration makes no skip factor, if it does not.

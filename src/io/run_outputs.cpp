@@ -50,7 +50,8 @@ std::string format_stats_json(const Pipeline& pipeline, const RunInfo& info) {
   j["scans"] = {{"read", s.scans}, {"used", s.accepted}, {"keyframes", s.keyframes}, {"rejected", s.rejected}};
   j["registrations"] = {{"total", s.registrations}, {"gicp_iterations", s.iterations}, {"skip_factors", s.skip_factors}, {"failed", s.failed},
                         {"degenerate", s.degenerate}, {"poor_fit", s.poor_fit}};
-  j["motion"] = {{"recoveries", s.recoveries}, {"redeskews", s.redeskews}, {"motion_only_scans", s.motion_only}};
+  j["motion"] = {{"recoveries", s.recoveries}, {"redeskews", s.redeskews}, {"motion_only_scans", s.motion_only},
+                 {"turn_hypotheses", s.turn_hypotheses}};
   j["graph"] = {{"poses", pipeline.graph().size()}, {"factors", pipeline.graph().factors().size()}};
   j["window_solve"] = {{"iterations", s.window_iterations}};
   j["batch_solve"] = {{"iterations", info.batch.iterations}, {"converged", info.batch.converged},
