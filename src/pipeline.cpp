@@ -257,6 +257,7 @@ bool Pipeline::anchor(const Scan& raw, Prediction* prediction, std::shared_ptr<c
     out->recovered = true;
   }
   const SE2 registered = keyframe_pose * r.T_target_source;
+  prediction->pose = registered;
   const std::size_t n = graph_.size();
   const double dt = raw.timestamp - graph_.time(n - 1);
   if (config_.preprocess.deskew && dt > 0.0 && dt <= config_.motion.max_gap) {
@@ -267,7 +268,6 @@ bool Pipeline::anchor(const Scan& raw, Prediction* prediction, std::shared_ptr<c
     const double sweep = raw.sweep_duration();
     const SE2 drift = SE2::exp(prediction->twist * sweep).between(SE2::exp(twist * sweep));
     const double threshold = config_.motion.redeskew_threshold;
-    prediction->pose = registered;
     if (drift.translation().norm() >= threshold || std::abs(drift.theta()) >= threshold) {
       const SweepMotion before = sweep_motion(prediction->twist, raw), after = sweep_motion(twist, raw);
       *scan = std::make_shared<const PreparedScan>(redeskew(**scan, before, after));
@@ -283,9 +283,7 @@ bool Pipeline::anchor(const Scan& raw, Prediction* prediction, std::shared_ptr<c
       if (again.ok()) prediction->pose = keyframe_pose * again.T_target_source;
     }
     prediction->twist = twist;
-    return true;
   }
-  prediction->pose = registered;
   return true;
 }
 

@@ -305,38 +305,35 @@ class SampledSweep {
       samples_[k] = {pose.x(), pose.y(), r(0, 0), r(1, 0)};
     }
   }
-  /// The motion at τ (clamped to the sampled span) applied to `point`.
-  Eigen::Vector2d apply(double tau, const Eigen::Vector2d& point) const {
-    const Sample m = at(tau);
-    return {m.x + m.c * point.x() - m.s * point.y(), m.y + m.s * point.x() + m.c * point.y()};
-  }
-  Eigen::Matrix2d rotation(double tau) const {
-    const Sample m = at(tau);
-    Eigen::Matrix2d r;
-    r << m.c, -m.s, m.s, m.c;
-    return r;
-  }
-
- private:
-  static constexpr int kIntervals = 64;
-  struct Sample {
+  /// A rigid motion of the plane, as sampled or interpolated.
+  struct Motion {
     double x, y, c, s;
+    Eigen::Vector2d apply(const Eigen::Vector2d& p) const { return {x + c * p.x() - s * p.y(), y + s * p.x() + c * p.y()}; }
+    Eigen::Matrix2d rotation() const {
+      Eigen::Matrix2d r;
+      r << c, -s, s, c;
+      return r;
+    }
   };
-  Sample at(double tau) const {
+  /// The motion at τ, clamped to the sampled span.
+  Motion at(double tau) const {
     const double u = step_ > 0.0 ? std::clamp((tau - begin_) / step_, 0.0, static_cast<double>(kIntervals)) : 0.0;
     const int k = std::min(static_cast<int>(u), kIntervals - 1);
     const double t = u - k;
-    const Sample& a = samples_[k];
-    const Sample& b = samples_[k + 1];
-    Sample m{a.x + t * (b.x - a.x), a.y + t * (b.y - a.y), a.c + t * (b.c - a.c), a.s + t * (b.s - a.s)};
+    const Motion& a = samples_[k];
+    const Motion& b = samples_[k + 1];
+    Motion m{a.x + t * (b.x - a.x), a.y + t * (b.y - a.y), a.c + t * (b.c - a.c), a.s + t * (b.s - a.s)};
     // One Newton step towards unit length: the chord is short by at most 1e-5 here.
     const double f = 1.5 - 0.5 * (m.c * m.c + m.s * m.s);
     m.c *= f;
     m.s *= f;
     return m;
   }
+
+ private:
+  static constexpr int kIntervals = 64;
   double begin_ = 0.0, step_ = 0.0;
-  std::array<Sample, kIntervals + 1> samples_{};
+  std::array<Motion, kIntervals + 1> samples_{};
 };
 
 // The span of a scan's beam times (0, 0 when it has none).
@@ -371,7 +368,7 @@ TimedPoints timed_points(const Scan& scan, const SweepMotion& motion, double ran
     if (r < range_min || r > range_max) continue;
     const Eigen::Vector2d p = r * direction;
     const double tau = std::isfinite(scan.relative_times[i]) ? scan.relative_times[i] : 0.0;
-    out.points.push_back(sweep ? sweep->apply(tau, p) : p);
+    out.points.push_back(sweep ? sweep->at(tau).apply(p) : p);
     out.times.push_back(tau);
   }
   return out;
@@ -402,8 +399,9 @@ PreparedScan redeskew(const PreparedScan& prepared, const SweepMotion& before, c
   const auto [begin, end] = time_span(prepared.times);
   const SampledSweep move(begin, end, [&](double tau) { return after.at(tau) * before.at(tau).inverse(); });
   for (std::size_t i = 0; i < prepared.size(); ++i) {
-    const Eigen::Matrix2d rotation = move.rotation(prepared.times[i]);
-    out.points.push_back(move.apply(prepared.times[i], prepared.points[i]));
+    const SampledSweep::Motion m = move.at(prepared.times[i]);
+    const Eigen::Matrix2d rotation = m.rotation();
+    out.points.push_back(m.apply(prepared.points[i]));
     out.covariances.push_back(rotation * prepared.covariances[i] * rotation.transpose());
   }
   index_points(&out);

@@ -65,19 +65,20 @@ double linearize(const PoseGraph& graph, const Problem& p, Eigen::VectorXd* b, A
     const Eigen::Matrix3d omega = robust_weight(f.kernel, f.kernel_width, s) * f.information;
     const int si = p.slot(f.from);
     const int sj = f.is_prior() ? -1 : p.slot(f.to);
-    const Eigen::Matrix3d a_i = d_i.transpose() * omega, a_j = d_j.transpose() * omega;  // Jᵀ Ω
+    const Eigen::Matrix3d a_i = d_i.transpose() * omega;  // Jᵢᵀ Ω
     if (si >= 0) {
       add_block(si, si, a_i * d_i);
       b->segment<3>(3 * si) += a_i * e;
     }
-    if (sj >= 0) {
+    if (sj >= 0) {  // never for a prior, whose d_j is not set
+      const Eigen::Matrix3d a_j = d_j.transpose() * omega;
       add_block(sj, sj, a_j * d_j);
       b->segment<3>(3 * sj) += a_j * e;
-    }
-    if (si >= 0 && sj >= 0) {
-      const Eigen::Matrix3d cross = a_i * d_j;
-      add_block(si, sj, cross);
-      add_block(sj, si, cross.transpose());
+      if (si >= 0) {
+        const Eigen::Matrix3d cross = a_i * d_j;
+        add_block(si, sj, cross);
+        add_block(sj, si, cross.transpose());
+      }
     }
   }
   return cost;
