@@ -101,9 +101,7 @@ struct PriorCost {
 ceres::Solver::Summary solve_with_ceres(PoseGraph& graph, std::size_t first_free, int threads) {
   std::vector<std::array<double, 3>> x(graph.size());
   for (std::size_t i = 0; i < graph.size(); ++i) x[i] = {graph.pose(i).x(), graph.pose(i).y(), graph.pose(i).theta()};
-  ceres::Problem::Options options;
-  options.enable_fast_removal = false;
-  ceres::Problem problem(options);
+  ceres::Problem problem;
   for (const Factor& f : graph.factors()) {
     if (std::max(f.from, f.to) < first_free) continue;
     const Eigen::Matrix3d sqrt_information = Eigen::LLT<Eigen::Matrix3d>(f.information).matrixU();
@@ -140,71 +138,48 @@ PoseGraph window_graph(int poses) {
   return g;
 }
 
-void BM_ours_batch(benchmark::State& state) {
-  const int poses = static_cast<int>(state.range(0));
-  const Problem& p = problem(poses);
-  SolveReport report;
+// Times `solve(graph)` (returning its iteration count) on fresh copies of `start`, then reports
+// the cost, iterations and error of the poses from `first_free` on.
+template <class Solve>
+void time_solves(benchmark::State& state, const PoseGraph& start, const Problem& p, std::size_t first_free, Solve solve) {
   PoseGraph g;
+  double iterations = 0.0;
   for (auto _ : state) {
     state.PauseTiming();
-    g = p.initial;
+    g = start;
     state.ResumeTiming();
-    report = SparseSolver().solve(g, all_poses(g), 30, 1e-6);
+    iterations = solve(g);
   }
   state.counters["cost"] = g.cost();
-  state.counters["iterations"] = report.iterations;
-  state.counters["err_mm"] = mean_error_mm(g, p.truth, 0);
+  state.counters["iterations"] = iterations;
+  state.counters["err_mm"] = mean_error_mm(g, p.truth, first_free);
+}
+
+std::size_t first_window_pose(int poses) { return static_cast<std::size_t>(poses - kWindow - 1); }
+
+void BM_ours_batch(benchmark::State& state) {
+  const Problem& p = problem(static_cast<int>(state.range(0)));
+  time_solves(state, p.initial, p, 0, [](PoseGraph& g) { return SparseSolver().solve(g, all_poses(g), 30, 1e-6).iterations; });
 }
 
 void BM_ceres_batch(benchmark::State& state) {
-  const int poses = static_cast<int>(state.range(0));
-  const Problem& p = problem(poses);
-  ceres::Solver::Summary summary;
-  PoseGraph g;
-  for (auto _ : state) {
-    state.PauseTiming();
-    g = p.initial;
-    state.ResumeTiming();
-    summary = solve_with_ceres(g, 0, 2);
-  }
-  state.counters["cost"] = g.cost();
-  state.counters["iterations"] = static_cast<double>(summary.iterations.size());
-  state.counters["err_mm"] = mean_error_mm(g, p.truth, 0);
+  const Problem& p = problem(static_cast<int>(state.range(0)));
+  time_solves(state, p.initial, p, 0, [](PoseGraph& g) { return solve_with_ceres(g, 0, 2).iterations.size(); });
 }
 
 void BM_ours_window(benchmark::State& state) {
   const int poses = static_cast<int>(state.range(0));
-  const PoseGraph start = window_graph(poses);
   std::vector<std::size_t> free;
-  for (int i = poses - kWindow - 1; i < poses; ++i) free.push_back(static_cast<std::size_t>(i));
-  PoseGraph g;
-  SolveReport report;
-  for (auto _ : state) {
-    state.PauseTiming();
-    g = start;
-    state.ResumeTiming();
-    report = DenseSolver().solve(g, free, 5, 1e-6);
-  }
-  state.counters["cost"] = g.cost();
-  state.counters["iterations"] = report.iterations;
-  state.counters["err_mm"] = mean_error_mm(g, problem(poses).truth, free.front());
+  for (std::size_t i = first_window_pose(poses); i < static_cast<std::size_t>(poses); ++i) free.push_back(i);
+  time_solves(state, window_graph(poses), problem(poses), free.front(),
+              [&](PoseGraph& g) { return DenseSolver().solve(g, free, 5, 1e-6).iterations; });
 }
 
 void BM_ceres_window(benchmark::State& state) {
   const int poses = static_cast<int>(state.range(0));
-  const PoseGraph start = window_graph(poses);
-  PoseGraph g;
-  ceres::Solver::Summary summary;
-  const std::size_t first_free = static_cast<std::size_t>(poses - kWindow - 1);
-  for (auto _ : state) {
-    state.PauseTiming();
-    g = start;
-    state.ResumeTiming();
-    summary = solve_with_ceres(g, first_free, 1);
-  }
-  state.counters["cost"] = g.cost();
-  state.counters["iterations"] = static_cast<double>(summary.iterations.size());
-  state.counters["err_mm"] = mean_error_mm(g, problem(poses).truth, first_free);
+  const std::size_t first = first_window_pose(poses);
+  time_solves(state, window_graph(poses), problem(poses), first,
+              [first](PoseGraph& g) { return solve_with_ceres(g, first, 1).iterations.size(); });
 }
 
 }  // namespace
