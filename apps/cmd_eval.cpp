@@ -19,6 +19,8 @@ struct EvalOptions {
   std::string unit = "frames";
   bool json = false;
   std::string plot;  // directory for pictures
+  double max_translation = 0.1;  // m, tracking bound
+  double max_rotation_deg = 2.0;  // deg, tracking bound
 };
 
 nlohmann::json to_json(const eval::ErrorStats& s) {
@@ -96,6 +98,29 @@ int run_relations(const EvalOptions& o) {
   return 0;
 }
 
+int run_tracking(const EvalOptions& o) {
+  const auto r = eval::tracking(io::read_trajectory(o.reference), io::read_trajectory(o.estimate),
+                                o.max_translation, o.max_rotation_deg, o.max_dt);
+  if (o.json) {
+    const auto pair_json = [](const eval::TrackingPair& p) {
+      return nlohmann::json{{"t1", p.t1}, {"t2", p.t2}, {"translation_error_m", p.translation_error},
+                            {"rotation_error_deg", p.rotation_error}, {"bad", p.bad}};
+    };
+    nlohmann::json list = nlohmann::json::array();
+    for (const auto& p : r.list) list.push_back(pair_json(p));
+    fmt::print("{}\n", nlohmann::json{{"metric", "tracking"}, {"max_translation_m", o.max_translation},
+                                      {"max_rotation_deg", o.max_rotation_deg}, {"pairs", r.pairs},
+                                      {"bad", r.bad}, {"bad_share", r.bad_share},
+                                      {"worst", pair_json(r.worst)}, {"list", list}}.dump(2));
+  } else {
+    fmt::print("tracking: {} of {} consecutive pairs bad ({:.1f} %) with bounds {} m, {} deg\n", r.bad,
+               r.pairs, 100.0 * r.bad_share, o.max_translation, o.max_rotation_deg);
+    fmt::print("worst pair: {:.3f} -> {:.3f} s, {:.3f} m, {:.2f} deg\n", r.worst.t1, r.worst.t2,
+               r.worst.translation_error, r.worst.rotation_error);
+  }
+  return 0;
+}
+
 CLI::App* add_pair(CLI::App* parent, const char* name, const char* help, EvalOptions& o, const char* first) {
   CLI::App* sub = parent->add_subcommand(name, help);
   sub->add_option("reference", o.reference, first)->required();
@@ -109,7 +134,7 @@ CLI::App* add_pair(CLI::App* parent, const char* name, const char* help, EvalOpt
 
 Command add_eval_command(CLI::App& parent) {
   auto o = std::make_shared<EvalOptions>();
-  CLI::App* sub = parent.add_subcommand("eval", "Trajectory errors: ape, rpe, relations");
+  CLI::App* sub = parent.add_subcommand("eval", "Trajectory errors: ape, rpe, relations, tracking");
   sub->require_subcommand(1);
   const char* ref = "Reference trajectory (TUM, or a CARMEN log's poses)";
   CLI::App* ape = add_pair(sub, "ape", "Absolute pose error after SE(2) alignment", *o, ref);
@@ -118,12 +143,17 @@ Command add_eval_command(CLI::App& parent) {
   CLI::App* rpe = add_pair(sub, "rpe", "Relative pose error over a fixed delta", *o, ref);
   rpe->add_option("--delta", o->delta, "Distance between pose pairs")->capture_default_str();
   rpe->add_option("--unit", o->unit, "frames or m")->capture_default_str();
-  CLI::App* rel = add_pair(sub, "relations", "Kümmerle et al. 2009 relation metric", *o,
+  add_pair(sub, "relations", "Kümmerle et al. 2009 relation metric", *o,
                            "Relation file: t1 t2 x y z roll pitch yaw");
-  return {sub, [o, ape, rpe, rel] {
+  CLI::App* tracking = add_pair(sub, "tracking", "Share of consecutive pose pairs whose motion is wrong", *o, ref);
+  tracking->add_option("--max-translation", o->max_translation, "Bound on a pair's translation error, m")
+      ->capture_default_str();
+  tracking->add_option("--max-rotation-deg", o->max_rotation_deg, "Bound on a pair's rotation error, deg")
+      ->capture_default_str();
+  return {sub, [o, ape, rpe, tracking] {
             if (ape->parsed()) return run_ape(*o);
             if (rpe->parsed()) return run_rpe(*o);
-            (void)rel;
+            if (tracking->parsed()) return run_tracking(*o);
             return run_relations(*o);
           }};
 }

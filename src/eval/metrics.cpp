@@ -162,6 +162,42 @@ RpeResult rpe(const Trajectory& reference, const Trajectory& estimate, double de
   return {summarize(translation), summarize(rotation)};
 }
 
+TrackingResult tracking(const Trajectory& reference, const Trajectory& estimate,
+                        double max_translation, double max_rotation_deg, double max_dt) {
+  if (!(max_translation > 0.0) || !(max_rotation_deg > 0.0)) {
+    throw std::invalid_argument("tracking: the translation and rotation bounds must be positive");
+  }
+  const auto pairs = associate(reference, estimate, max_dt);
+  TrackingResult result;
+  double worst_excess = -1.0;
+  for (std::size_t k = 1; k < pairs.size(); ++k) {
+    const auto [ri, ei] = pairs[k - 1];
+    const auto [rj, ej] = pairs[k];
+    if (ej != ei + 1) continue;  // only consecutive estimate poses
+    const SE2 ref_motion = reference[ri].pose.between(reference[rj].pose);
+    const SE2 est_motion = estimate[ei].pose.between(estimate[ej].pose);
+    const SE2 error = ref_motion.between(est_motion);
+    TrackingPair pair{estimate[ei].time, estimate[ej].time, error.translation().norm(),
+                      std::abs(error.theta()) * kDeg, false};
+    const double excess = std::max(pair.translation_error / max_translation,
+                                   pair.rotation_error / max_rotation_deg);
+    pair.bad = excess > 1.0;
+    result.bad += pair.bad ? 1 : 0;
+    if (excess > worst_excess) {
+      worst_excess = excess;
+      result.worst = pair;
+    }
+    result.list.push_back(pair);
+  }
+  result.pairs = result.list.size();
+  if (result.pairs == 0) {
+    throw std::invalid_argument("tracking: no consecutive estimate poses associate with the reference within " +
+                                std::to_string(max_dt) + " s");
+  }
+  result.bad_share = static_cast<double>(result.bad) / static_cast<double>(result.pairs);
+  return result;
+}
+
 RelationResult relations(const std::vector<Relation>& relations, const Trajectory& estimate,
                          double max_dt) {
   RelationResult r;

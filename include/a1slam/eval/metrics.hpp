@@ -54,6 +54,31 @@ struct RpeResult {
 RpeResult rpe(const Trajectory& reference, const Trajectory& estimate, double delta,
               DeltaUnit unit, double max_dt = 0.01);
 
+/// One pair of consecutive estimate poses, scored against the reference's motion between them.
+struct TrackingPair {
+  double t1 = 0.0, t2 = 0.0;       ///< s, of the two estimate poses
+  double translation_error = 0.0;  ///< m, |translation of (ref motion)⁻¹ (est motion)|
+  double rotation_error = 0.0;     ///< deg, |rotation of that error|
+  bool bad = false;                ///< beyond either bound
+};
+
+struct TrackingResult {
+  std::size_t pairs = 0;  ///< consecutive pose pairs with reference poses for both
+  std::size_t bad = 0;    ///< of them beyond either bound
+  double bad_share = 0.0;  ///< bad / pairs
+  TrackingPair worst;     ///< the pair furthest beyond its bounds (largest error / bound)
+  std::vector<TrackingPair> list;  ///< every pair, in time order
+};
+
+/// Whether tracking held from one pose to the next: for each pair of consecutive estimate
+/// poses (both associated with reference poses within max_dt), the error of the estimate's
+/// relative motion against the reference's; a pair is bad when the translation error exceeds
+/// max_translation (m) or the rotation error max_rotation_deg. Throws std::invalid_argument
+/// when no pair associates or a bound is not positive.
+TrackingResult tracking(const Trajectory& reference, const Trajectory& estimate,
+                        double max_translation = 0.1, double max_rotation_deg = 2.0,
+                        double max_dt = 0.01);
+
 /// A reference relation: the motion from time t1 to time t2.
 struct Relation {
   double t1 = 0.0, t2 = 0.0;

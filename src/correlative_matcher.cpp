@@ -1,0 +1,406 @@
+#include "a1slam/correlative_matcher.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <optional>
+#include <stdexcept>
+#include <string>
+
+namespace a1slam {
+
+namespace {
+
+constexpr double kRadPerDeg = std::numbers::pi / 180.0;
+// Grids above this many cells per level are refused: a caller must crop far points first.
+constexpr std::size_t kMaxCells = std::size_t{1} << 26;
+
+void require(bool ok, const char* field, const char* rule) {
+  if (!ok) throw std::invalid_argument(std::string(field) + " " + rule);
+}
+
+// The source scan rotated by one candidate angle and placed at the prior's translation, as
+// finest-grid cells; a translation candidate (dx, dy) shifts every cell by that much.
+struct RotatedScan {
+  double angle = 0.0;  // rad, relative to the prior's
+  std::vector<Eigen::Vector2i> cells;
+};
+
+struct Candidate {
+  int angle = 0;     // index into the rotated scans
+  int x = 0, y = 0;  // cells of translation from the prior; a node covers [x, x + 2^level)
+  std::uint32_t score = 0;
+};
+
+bool by_score(const Candidate& a, const Candidate& b) { return a.score > b.score; }
+
+class Search {
+ public:
+  Search(const CorrelativeTarget& target, const std::vector<Eigen::Vector2d>& source,
+         const SE2& prior)
+      : target_(target), settings_(target.settings()), prior_(prior) {
+    const double res = settings_.resolution;
+    window_ = static_cast<int>(std::ceil(settings_.linear_window / res));
+    std::vector<double> ranges;
+    ranges.reserve(source.size());
+    for (const auto& p : source) ranges.push_back(p.norm());
+    double far = res;
+    if (!ranges.empty()) {
+      const auto at = ranges.begin() +
+                      static_cast<std::ptrdiff_t>(0.9 * static_cast<double>(ranges.size() - 1));
+      std::nth_element(ranges.begin(), at, ranges.end());
+      far = std::max(*at, res);
+    }
+    // The step that moves a point at range `far` by one cell (Hess et al. 2016, eq. 7).
+    double step = std::acos(std::clamp(1.0 - res * res / (2.0 * far * far), -1.0, 1.0));
+    step = std::clamp(step, settings_.min_angular_step_deg * kRadPerDeg,
+                      settings_.max_angular_step_deg * kRadPerDeg);
+    int first = 0, last = 0;
+    if (settings_.angular_window_deg >= 180.0) {
+      const int n = static_cast<int>(std::ceil(std::numbers::pi / step));
+      step_ = std::numbers::pi / n;
+      first = -n + 1, last = n;
+    } else {
+      const double window = settings_.angular_window_deg * kRadPerDeg;
+      const int n = static_cast<int>(std::ceil(window / step));
+      step_ = n > 0 ? window / n : step;
+      first = -n, last = n;
+    }
+    const Eigen::Vector2d t = prior.translation();
+    for (int k = first; k <= last; ++k) {
+      RotatedScan scan;
+      scan.angle = k * step_;
+      const Eigen::Matrix2d r = SE2(0.0, 0.0, prior.theta() + scan.angle).rotation();
+      scan.cells.reserve(source.size());
+      for (const auto& p : source) scan.cells.push_back(target.cell(r * p + t));
+      scans_.push_back(std::move(scan));
+    }
+  }
+
+  std::size_t angles() const { return scans_.size(); }
+  std::size_t evaluated() const { return evaluated_; }
+  std::size_t points() const { return scans_.empty() ? 0 : scans_.front().cells.size(); }
+
+  std::uint32_t score(int level, int angle, int x, int y) {
+    ++evaluated_;
+    std::uint32_t sum = 0;
+    for (const auto& c : scans_[static_cast<std::size_t>(angle)].cells)
+      sum += target_.value(level, c.x() + x, c.y() + y);
+    return sum;
+  }
+
+  // The highest-scoring pose whose score exceeds `floor` and that `allowed` admits, by branch
+  // and bound from the coarsest level: a node's score bounds every pose it covers, so nodes
+  // not above the best so far are cut.
+  template <class Allowed>
+  std::optional<Candidate> branch_and_bound(std::uint32_t floor, const Allowed& allowed) {
+    const int top = target_.levels() - 1;
+    const int span = 1 << top;
+    std::vector<Candidate> roots;
+    for (int a = 0; a < static_cast<int>(scans_.size()); ++a) {
+      for (int x = -window_; x <= window_; x += span) {
+        for (int y = -window_; y <= window_; y += span) {
+          if (allowed.covers_none(a, x, y, span)) continue;
+          roots.push_back({a, x, y, score(top, a, x, y)});
+        }
+      }
+    }
+    std::sort(roots.begin(), roots.end(), by_score);
+    std::optional<Candidate> best;
+    descend(roots, top, floor, allowed, &best);
+    return best;
+  }
+
+  // Scores every allowed pose at the finest level.
+  template <class Allowed>
+  std::optional<Candidate> exhaustive(std::uint32_t floor, const Allowed& allowed) {
+    std::optional<Candidate> best;
+    for (int a = 0; a < static_cast<int>(scans_.size()); ++a) {
+      for (int x = -window_; x <= window_; ++x) {
+        for (int y = -window_; y <= window_; ++y) {
+          if (!allowed.admits(a, x, y)) continue;
+          const std::uint32_t s = score(0, a, x, y);
+          if (s > floor) floor = s, best = Candidate{a, x, y, s};
+        }
+      }
+    }
+    return best;
+  }
+
+  SE2 pose(const Candidate& c) const {
+    const double res = settings_.resolution;
+    return {prior_.x() + c.x * res, prior_.y() + c.y * res,
+            prior_.theta() + scans_[static_cast<std::size_t>(c.angle)].angle};
+  }
+
+  double to_unit(std::uint32_t score) const {
+    return points() == 0 ? 0.0 : score / (255.0 * static_cast<double>(points()));
+  }
+
+  // The spread of the finest score surface near the best pose (±3 cells, ±3 angle steps),
+  // each pose weighted by exp(N·(s − s_best)), the score summed over the N points taken as a
+  // log-likelihood (Olson 2009, §IV-C); plus the discretisation's own variance.
+  Eigen::Matrix3d covariance(const Candidate& best) {
+    const int reach = 3;
+    std::vector<std::pair<Eigen::Vector3d, double>> samples;
+    for (int a = best.angle - reach; a <= best.angle + reach; ++a) {
+      if (a < 0 || a >= static_cast<int>(scans_.size())) continue;
+      for (int x = std::max(best.x - reach, -window_); x <= std::min(best.x + reach, window_);
+           ++x) {
+        for (int y = std::max(best.y - reach, -window_); y <= std::min(best.y + reach, window_);
+             ++y) {
+          const double s = to_unit(score(0, a, x, y));
+          const double res = settings_.resolution;
+          samples.emplace_back(
+              Eigen::Vector3d((x - best.x) * res, (y - best.y) * res, (a - best.angle) * step_), s);
+        }
+      }
+    }
+    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+    Eigen::Matrix3d second = Eigen::Matrix3d::Zero();
+    double total = 0.0;
+    for (const auto& [d, s] : samples) {
+      const double w = std::exp(static_cast<double>(points()) * (s - to_unit(best.score)));
+      mean += w * d;
+      second += w * d * d.transpose();
+      total += w;
+    }
+    Eigen::Matrix3d cov = Eigen::Matrix3d::Zero();
+    if (total > 0.0) {
+      mean /= total;
+      cov = second / total - mean * mean.transpose();
+    }
+    const double res = settings_.resolution;
+    cov.diagonal() += Eigen::Vector3d(res * res / 12.0, res * res / 12.0, step_ * step_ / 12.0);
+    return cov;
+  }
+
+  double step() const { return step_; }
+  int window() const { return window_; }
+
+ private:
+  template <class Allowed>
+  void descend(std::vector<Candidate>& nodes, int level, std::uint32_t floor,
+               const Allowed& allowed, std::optional<Candidate>* best) {
+    for (const Candidate& node : nodes) {
+      const std::uint32_t bar = *best ? (*best)->score : floor;
+      if (node.score <= bar) break;  // sorted: no later node can do better
+      if (level == 0) {
+        if (allowed.admits(node.angle, node.x, node.y)) *best = node;
+        continue;
+      }
+      const int half = 1 << (level - 1);
+      std::vector<Candidate> children;
+      children.reserve(4);
+      for (const int dx : {0, half}) {
+        for (const int dy : {0, half}) {
+          const int x = node.x + dx, y = node.y + dy;
+          if (x > window_ || y > window_ || allowed.covers_none(node.angle, x, y, half)) continue;
+          children.push_back({node.angle, x, y, score(level - 1, node.angle, x, y)});
+        }
+      }
+      std::sort(children.begin(), children.end(), by_score);
+      descend(children, level - 1, floor, allowed, best);
+    }
+  }
+
+  const CorrelativeTarget& target_;
+  const CorrelativeSettings& settings_;
+  SE2 prior_;
+  int window_ = 0;
+  double step_ = 0.0;
+  std::vector<RotatedScan> scans_;
+  std::size_t evaluated_ = 0;
+};
+
+struct AnyPose {
+  bool admits(int, int, int) const { return true; }
+  bool covers_none(int, int, int, int) const { return false; }
+};
+
+// Poses clearly different from `best`: at least `distance` cells away or `angle_steps` angle
+// steps turned (angles wrap when the search covers the whole circle).
+struct DistinctFrom {
+  Candidate best;
+  double distance = 0.0;  // cells
+  double angle_steps = 0.0;
+  int angles = 0;
+  bool full_circle = false;
+
+  double turn(int a) const {
+    int d = std::abs(a - best.angle);
+    if (full_circle) d = std::min(d, angles - d);
+    return d;
+  }
+  bool admits(int a, int x, int y) const {
+    return turn(a) >= angle_steps || std::hypot(x - best.x, y - best.y) >= distance;
+  }
+  // Whether no pose of the node [x, x + size)² at angle a is admitted.
+  bool covers_none(int a, int x, int y, int size) const {
+    if (turn(a) >= angle_steps) return false;
+    const double far_x = std::max(std::abs(x - best.x), std::abs(x + size - 1 - best.x));
+    const double far_y = std::max(std::abs(y - best.y), std::abs(y + size - 1 - best.y));
+    return std::hypot(far_x, far_y) < distance;
+  }
+};
+
+template <class Find>
+CorrelativeMatch run(const CorrelativeTarget& target, const std::vector<Eigen::Vector2d>& source,
+                     const SE2& prior, const Find& find) {
+  const CorrelativeSettings& s = target.settings();
+  CorrelativeMatch result;
+  result.T_target_source = prior;
+  if (source.empty()) return result;
+  Search search(target, source, prior);
+  result.angles = search.angles();
+  const auto floor = static_cast<std::uint32_t>(
+      std::max(0.0, std::ceil(s.min_score * 255.0 * source.size()) - 1.0));
+  const std::optional<Candidate> best = find(search, floor, AnyPose{});
+  if (best) {
+    result.found = true;
+    result.T_target_source = search.pose(*best);
+    result.score = search.to_unit(best->score);
+    const DistinctFrom distinct{*best, s.distinct_distance / s.resolution,
+                                s.distinct_angle_deg * kRadPerDeg / search.step(),
+                                static_cast<int>(search.angles()), s.angular_window_deg >= 180.0};
+    if (const auto other = find(search, floor, distinct))
+      result.distinct_score = search.to_unit(other->score);
+    result.covariance = search.covariance(*best);
+  }
+  result.evaluated = search.evaluated();
+  return result;
+}
+
+}  // namespace
+
+void validate(const CorrelativeSettings& s) {
+  const auto positive = [](double x) { return std::isfinite(x) && x > 0.0; };
+  require(positive(s.resolution) && s.resolution >= 0.005, "correlative.resolution",
+          "must be at least 0.005 m");
+  require(positive(s.sigma), "correlative.sigma", "must be > 0");
+  require(std::isfinite(s.linear_window) && s.linear_window >= 0.0 && s.linear_window <= 50.0,
+          "correlative.linear_window", "must be between 0 and 50 m");
+  require(std::isfinite(s.angular_window_deg) && s.angular_window_deg >= 0.0 &&
+              s.angular_window_deg <= 180.0,
+          "correlative.angular_window_deg", "must be between 0 and 180");
+  require(positive(s.min_angular_step_deg), "correlative.min_angular_step_deg", "must be > 0");
+  require(positive(s.max_angular_step_deg) && s.max_angular_step_deg >= s.min_angular_step_deg,
+          "correlative.max_angular_step_deg", "must be >= min_angular_step_deg");
+  require(s.depth >= 1 && s.depth <= 12, "correlative.depth", "must be between 1 and 12");
+  require(s.min_score >= 0.0 && s.min_score <= 1.0, "correlative.min_score", "must be in [0, 1]");
+  require(std::isfinite(s.distinct_distance) && s.distinct_distance >= 0.0,
+          "correlative.distinct_distance", "must be >= 0");
+  require(std::isfinite(s.distinct_angle_deg) && s.distinct_angle_deg >= 0.0,
+          "correlative.distinct_angle_deg", "must be >= 0");
+}
+
+CorrelativeTarget::CorrelativeTarget(const std::vector<Eigen::Vector2d>& points,
+                                     const CorrelativeSettings& settings)
+    : settings_(settings) {
+  validate(settings);
+  const double res = settings.resolution;
+  const int reach =
+      static_cast<int>(std::ceil(3.0 * settings.sigma / res));  // kernel radius, cells
+  const int pad = 1 << (settings.depth - 1);  // coarse nodes may start this far below the data
+  Eigen::Vector2d lo = Eigen::Vector2d::Zero(), hi = Eigen::Vector2d::Zero();
+  bool any = false;
+  for (const auto& p : points) {
+    if (!p.allFinite()) continue;
+    lo = any ? lo.cwiseMin(p) : p;
+    hi = any ? hi.cwiseMax(p) : p;
+    any = true;
+  }
+  levels_.resize(static_cast<std::size_t>(settings.depth));
+  if (!any) return;
+  origin_ = lo - Eigen::Vector2d::Constant((reach + 1 + pad) * res);
+  const Eigen::Vector2d extent = (hi - lo) / res;
+  width_ = static_cast<std::size_t>(extent.x()) + 2 * static_cast<std::size_t>(reach + 1) +
+           static_cast<std::size_t>(pad) + 1;
+  height_ = static_cast<std::size_t>(extent.y()) + 2 * static_cast<std::size_t>(reach + 1) +
+            static_cast<std::size_t>(pad) + 1;
+  if (!(extent.maxCoeff() < 1e6) || width_ * height_ > kMaxCells) {
+    throw std::invalid_argument("correlative target too large: " + std::to_string(width_) + " x " +
+                                std::to_string(height_) + " cells (crop the points)");
+  }
+  // The finest grid: each cell the likelihood of its centre under the nearest point, from a
+  // table over the squared distance (no exp per cell).
+  constexpr int kTable = 1024;
+  const double max_d2 = (reach + 0.5) * (reach + 0.5) * res * res * 2.0;
+  std::vector<std::uint8_t> table(kTable + 1);
+  for (int i = 0; i <= kTable; ++i) {
+    const double d2 = max_d2 * i / kTable;
+    table[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(
+        std::lround(255.0 * std::exp(-d2 / (2.0 * settings.sigma * settings.sigma))));
+  }
+  std::vector<std::uint8_t>& fine = levels_[0];
+  fine.assign(width_ * height_, 0);
+  for (const auto& p : points) {
+    if (!p.allFinite()) continue;
+    const Eigen::Vector2i c = cell(p);
+    for (int y = c.y() - reach; y <= c.y() + reach; ++y) {
+      for (int x = c.x() - reach; x <= c.x() + reach; ++x) {
+        const Eigen::Vector2d centre = origin_ + Eigen::Vector2d(x + 0.5, y + 0.5) * res;
+        const double d2 = (centre - p).squaredNorm();
+        if (d2 >= max_d2) continue;
+        std::uint8_t& v = fine[static_cast<std::size_t>(y) * width_ + static_cast<std::size_t>(x)];
+        v = std::max(v, table[static_cast<std::size_t>(d2 / max_d2 * kTable)]);
+      }
+    }
+  }
+  // Level h holds the maximum of level h−1 over 2×2 of its own cells 2^(h−1) apart, so over
+  // 2^h × 2^h finest cells; taken along rows, then along columns.
+  std::vector<std::uint8_t> rows(width_ * height_);
+  for (std::size_t h = 1; h < levels_.size(); ++h) {
+    const std::size_t s = std::size_t{1} << (h - 1);
+    const std::vector<std::uint8_t>& prev = levels_[h - 1];
+    for (std::size_t y = 0; y < height_; ++y) {
+      const std::uint8_t* in = &prev[y * width_];
+      std::uint8_t* out = &rows[y * width_];
+      for (std::size_t x = 0; x + s < width_; ++x) out[x] = std::max(in[x], in[x + s]);
+      for (std::size_t x = width_ > s ? width_ - s : 0; x < width_; ++x) out[x] = in[x];
+    }
+    std::vector<std::uint8_t>& level = levels_[h];
+    level.resize(width_ * height_);
+    for (std::size_t y = 0; y < height_; ++y) {
+      const std::uint8_t* a = &rows[y * width_];
+      std::uint8_t* out = &level[y * width_];
+      if (y + s < height_) {
+        const std::uint8_t* b = &rows[(y + s) * width_];
+        for (std::size_t x = 0; x < width_; ++x) out[x] = std::max(a[x], b[x]);
+      } else {
+        std::copy(a, a + width_, out);
+      }
+    }
+  }
+}
+
+Eigen::Vector2i CorrelativeTarget::cell(const Eigen::Vector2d& point) const {
+  const Eigen::Vector2d c = ((point - origin_) / settings_.resolution).array().floor();
+  // Far outside any grid (or not finite): a cell that reads as empty.
+  if (!(c.cwiseAbs().maxCoeff() < 1e9)) return {-(1 << 30), -(1 << 30)};
+  return c.cast<int>();
+}
+
+std::uint8_t CorrelativeTarget::value(int level, int x, int y) const {
+  if (x < 0 || y < 0 || static_cast<std::size_t>(x) >= width_ ||
+      static_cast<std::size_t>(y) >= height_)
+    return 0;
+  return levels_[static_cast<std::size_t>(level)]
+                [static_cast<std::size_t>(y) * width_ + static_cast<std::size_t>(x)];
+}
+
+CorrelativeMatch match(const CorrelativeTarget& target, const std::vector<Eigen::Vector2d>& source,
+                       const SE2& prior) {
+  return run(target, source, prior, [](Search& search, std::uint32_t floor, const auto& allowed) {
+    return search.branch_and_bound(floor, allowed);
+  });
+}
+
+CorrelativeMatch match_exhaustive(const CorrelativeTarget& target,
+                                  const std::vector<Eigen::Vector2d>& source, const SE2& prior) {
+  return run(target, source, prior, [](Search& search, std::uint32_t floor, const auto& allowed) {
+    return search.exhaustive(floor, allowed);
+  });
+}
+
+}  // namespace a1slam

@@ -1,0 +1,178 @@
+#include <gtest/gtest.h>
+
+#include <Eigen/LU>
+#include <numbers>
+
+#include "a1slam/correlative_matcher.hpp"
+#include "a1slam/io/carmen.hpp"
+#include "a1slam/preprocess.hpp"
+#include "scan_factory.hpp"
+#include "test_helpers.hpp"
+
+namespace a1slam {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+std::vector<Eigen::Vector2d> points_of(const Scan& scan) {
+  return preprocess(scan, PreprocessSettings{}).points;
+}
+
+std::vector<Eigen::Vector2d> scan_points(const sim::World& world, const SE2& pose, int beams = 720,
+                                         double noise = 0.0, unsigned seed = 1,
+                                         double range_max = 12.0) {
+  return points_of(test::static_scan(world, pose, beams, noise, range_max, seed));
+}
+
+void expect_pose_near(const SE2& a, const SE2& b, double tol_m, double tol_rad) {
+  EXPECT_NEAR(a.x(), b.x(), tol_m);
+  EXPECT_NEAR(a.y(), b.y(), tol_m);
+  EXPECT_NEAR(normalize_angle(a.theta() - b.theta()), 0.0, tol_rad);
+}
+
+TEST(CorrelativeMatcher, RecoversOffsetsUpToTheWindowsEdge) {
+  const sim::World office = sim::office();
+  const SE2 a(-6.0, 5.0, 0.1);
+  const CorrelativeSettings settings;  // ±2 m, ±90°
+  const CorrelativeTarget target(scan_points(office, a, 720, 0.01, 1), settings);
+  // The source seen from poses up to the window's edge away from where the prior puts it.
+  const SE2 offsets[] = {SE2(1.9, 0.0, 0.0), SE2(-1.2, 0.4, 85 * kDeg), SE2(0.7, -0.45, -60 * kDeg),
+                         SE2(1.85, 0.3, -88 * kDeg), SE2(-0.3, -0.5, 30 * kDeg)};
+  for (const SE2& offset : offsets) {
+    const SE2 b = a * SE2(offset.x(), offset.y(), 0.0) * SE2(0, 0, offset.theta());
+    if (office.clearance(b.translation()) < 0.2) continue;
+    const SE2 truth = a.between(b);
+    const SE2 prior(truth.x() - offset.x(), truth.y() - offset.y(), truth.theta() - offset.theta());
+    const CorrelativeMatch m = match(target, scan_points(office, b, 720, 0.01, 2), prior);
+    ASSERT_TRUE(m.found) << "offset " << offset.x() << ", " << offset.y() << ", " << offset.theta();
+    expect_pose_near(m.T_target_source, truth, 0.06, 1.0 * kDeg);
+    EXPECT_GT(m.score, 0.5);
+  }
+}
+
+TEST(CorrelativeMatcher, BranchAndBoundEqualsExhaustiveSearch) {
+  const sim::World room = sim::mocap_room();
+  CorrelativeSettings settings;
+  settings.linear_window = 0.6;  // the exhaustive search is slow
+  settings.angular_window_deg = 25.0;
+  for (const int depth : {1, 3, 5, 7}) {
+    settings.depth = depth;
+    const CorrelativeTarget target(scan_points(room, SE2(0.3, -0.2, 0.0), 180, 0.01, 3), settings);
+    for (unsigned seed = 1; seed <= 3; ++seed) {
+      const SE2 b(0.3 + 0.1 * seed, -0.2 - 0.15 * seed, 0.1 * seed);
+      const auto source = scan_points(room, b, 180, 0.01, 10 + seed);
+      const SE2 prior(0.05, 0.1, -0.05);
+      const CorrelativeMatch fast = match(target, source, prior);
+      const CorrelativeMatch full = match_exhaustive(target, source, prior);
+      ASSERT_TRUE(fast.found && full.found);
+      EXPECT_DOUBLE_EQ(fast.score, full.score) << "depth " << depth << " seed " << seed;
+      EXPECT_DOUBLE_EQ(fast.distinct_score, full.distinct_score);
+      if (fast.score == full.score)
+        expect_pose_near(fast.T_target_source, full.T_target_source, 0.051, 1e-9);
+      if (depth > 1) {
+        EXPECT_LT(fast.evaluated, full.evaluated / 4) << "depth " << depth;
+      }
+    }
+  }
+}
+
+TEST(CorrelativeMatcher, WholeCircleSearchFindsAnyTurn) {
+  const sim::World room = sim::mocap_room();
+  CorrelativeSettings settings;
+  settings.angular_window_deg = 180.0;
+  settings.linear_window = 1.0;
+  const SE2 a(0.0, 0.0, 0.0);
+  const CorrelativeTarget target(scan_points(room, a), settings);
+  for (const double turn : {170.0, -150.0, 179.0, 95.0}) {
+    const SE2 b(0.4, -0.3, turn * kDeg);
+    const CorrelativeMatch m = match(target, scan_points(room, b, 720, 0.0, 5), SE2());
+    ASSERT_TRUE(m.found);
+    expect_pose_near(m.T_target_source, b, 0.06, 1.0 * kDeg);
+  }
+}
+
+TEST(CorrelativeMatcher, AmbiguousCorridorMatchIsReportedAsSuch) {
+  const sim::World corridor = sim::corridor();
+  const sim::World office = sim::office();
+  CorrelativeSettings settings;
+  const CorrelativeTarget in_corridor(scan_points(corridor, SE2(0, 0, 0)), settings);
+  const CorrelativeMatch along =
+      match(in_corridor, scan_points(corridor, SE2(0.8, 0.05, 0.02)), SE2());
+  ASSERT_TRUE(along.found);
+  // Sliding along the corridor scores about as well as the true pose: no clear winner.
+  EXPECT_GT(along.distinct_score, 0.9 * along.score)
+      << along.score << " vs " << along.distinct_score;
+  const SE2 a(-6.0, 5.0, 0.0);
+  const CorrelativeTarget in_office(scan_points(office, a), settings);
+  const CorrelativeMatch clear = match(in_office, scan_points(office, SE2(-5.2, 4.9, 0.3)), SE2());
+  ASSERT_TRUE(clear.found);
+  EXPECT_LT(clear.distinct_score, 0.8 * clear.score)
+      << clear.score << " vs " << clear.distinct_score;
+}
+
+TEST(CorrelativeMatcher, CovarianceFollowsTheScoreSurface) {
+  const sim::World corridor = sim::corridor();
+  const sim::World room = sim::mocap_room();
+  const CorrelativeSettings settings;
+  // 4 m of range: the walls' points lie densely enough for a continuous likelihood along them.
+  const auto near = [](const sim::World& w, const SE2& pose) {
+    return scan_points(w, pose, 720, 0.0, 1, 4.0);
+  };
+  const CorrelativeMatch along = match(CorrelativeTarget(near(corridor, SE2()), settings),
+                                       near(corridor, SE2(0.5, 0.0, 0.0)), SE2());
+  const CorrelativeMatch boxed =
+      match(CorrelativeTarget(near(room, SE2()), settings), near(room, SE2(0.5, 0.0, 0.0)), SE2());
+  // Along the corridor (x) the surface is flat: larger spread than across it, and than in a room.
+  EXPECT_GT(along.covariance(0, 0), 2.0 * along.covariance(1, 1));
+  EXPECT_GT(along.covariance(0, 0), boxed.covariance(0, 0));
+  EXPECT_GT(boxed.covariance.determinant(), 0.0);
+}
+
+TEST(CorrelativeMatcher, EmptyAndBadInputNeverCrash) {
+  const CorrelativeSettings settings;
+  const CorrelativeTarget empty({}, settings);
+  const sim::World room = sim::mocap_room();
+  const auto points = scan_points(room, SE2());
+  EXPECT_FALSE(match(empty, points, SE2()).found);
+  const CorrelativeTarget target(points, settings);
+  EXPECT_FALSE(match(target, {}, SE2()).found);
+  EXPECT_FALSE(match(target, points, SE2(1e12, 0, 0)).found);
+  std::vector<Eigen::Vector2d> with_nan = points;
+  with_nan.push_back({std::nan(""), 0.0});
+  EXPECT_TRUE(match(CorrelativeTarget(with_nan, settings), points, SE2()).found);
+  CorrelativeSettings bad;
+  bad.resolution = 0.0;
+  EXPECT_THROW(CorrelativeTarget(points, bad), std::invalid_argument);
+  bad = settings;
+  bad.depth = 0;
+  EXPECT_THROW(CorrelativeTarget(points, bad), std::invalid_argument);
+  EXPECT_THROW(CorrelativeTarget({{0.0, 0.0}, {1e7, 1e7}}, settings), std::invalid_argument);
+}
+
+// Two scans of the Intel lab 1.5 s apart, related by the reference (GMapping-corrected) poses.
+TEST(CorrelativeMatcher, RecoversARealPairFromIntel) {
+  A1SLAM_REQUIRE_SHARED(log, "carmen/intel-corrected.log.gz");
+  io::CarmenReader reader(log.string());
+  std::vector<io::CarmenLaser> scans;
+  while (auto message = reader.next()) {
+    if (const auto* laser = std::get_if<io::CarmenLaser>(&*message)) scans.push_back(*laser);
+    if (scans.size() > 120) break;
+  }
+  const CorrelativeSettings settings;
+  int confident = 0;
+  for (std::size_t i = 100; i + 1 < scans.size(); i += 2) {
+    const SE2 truth = scans[i].pose->between(*scans[i + 1].pose);
+    const CorrelativeTarget target(points_of(scans[i].scan), settings);
+    const CorrelativeMatch m = match(target, points_of(scans[i + 1].scan), SE2());
+    ASSERT_TRUE(m.found) << "scan " << i;
+    // In a corridor a clearly different pose scores nearly as well: such a match is refused
+    // by its users, so only the unambiguous ones must be right.
+    if (m.distinct_score > 0.9 * m.score) continue;
+    expect_pose_near(m.T_target_source, truth, 0.1, 2.0 * kDeg);
+    ++confident;
+  }
+  EXPECT_GE(confident, 6);
+}
+
+}  // namespace
+}  // namespace a1slam
