@@ -27,7 +27,7 @@ int run_info(const InfoOptions& options) {
     if (++warnings <= 5) fmt::print(stderr, "warning: {}\n", message);
   };
   io::CarmenReader reader(options.path, reader_options);
-  std::size_t scans = 0, backwards = 0, scans_with_odometry = 0, valid_beams = 0, beams = 0;
+  std::size_t scans = 0, backwards = 0, scans_with_odometry = 0, valid_beams = 0, beams = 0, untimed_full_turns = 0;
   std::set<std::size_t> beam_counts;
   std::set<std::string> laser_types;
   std::vector<double> gaps;
@@ -48,6 +48,7 @@ int run_info(const InfoOptions& options) {
     beams += scan.size();
     for (std::size_t i = 0; i < scan.size(); ++i) valid_beams += scan.beam_valid(i) ? 1 : 0;
     if (laser->odometry) ++scans_with_odometry;
+    if (scan.needs_sweep_time()) ++untimed_full_turns;
   }
   const auto& counts = reader.counts();
   if (scans == 0) {
@@ -77,9 +78,15 @@ int run_info(const InfoOptions& options) {
   if (backwards > 0) fmt::print("timestamps:    {} scans not after the previous one\n", backwards);
   fmt::print("odometry:      {} ODOM lines, odometry pose on {} of {} scans\n", counts.odometry,
              scans_with_odometry, scans);
-  fmt::print("sweep time:    {}\n", reader.sweep_time() > 0.0
-                                        ? fmt::format("{:.4f} s", reader.sweep_time())
-                                        : std::string("not recorded (beams taken as simultaneous)"));
+  std::string sweep = "not recorded (beams taken as simultaneous)";
+  if (reader.sweep_time() > 0.0) {
+    sweep = fmt::format("{:.4f} s", reader.sweep_time());
+  } else if (untimed_full_turns > 0) {
+    sweep = fmt::format("not recorded; {} scans cover 360 degrees (a rotating scanner): run deskews them over "
+                        "the median scan period, {:.4f} s",
+                        untimed_full_turns, median_gap);
+  }
+  fmt::print("sweep time:    {}\n", sweep);
   std::string skipped;
   for (const auto& [name, n] : counts.skipped) skipped += fmt::format(", {} {}", n, name);
   fmt::print("other lines:   {} comments, {} PARAM{}, {} malformed\n", counts.comments,

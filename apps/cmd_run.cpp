@@ -100,7 +100,7 @@ int run(const RunOptions& o) {
     const ScanResult r = pipeline.add_scan(record->scan, record->odometry);
     if (!r.accepted && (o.verbose || ++rejected_shown <= 5)) {
       progress.clear();
-      fmt::print(stderr, "skipped scan at {}: {}\n", record->where, r.rejection);
+      fmt::print(stderr, "skipped scan at {}: {}\n", record->where, r.rejection_detail);
     }
     progress.update(pipeline.stats().scans);
     const auto now = std::chrono::steady_clock::now();
@@ -114,7 +114,7 @@ int run(const RunOptions& o) {
   const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const PipelineStats& stats = pipeline.stats();
   std::string reasons;
-  for (const auto& [why, n] : stats.rejected) reasons += fmt::format("; {} x {}", n, why);
+  for (const auto& [why, n] : stats.rejected) reasons += fmt::format("; {} x {}", n, to_string(why));
   const std::string unusable = fmt::format("{}: only {} of {} scans usable{}", o.input, stats.accepted, stats.scans, reasons);
   if (stats.accepted < 2) throw io::InputError(unusable);
   const auto batch_start = std::chrono::steady_clock::now();
@@ -129,13 +129,19 @@ int run(const RunOptions& o) {
   map_builder.wait_idle();
   io::write_run_outputs(out, pipeline, info, *map_builder.latest());
   if (!o.quiet) {
+    const RegistrationCounts& r = stats.registrations;
     std::size_t failed = 0;
-    for (const auto& [why, n] : stats.failed) failed += n;
+    for (const auto& [why, n] : r.failed) failed += n;
     fmt::print("{}{} scans ({} used, {} keyframes) in {:.2f} s: {:.0f}x real time, {:.2f} ms per scan\n",
                interrupted ? "interrupted: " : "", stats.scans, stats.accepted, stats.keyframes, wall,
                wall > 0 ? info.log_duration / wall : 0.0, 1000.0 * wall / static_cast<double>(stats.accepted));
     fmt::print("registrations: {} ({} skip factors, {} failed, {} degenerate, {} poor fit); {} scans on motion model only\n",
-               stats.registrations, stats.skip_factors, failed, stats.degenerate, stats.poor_fit, stats.motion_only);
+               r.total, r.factors, failed, r.degenerate, r.poor_fit, stats.motion_only);
+    if (stats.inferred_sweeps > 0) {
+      fmt::print("sweep time: not given for 360-degree scans; {} deskewed over the median scan period, {:.4f} s "
+                 "(--sweep-time or preprocess.infer_sweep_time to change)\n",
+                 stats.inferred_sweeps, stats.inferred_sweep_time);
+    }
     std::size_t rejected = 0;
     for (const auto& [why, n] : stats.rejected) rejected += n;
     if (rejected > 0) fmt::print("skipped scans: {}\n", rejected);

@@ -110,7 +110,7 @@ int main(int argc, char** argv) {
       {"window_iterations_per_scan",
        static_cast<double>(pipeline.stats().window_iterations) / std::max<double>(1.0, static_cast<double>(pipeline.stats().accepted))},
       {"gicp_iterations_per_registration",
-       static_cast<double>(pipeline.stats().iterations) / std::max<double>(1.0, static_cast<double>(pipeline.stats().registrations))}};
+       static_cast<double>(pipeline.stats().registrations.iterations) / std::max<double>(1.0, static_cast<double>(pipeline.stats().registrations.total))}};
   std::cout << out.dump(2) << "\n";
   return 0;
 }

@@ -9,6 +9,7 @@ preprocess:
   neighbor_radius: 0.5  # m; farther neighbours are not used
   covariance_epsilon: 0.001  # GICP regularisation: eigenvalues become (1, epsilon)
   deskew: true  # undo motion during the sweep with the predicted velocity
+  infer_sweep_time: true  # 360-degree scans without beam timing: spread their beams over the median scan period (a rotating scanner)
 
 gicp:
   max_correspondence_distance: 0.2  # m, search radius for correspondences
@@ -49,7 +50,8 @@ motion:
   odometry_sigma_xy: 0.05  # m per m travelled, odometry factors
   odometry_sigma_theta_deg: 2  # deg per rad turned (plus 0.5 deg), odometry factors
   use_imu: false  # predict the rotation from gyro yaw rates
-  max_gap: 1  # s; after a longer gap between scans, predict no motion
+  max_gap: 1  # s; after a longer gap between scans, predict no motion ...
+  max_gap_periods: 3  # ... unless it is also no longer than this many recent scan intervals (median of ten): keyframe logs seconds apart keep their motion
   velocity_span: 0.3  # s of past poses the constant-velocity model (and deskewing) averages over
   redeskew_threshold: 0.005  # m and rad: deskew and register again when the registered motion moves the end of the sweep this much from the prediction
   recovery_yaw_step_deg: 12  # deg, yaw offsets tried when registration against the newest keyframe fails
@@ -58,6 +60,25 @@ motion:
   turn_rate_steps: 3  # such hypotheses on each side (0: none); the one most of the window agrees with is kept
   fallback_sigma_xy: 0.2  # m, motion-model factor when no registration succeeded
   fallback_sigma_theta_deg: 15  # deg, of that factor
+
+frontend:
+  correlative: true  # use the correlative matcher where GICP alone does not hold (failed, or moved further than trusted)
+  trusted_correction: 0.3  # m; an anchor registration moving the prediction further is checked by the correlative matcher
+  trusted_correction_deg: 10  # deg, the same for rotation
+  max_ambiguity: 1  # a correlative match whose clearly different rival scores above this share of its score is not used (0..1)
+  submap_keyframes: 12  # newest window keyframes rasterised into the correlative matcher's target
+
+correlative:
+  resolution: 0.05  # m, finest cell of the correlative matcher's likelihood grid
+  sigma: 0.1  # m, spread of the likelihood around each target point
+  linear_window: 2  # m, searched +-this in x and y around the prediction
+  angular_window_deg: 90  # deg, searched +-this around the prediction (180: every turn)
+  min_angular_step_deg: 0.2  # deg; the angular step moves the scan's far points (90th percentile range) by one cell, within these bounds
+  max_angular_step_deg: 1  # deg
+  depth: 7  # max-pooled grids for branch and bound: the coarsest cell is 2^(depth-1) fine cells
+  min_score: 0.25  # 0..1, mean likelihood of the scan's points below which nothing matches
+  distinct_distance: 0.5  # m; a pose this far from the best (or distinct_angle_deg turned) is a rival for the ambiguity test
+  distinct_angle_deg: 10  # deg
 
 solver:
   window_iterations: 5  # Gauss-Newton iterations per scan in the fixed-lag window

@@ -100,9 +100,9 @@ SlamConfig load_config(const ros::NodeHandle& pnh) {
     } else if constexpr (std::is_same_v<T, std::string>) {
       if (type != XmlRpc::XmlRpcValue::TypeString) wrong();
       field = static_cast<std::string>(v);
-    } else if constexpr (std::is_same_v<T, RobustKernel>) {
+    } else if constexpr (std::is_enum_v<T>) {
       if (type != XmlRpc::XmlRpcValue::TypeString) wrong();
-      field = robust_kernel_from_string(static_cast<std::string>(v));
+      parse_setting(static_cast<std::string>(v), &field);
     } else {
       if (type != XmlRpc::XmlRpcValue::TypeInt || static_cast<int>(v) < 0) wrong();
       field = static_cast<T>(static_cast<int>(v));
@@ -167,7 +167,7 @@ class SlamNode {
     const ScanResult r = pipeline_.add_scan(scan, odom);
     processing_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (!r.accepted) {
-      ROS_WARN_THROTTLE(5.0, "a1slam: scan at %.3f skipped: %s", scan.timestamp, r.rejection.c_str());
+      ROS_WARN_THROTTLE(5.0, "a1slam: scan at %.3f skipped: %s", scan.timestamp, r.rejection_detail.c_str());
       return;
     }
     const SE2 T_map_base = r.T_world_scan * laser_to_base(msg->header.frame_id);

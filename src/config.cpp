@@ -34,8 +34,6 @@ void SlamConfig::validate() const {
   require(window.size >= 1 && window.size <= 1000, "window.size", "must be between 1 and 1000");
   require(non_negative(window.keyframe_distance), "window.keyframe_distance", "must be >= 0");
   require(non_negative(window.keyframe_angle), "window.keyframe_angle", "must be >= 0");
-  require(factors.information == "fixed" || factors.information == "gicp", "factors.information",
-          "must be fixed or gicp");
   require(positive(factors.sigma_x), "factors.sigma_x", "must be > 0");
   require(positive(factors.sigma_y), "factors.sigma_y", "must be > 0");
   require(positive(factors.sigma_theta_deg), "factors.sigma_theta_deg", "must be > 0");
@@ -50,6 +48,7 @@ void SlamConfig::validate() const {
   require(positive(motion.odometry_sigma_xy), "motion.odometry_sigma_xy", "must be > 0");
   require(positive(motion.odometry_sigma_theta_deg), "motion.odometry_sigma_theta_deg", "must be > 0");
   require(positive(motion.max_gap), "motion.max_gap", "must be > 0");
+  require(positive(motion.max_gap_periods), "motion.max_gap_periods", "must be > 0");
   require(positive(motion.velocity_span), "motion.velocity_span", "must be > 0");
   require(positive(motion.redeskew_threshold), "motion.redeskew_threshold", "must be > 0");
   require(positive(motion.recovery_yaw_step_deg), "motion.recovery_yaw_step_deg", "must be > 0");
@@ -59,6 +58,11 @@ void SlamConfig::validate() const {
   require(motion.turn_rate_steps >= 0 && motion.turn_rate_steps <= 10, "motion.turn_rate_steps", "must be between 0 and 10");
   require(positive(motion.fallback_sigma_xy), "motion.fallback_sigma_xy", "must be > 0");
   require(positive(motion.fallback_sigma_theta_deg), "motion.fallback_sigma_theta_deg", "must be > 0");
+  require(positive(frontend.trusted_correction), "frontend.trusted_correction", "must be > 0");
+  require(positive(frontend.trusted_correction_deg), "frontend.trusted_correction_deg", "must be > 0");
+  require(frontend.max_ambiguity > 0.0 && frontend.max_ambiguity <= 1.0, "frontend.max_ambiguity", "must be in (0, 1]");
+  require(frontend.submap_keyframes >= 1, "frontend.submap_keyframes", "must be >= 1");
+  a1slam::validate(correlative);
   require(solver.window_iterations >= 1, "solver.window_iterations", "must be >= 1");
   require(solver.batch_iterations >= 0, "solver.batch_iterations", "must be >= 0");
   require(positive(solver.tolerance), "solver.tolerance", "must be > 0");
@@ -73,5 +77,17 @@ void SlamConfig::validate() const {
   require(probability(map.free_threshold) && map.free_threshold < map.occupied_threshold, "map.free_threshold",
           "must be in (0, occupied_threshold)");
 }
+
+std::string to_string(SkipInformation information) {
+  return information == SkipInformation::gicp ? "gicp" : "fixed";
+}
+
+void parse_setting(const std::string& name, SkipInformation* value) {
+  if (name == "fixed") *value = SkipInformation::fixed;
+  else if (name == "gicp") *value = SkipInformation::gicp;
+  else throw std::invalid_argument("'" + name + "' is not one of fixed, gicp");
+}
+
+void parse_setting(const std::string& name, RobustKernel* value) { *value = robust_kernel_from_string(name); }
 
 }  // namespace a1slam

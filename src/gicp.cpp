@@ -99,7 +99,14 @@ Normal linearize_range(const PreparedScan& target, const PreparedScan& source, c
     n.h(2, 2) += g.dot(wg);
     n.b.head<2>() -= wr;
     n.b(2) += g.dot(wr);
-    n.distance_sum += r.norm();
+    // Distance to the target's line through its point: the target covariance is t tᵀ + ε n nᵀ
+    // (tangent t, normal n, trace 1 + ε), so t tᵀ = (C − εI) / (1 − ε) and the squared
+    // distance along n is |r|² − (r·t)². Unlike the distance between the points it does not
+    // grow with the targets' spacing along the wall (sparse far points).
+    const Eigen::Matrix2d& ct = target.covariances[match];
+    const double epsilon = ct.trace() - 1.0;
+    const double along = (r.dot(ct * r) - epsilon * r.squaredNorm()) / (1.0 - epsilon);
+    n.distance_sum += std::sqrt(std::max(r.squaredNorm() - along, 0.0));
     n.radius_sq_sum += rp.squaredNorm();
     ++n.inliers;
   }

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <stdexcept>
 #include <string>
 
@@ -33,6 +34,25 @@ bool Scan::beam_valid(std::size_t i) const {
 }
 
 double Scan::sweep_duration() const { return relative_times.empty() ? 0.0 : relative_times.back(); }
+
+double Scan::field_of_view() const {
+  if (angles.size() < 2) return 0.0;
+  const double span = std::abs(angles.back() - angles.front());
+  return span * static_cast<double>(angles.size()) / static_cast<double>(angles.size() - 1);
+}
+
+bool Scan::needs_sweep_time() const {
+  constexpr double kFullTurn = 350.0 * std::numbers::pi / 180.0;
+  return sweep_duration() == 0.0 && field_of_view() >= kFullTurn;
+}
+
+Scan Scan::with_sweep_time(double duration) const {
+  Scan timed = *this;
+  const std::size_t n = size();
+  timed.metadata.time_increment = n > 0 ? duration / static_cast<double>(n) : 0.0;
+  for (std::size_t i = 0; i < n; ++i) timed.relative_times[i] = static_cast<double>(i) * timed.metadata.time_increment;
+  return timed;
+}
 
 ScanPoints Scan::to_points() const {
   check_consistent();

@@ -75,23 +75,43 @@ TEST_P(Presets, AggressiveMotionAtFiveHertzWithGyroWithinFiveCentimetres) {
 
 INSTANTIATE_TEST_SUITE_P(A1, Presets, ::testing::Values("a1_1", "a1_2", "a1_3", "a1_4"));
 
-// Without a gyro, a 0.2 s sweep bent by a turn burst is found by turn-rate hypotheses (the
-// pipeline without them: 0.75-2.2 m on these runs). They reach ±0.6 rad of turn between
-// scans; a reversal beyond that (a1_4 here) still costs a few decimetres: not yet the 5 cm the
-// gyro gives on every preset.
-TEST(Pipeline, AggressiveMotionAtFiveHertzFromScansAlone) {
-  std::vector<double> apes;
-  for (const std::string preset : {"a1_1", "a1_2", "a1_3", "a1_4"}) {
-    sim::SimulationSettings s = sim::preset(preset, false, true);
+// Without a gyro, a 0.2 s sweep bent by a turn burst is found by turn-rate hypotheses, and a
+// turn that outruns them by the correlative matcher (without it: 0.24-0.69 m on 3 of these 20
+// runs; without either: 0.75-2.2 m).
+class AggressiveFiveHertz : public ::testing::TestWithParam<std::string> {};
+
+TEST_P(AggressiveFiveHertz, FromScansAloneWithinFiveCentimetresOnEverySeed) {
+  for (unsigned seed = 1; seed <= 5; ++seed) {
+    sim::SimulationSettings s = sim::preset(GetParam(), false, true);
     s.lidar.rate = 5.0;
+    s.seed = seed;
     const Outcome o = run(sim::simulate(s), SlamConfig{});
-    EXPECT_EQ(o.accepted, o.scans) << preset;
-    apes.push_back(o.final_ape);
+    EXPECT_EQ(o.accepted, o.scans) << "seed " << seed;
+    EXPECT_LE(o.final_ape, 0.05) << "seed " << seed;
   }
-  const auto within = std::count_if(apes.begin(), apes.end(), [](double e) { return e <= 0.05; });
-  EXPECT_GE(within, 3) << "final APE (m): " << ::testing::PrintToString(apes);
-  EXPECT_LE(*std::max_element(apes.begin(), apes.end()), 0.2) << ::testing::PrintToString(apes);
-  RecordProperty("final_ape_m", ::testing::PrintToString(apes));
+}
+
+INSTANTIATE_TEST_SUITE_P(A1, AggressiveFiveHertz, ::testing::Values("a1_1", "a1_2", "a1_3", "a1_4"));
+
+// A rotating 360° scanner whose log gives no beam timing: deskewed over the median scan period,
+// as accurate as with the sweep time given (the A1 presets: 20-130 % worse without deskewing).
+TEST(Pipeline, SweepTimeOfUntimedFullTurnsIsInferred) {
+  for (const std::string preset : {"a1_1", "a1_3"}) {
+    const sim::SimulatedRun timed = sim::simulate(sim::preset(preset));
+    sim::SimulatedRun untimed = timed;
+    for (Scan& scan : untimed.scans) {
+      std::fill(scan.relative_times.begin(), scan.relative_times.end(), 0.0);
+      scan.metadata.time_increment = 0.0;
+      ASSERT_TRUE(scan.needs_sweep_time());
+    }
+    const double given = run(timed, SlamConfig{}).final_ape;
+    const double inferred = run(untimed, SlamConfig{}).final_ape;
+    SlamConfig off;
+    off.preprocess.infer_sweep_time = false;
+    const double simultaneous = run(untimed, off).final_ape;
+    EXPECT_LE(inferred, 1.05 * given) << preset;
+    EXPECT_GT(simultaneous, 1.15 * given) << preset << ": the test would not notice a missing inference";
+  }
 }
 
 TEST(Pipeline, DistanceBasedKeyframesKeepTheAccuracy) {
@@ -134,12 +154,12 @@ TEST(Pipeline, RejectsBadScansWithReasonsAndKeepsGoing) {
   EXPECT_TRUE(pipeline.add_scan(sim.scans[1]).accepted);
   const ScanResult repeat = pipeline.add_scan(sim.scans[1]);
   EXPECT_FALSE(repeat.accepted);
-  EXPECT_NE(repeat.rejection.find("timestamp not increasing"), std::string::npos) << repeat.rejection;
+  EXPECT_EQ(repeat.rejection, ScanRejection::timestamp_not_increasing) << repeat.rejection_detail;
   Scan empty = sim.scans[2];
   std::fill(empty.ranges.begin(), empty.ranges.end(), std::numeric_limits<double>::quiet_NaN());
   const ScanResult none = pipeline.add_scan(empty);
   EXPECT_FALSE(none.accepted);
-  EXPECT_NE(none.rejection.find("too few points"), std::string::npos);
+  EXPECT_EQ(none.rejection, ScanRejection::too_few_points);
   Scan nan_time = sim.scans[3];
   nan_time.timestamp = std::nan("");
   EXPECT_FALSE(pipeline.add_scan(nan_time).accepted);
@@ -176,7 +196,7 @@ TEST(Pipeline, OdometryFactorsHoldTheGraphInAFeaturelessCorridor) {
   config.motion.use_odometry = true;
   Pipeline pipeline(config);
   for (std::size_t k = 0; k < sim.scans.size(); ++k) pipeline.add_scan(sim.scans[k], sim.odometry[k].pose);
-  EXPECT_GT(pipeline.stats().degenerate, pipeline.stats().registrations / 2);
+  EXPECT_GT(pipeline.stats().registrations.degenerate, pipeline.stats().registrations.total / 2);
   pipeline.optimize_all();
   // The odometry's own scale error (2 %) over 4 m of travel, not worse.
   EXPECT_LE(eval::ape(sim.ground_truth, pipeline.trajectory()).translation.max, 0.12);

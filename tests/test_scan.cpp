@@ -32,6 +32,21 @@ TEST(Scan, UniformLayoutAndPoints) {
   EXPECT_NEAR(pts.points[2].x(), -3.0, 1e-12);
 }
 
+TEST(Scan, OnlyUntimedFullTurnsNeedASweepTime) {
+  ScanMetadata m = quarter_metadata();
+  m.time_increment = 0.0;
+  const Scan full = Scan::uniform(1.0, m, {1.0, 2.0, 3.0, 4.0});  // 4 × 90°
+  EXPECT_NEAR(full.field_of_view(), 2 * std::numbers::pi, 1e-12);
+  EXPECT_TRUE(full.needs_sweep_time());
+  const Scan timed = full.with_sweep_time(0.1);
+  EXPECT_FALSE(timed.needs_sweep_time());
+  EXPECT_NEAR(timed.relative_times[2], 0.05, 1e-12);
+  EXPECT_NEAR(timed.sweep_duration(), 0.075, 1e-12);
+  m.angle_increment = std::numbers::pi / 180;  // 270° at 1° steps
+  EXPECT_FALSE(Scan::uniform(1.0, m, std::vector<double>(271, 1.0)).needs_sweep_time());
+  EXPECT_FALSE(Scan::uniform(1.0, quarter_metadata(), {1.0, 2.0, 3.0, 4.0}).needs_sweep_time());
+}
+
 TEST(Scan, InvalidBeamsAreMaskedNotErrors) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();

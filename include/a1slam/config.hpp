@@ -5,52 +5,17 @@
 #include <string>
 #include <string_view>
 
+#include "a1slam/correlative_matcher.hpp"
+#include "a1slam/factor_policy.hpp"
+#include "a1slam/frontend.hpp"
 #include "a1slam/gicp.hpp"
+#include "a1slam/motion_model.hpp"
 #include "a1slam/occupancy_grid.hpp"
 #include "a1slam/preprocess.hpp"
 #include "a1slam/sliding_window.hpp"
 #include "a1slam/solver.hpp"
 
 namespace a1slam {
-
-/// How registrations become skip factors.
-struct FactorSettings {
-  std::string information = "fixed";  ///< "fixed": the sigmas below; "gicp": registration information × gicp_scale
-  double sigma_x = 0.01;        ///< m, fixed sigma along x of the target keyframe
-  double sigma_y = 0.01;        ///< m, fixed sigma along y
-  double sigma_theta_deg = 1.0;  ///< deg, fixed sigma of the rotation
-  double gicp_scale = 1e-4;     ///< scale from GICP information (regularised covariances) to 1/m²
-  double min_degeneracy = 0.01;  ///< registrations less constrained than this add no factor
-  double max_fitness = 0.05;     ///< m, mean correspondence distance above which a registration adds no factor
-  RobustKernel kernel = RobustKernel::none;  ///< on skip factors in the graph
-  double kernel_width = 3.0;     ///< of that kernel, in sigmas
-};
-
-/// The first pose and how firmly it is held.
-struct PriorSettings {
-  double x = 0.0;          ///< m
-  double y = 0.0;          ///< m
-  double theta_deg = 0.0;  ///< deg
-  double sigma_xy = 1e-3;  ///< m
-  double sigma_theta_deg = 0.01;  ///< deg
-};
-
-/// Motion prediction between scans and the factors that hold the graph together without it.
-struct MotionSettings {
-  bool use_odometry = false;  ///< predict from odometry and add odometry factors
-  double odometry_sigma_xy = 0.05;  ///< m per m travelled (odometry factors)
-  double odometry_sigma_theta_deg = 2.0;  ///< deg per rad turned, plus 0.5 deg
-  bool use_imu = false;       ///< predict the rotation from gyro yaw rates
-  double max_gap = 1.0;       ///< s; after a longer gap between scans, predict no motion
-  double velocity_span = 0.3;  ///< s of past poses the constant-velocity model averages over
-  double redeskew_threshold = 0.005;  ///< m (and rad): deskew again when the registered motion moves the sweep's end this much
-  double recovery_yaw_step_deg = 12.0;  ///< yaw offsets tried when registration against the newest keyframe fails
-  int recovery_yaw_steps = 3;  ///< offsets tried on each side (0: no recovery search)
-  double turn_rate_step = 1.0;  ///< rad/s; turn-rate hypotheses tried when most of the window fails to register
-  int turn_rate_steps = 3;      ///< hypotheses on each side (0: none)
-  double fallback_sigma_xy = 0.2;  ///< m, motion-model factor when no registration succeeded
-  double fallback_sigma_theta_deg = 15.0;  ///< deg, of that factor
-};
 
 struct SlamConfig {
   int threads = 2;  ///< registrations run in parallel on this many threads
@@ -60,12 +25,19 @@ struct SlamConfig {
   FactorSettings factors;
   PriorSettings prior;
   MotionSettings motion;
+  FrontEndSettings frontend;
+  CorrelativeSettings correlative;
   SolverSettings solver;
   GridSettings map;  ///< occupancy grid made from the keyframes (by the CLI and the node)
 
   /// Throws std::invalid_argument naming the first bad field ("window.size must be >= 1").
   void validate() const;
 };
+
+/// Parses an enum setting by name; throws std::invalid_argument listing the names it knows.
+void parse_setting(const std::string& name, SkipInformation* value);
+void parse_setting(const std::string& name, RobustKernel* value);
+std::string to_string(SkipInformation information);
 
 /// Calls `v(name, field, doc)` for every field, in order; `name` is the dotted YAML path
 /// ("gicp.max_correspondence_distance"), `doc` its unit and meaning. The one list of fields:
@@ -81,6 +53,7 @@ void visit_fields(Config& c, Visitor&& v) {
   v("preprocess.neighbor_radius", p.neighbor_radius, "m; farther neighbours are not used");
   v("preprocess.covariance_epsilon", p.covariance_epsilon, "GICP regularisation: eigenvalues become (1, epsilon)");
   v("preprocess.deskew", p.deskew, "undo motion during the sweep with the predicted velocity");
+  v("preprocess.infer_sweep_time", p.infer_sweep_time, "360-degree scans without beam timing: spread their beams over the median scan period (a rotating scanner)");
   auto& g = c.gicp;
   v("gicp.max_correspondence_distance", g.max_correspondence_distance, "m, search radius for correspondences");
   v("gicp.coarse_correspondence_distance", g.coarse_correspondence_distance, "m, radius of a first coarse stage (0 = none)");
@@ -116,7 +89,8 @@ void visit_fields(Config& c, Visitor&& v) {
   v("motion.odometry_sigma_xy", m.odometry_sigma_xy, "m per m travelled, odometry factors");
   v("motion.odometry_sigma_theta_deg", m.odometry_sigma_theta_deg, "deg per rad turned (plus 0.5 deg), odometry factors");
   v("motion.use_imu", m.use_imu, "predict the rotation from gyro yaw rates");
-  v("motion.max_gap", m.max_gap, "s; after a longer gap between scans, predict no motion");
+  v("motion.max_gap", m.max_gap, "s; after a longer gap between scans, predict no motion ...");
+  v("motion.max_gap_periods", m.max_gap_periods, "... unless it is also no longer than this many recent scan intervals (median of ten): keyframe logs seconds apart keep their motion");
   v("motion.velocity_span", m.velocity_span, "s of past poses the constant-velocity model (and deskewing) averages over");
   v("motion.redeskew_threshold", m.redeskew_threshold, "m and rad: deskew and register again when the registered motion moves the end of the sweep this much from the prediction");
   v("motion.recovery_yaw_step_deg", m.recovery_yaw_step_deg, "deg, yaw offsets tried when registration against the newest keyframe fails");
@@ -126,6 +100,23 @@ void visit_fields(Config& c, Visitor&& v) {
   v("motion.fallback_sigma_xy", m.fallback_sigma_xy, "m, motion-model factor when no registration succeeded");
   v("motion.fallback_sigma_theta_deg", m.fallback_sigma_theta_deg, "deg, of that factor");
   auto& s = c.solver;
+  auto& fe = c.frontend;
+  v("frontend.correlative", fe.correlative, "use the correlative matcher where GICP alone does not hold (failed, or moved further than trusted)");
+  v("frontend.trusted_correction", fe.trusted_correction, "m; an anchor registration moving the prediction further is checked by the correlative matcher");
+  v("frontend.trusted_correction_deg", fe.trusted_correction_deg, "deg, the same for rotation");
+  v("frontend.max_ambiguity", fe.max_ambiguity, "a correlative match whose clearly different rival scores above this share of its score is not used (0..1)");
+  v("frontend.submap_keyframes", fe.submap_keyframes, "newest window keyframes rasterised into the correlative matcher's target");
+  auto& cm = c.correlative;
+  v("correlative.resolution", cm.resolution, "m, finest cell of the correlative matcher's likelihood grid");
+  v("correlative.sigma", cm.sigma, "m, spread of the likelihood around each target point");
+  v("correlative.linear_window", cm.linear_window, "m, searched +-this in x and y around the prediction");
+  v("correlative.angular_window_deg", cm.angular_window_deg, "deg, searched +-this around the prediction (180: every turn)");
+  v("correlative.min_angular_step_deg", cm.min_angular_step_deg, "deg; the angular step moves the scan's far points (90th percentile range) by one cell, within these bounds");
+  v("correlative.max_angular_step_deg", cm.max_angular_step_deg, "deg");
+  v("correlative.depth", cm.depth, "max-pooled grids for branch and bound: the coarsest cell is 2^(depth-1) fine cells");
+  v("correlative.min_score", cm.min_score, "0..1, mean likelihood of the scan's points below which nothing matches");
+  v("correlative.distinct_distance", cm.distinct_distance, "m; a pose this far from the best (or distinct_angle_deg turned) is a rival for the ambiguity test");
+  v("correlative.distinct_angle_deg", cm.distinct_angle_deg, "deg");
   v("solver.window_iterations", s.window_iterations, "Gauss-Newton iterations per scan in the fixed-lag window");
   v("solver.batch_iterations", s.batch_iterations, "Gauss-Newton iterations of the final whole-graph solve");
   v("solver.tolerance", s.tolerance, "m and rad; stop when every update is below this");

@@ -36,7 +36,7 @@ struct RegistrationResult {
   int iterations = 0;
   std::size_t inliers = 0;     ///< source points with a correspondence at the solution
   double inlier_ratio = 0.0;   ///< inliers / source points
-  double fitness = 0.0;        ///< m, mean distance of inlier correspondences
+  double fitness = 0.0;  ///< m, mean distance of inlier source points to their target point's line
   /// Information (GICP Hessian at the solution) over (x, y, θ) of T_target_source, with x, y
   /// perturbed additively in the target frame; in the regularised covariances' units.
   Eigen::Matrix3d information = Eigen::Matrix3d::Zero();

@@ -6,7 +6,7 @@
 #pragma once
 
 #include <Eigen/Core>
-#include <deque>
+#include <cstdint>
 #include <map>
 #include <memory>
 #include <optional>
@@ -14,6 +14,9 @@
 #include <vector>
 
 #include "a1slam/config.hpp"
+#include "a1slam/factor_policy.hpp"
+#include "a1slam/frontend.hpp"
+#include "a1slam/motion_model.hpp"
 #include "a1slam/occupancy_grid.hpp"
 #include "a1slam/parallel.hpp"
 #include "a1slam/pose_graph.hpp"
@@ -32,9 +35,29 @@ struct ScanTimings {
   double total = 0.0;
 };
 
+/// Why a scan was not used.
+enum class ScanRejection : std::uint8_t {
+  none,
+  bad_timestamp,             ///< not finite
+  timestamp_not_increasing,  ///< not after the last used scan's
+  too_few_points,            ///< fewer usable points than gicp.min_points
+};
+const char* to_string(ScanRejection rejection);
+
+/// What became of one scan's registrations against the window.
+struct RegistrationCounts {
+  std::size_t total = 0;
+  std::size_t factors = 0;      ///< skip factors made
+  std::size_t degenerate = 0;   ///< dropped as degenerate
+  std::size_t poor_fit = 0;     ///< dropped for fitness above factors.max_fitness
+  std::size_t iterations = 0;   ///< GICP iterations, all of them
+  std::map<RegistrationStatus, std::size_t> failed;  ///< by status
+};
+
 struct ScanResult {
-  bool accepted = false;   ///< false: the scan was not used, see `rejection`
-  std::string rejection;   ///< why (bad timestamp, too few points)
+  bool accepted = false;  ///< false: the scan was not used, see `rejection`
+  ScanRejection rejection = ScanRejection::none;
+  std::string rejection_detail;  ///< the reason with its numbers, for messages
   std::size_t pose = 0;    ///< pose id in the graph
   double timestamp = 0.0;  ///< s, start of the sweep
   SE2 T_world_scan;        ///< estimate right after this scan (the online pose)
@@ -43,32 +66,36 @@ struct ScanResult {
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
   std::shared_ptr<const PreparedScan> scan;  ///< the prepared (deskewed) scan, sensor frame
   bool keyframe = false;
-  std::size_t registrations = 0;  ///< against window keyframes
-  std::size_t factors = 0;        ///< skip factors added
-  bool recovered = false;  ///< the anchor registration needed the yaw recovery search
-  bool redeskewed = false;  ///< deskewed again with the motion the anchor registration measured
-  bool motion_only = false;  ///< no registration succeeded: held by the motion model alone
+  RegistrationCounts registrations;  ///< against the window's keyframes
+  Anchor anchor = Anchor::none;      ///< how the scan was placed before the window registered it
+  CorrelativeOutcome correlative = CorrelativeOutcome::not_run;
+  bool redeskewed = false;       ///< deskewed again with the motion the anchor registration measured
   bool turn_hypothesis = false;  ///< registered under a turn-rate hypothesis (most of the window failed otherwise)
+  bool motion_only = false;      ///< no registration made a factor: held by the motion model alone
+  /// s; the sweep time given to a 360° scan without beam timing (0: none was needed)
+  double inferred_sweep_time = 0.0;
   ScanTimings timings;
 };
 
+/// Totals over a run, counted from the scans' results.
 struct PipelineStats {
   std::size_t scans = 0;     ///< given to add_scan
   std::size_t accepted = 0;  ///< used
   std::size_t keyframes = 0;
-  std::size_t registrations = 0;
-  std::size_t iterations = 0;   ///< GICP iterations of the window registrations counted above
-  std::size_t skip_factors = 0;
-  std::size_t degenerate = 0;   ///< registrations dropped as degenerate
-  std::size_t poor_fit = 0;     ///< dropped for fitness above factors.max_fitness
-  std::map<std::string, std::size_t> failed;    ///< registrations by failure status
-  std::map<std::string, std::size_t> rejected;  ///< scans by reason
-  std::size_t recoveries = 0;
+  RegistrationCounts registrations;  ///< all window registrations
+  std::map<ScanRejection, std::size_t> rejected;  ///< scans by reason
+  std::map<Anchor, std::size_t> anchors;          ///< accepted scans by how they were placed
+  std::map<CorrelativeOutcome, std::size_t> correlative;  ///< correlative matcher runs by outcome
   std::size_t redeskews = 0;
   std::size_t motion_only = 0;
-  std::size_t turn_hypotheses = 0;  ///< scans registered under a turn-rate hypothesis
+  std::size_t turn_hypotheses = 0;    ///< scans registered under a turn-rate hypothesis
   std::size_t window_iterations = 0;  ///< Gauss-Newton iterations of the window solves
-  std::vector<ScanTimings> timings;  ///< per accepted scan
+  std::size_t inferred_sweeps = 0;    ///< 360° scans deskewed over the median scan period
+  double inferred_sweep_time = 0.0;   ///< s, the last such period
+  std::vector<ScanTimings> timings;   ///< per accepted scan
+
+  /// Adds one scan's result.
+  void count(const ScanResult& result);
 };
 
 /// A keyframe's scan for maps: deskewed points and no-return directions, sensor frame.
@@ -81,6 +108,8 @@ class Pipeline {
  public:
   /// Validates the config (std::invalid_argument naming the field).
   explicit Pipeline(SlamConfig config);
+  Pipeline(const Pipeline&) = delete;  // its parts refer to each other
+  Pipeline& operator=(const Pipeline&) = delete;
 
   /// Processes one scan. `odometry` is the odometry pose at the scan timestamp (any fixed
   /// frame), used when motion.use_odometry is on.
@@ -102,42 +131,20 @@ class Pipeline {
   std::vector<MapKeyframe> map_keyframes() const;
 
  private:
-  struct Prediction {
-    SE2 pose;               // T_world_scan predicted at the new timestamp
-    Eigen::Vector3d twist;  // body-frame velocity for deskewing (m/s, rad/s)
-  };
-  SweepMotion sweep_motion(const Eigen::Vector3d& twist, const Scan& scan) const;
-  std::optional<std::string> check_timestamp(const Scan& scan) const;
-  Prediction predict(double timestamp, const std::optional<SE2>& odometry) const;
-  /// Registers against every window keyframe from `predicted`; after a successful anchor
-  /// without the coarse stage (the guesses are already in the basin).
-  std::vector<RegistrationResult> register_window(const PreparedScan& scan, const SE2& predicted, bool anchored) const;
-  /// Registers against the newest keyframe (fine stage only, then coarse to fine, then with a
-  /// yaw search, until one succeeds) and moves the
-  /// prediction to the result; deskews again if the measured motion differs. False when no
-  /// registration succeeded (then the window is registered from the plain prediction).
-  bool anchor(const Scan& raw, Prediction* prediction, std::shared_ptr<const PreparedScan>* scan, ScanResult* out) const;
-  /// Anchor, then the window; from the plain prediction again if the window disagrees.
-  std::vector<RegistrationResult> register_scan(const Scan& raw, Prediction* prediction,
-                                                std::shared_ptr<const PreparedScan>* scan, ScanResult* out);
-  /// Registrations that make skip factors.
-  std::size_t usable(const std::vector<RegistrationResult>& results) const;
-  /// Whether at least half of the registrations make skip factors.
-  bool most_usable(const std::vector<RegistrationResult>& results) const;
-  /// When most of the window failed: re-registers under turn-rate hypotheses (motion.turn_rate_*)
-  /// and keeps the one with the most usable registrations, if better than `results`.
-  void try_turn_rates(const Scan& raw, const Prediction& predicted, Prediction* prediction,
-                      std::shared_ptr<const PreparedScan>* scan, std::vector<RegistrationResult>* results, ScanResult* out);
-  /// Conditional covariance of a pose (zero when some direction is unconstrained).
-  Eigen::Matrix3d pose_covariance(std::size_t pose) const;
-  /// Why a registration makes no skip factor, if it does not.
-  enum class Rejection { failed, degenerate, poor_fit };
-  std::optional<Rejection> rejection(const RegistrationResult& r) const;
-  std::size_t add_pose_and_factors(const Prediction& prediction, const std::vector<RegistrationResult>& results,
-                                   const std::optional<SE2>& odometry, ScanResult* out);
+  /// Why the scan's timestamp cannot be used (none when it can), with the numbers in `detail`.
+  ScanRejection check_timestamp(const Scan& scan, std::string* detail) const;
+  /// Adds the scan's pose, its skip factors and the odometry or motion-model factor.
+  std::size_t add_pose_and_factors(const FrontEndResult& registered, const std::optional<SE2>& odometry,
+                                   ScanResult* out);
   void solve_window(std::size_t pose);
   void update_window(std::size_t pose, std::shared_ptr<const PreparedScan> scan, const Scan& raw, ScanResult* out);
-  double integrate_yaw(double from, double to) const;
+  /// Conditional covariance of a pose (zero when some direction is unconstrained).
+  Eigen::Matrix3d pose_covariance(std::size_t pose) const;
+  /// The scan with its beams spread over the median scan period when it needs a sweep time
+  /// (Scan::needs_sweep_time) and one is known; otherwise nothing.
+  std::optional<Scan> with_inferred_sweep(const Scan& scan) const;
+  /// Counts a scan that is not used and returns its result.
+  ScanResult reject(ScanResult out, ScanRejection why, std::string detail);
 
   SlamConfig config_;
   Parallel parallel_;
@@ -145,11 +152,12 @@ class Pipeline {
   SparseSolver batch_solver_;
   PoseGraph graph_;
   SlidingWindow window_;
+  MotionModel motion_;
+  FactorPolicy policy_;
+  FrontEnd front_end_;
   Trajectory online_;
   PipelineStats stats_;
   std::vector<KeyframeScan> keyframe_scans_;
-  std::deque<std::pair<double, double>> imu_;  // (time, yaw rate), oldest first
-  std::optional<SE2> last_odometry_;
 };
 
 }  // namespace a1slam

@@ -22,6 +22,9 @@ struct PreprocessSettings {
   double neighbor_radius = 0.5;   ///< m; neighbours farther than this are not used
   double covariance_epsilon = 1e-3;  ///< GICP regularisation: eigenvalues become (1, ε)
   bool deskew = true;  ///< undo motion during the sweep with the predicted velocity
+  /// 360° scans without beam timing (Scan::needs_sweep_time) come from a rotating scanner
+  /// whose sweep lasts one scan period: spread their beams over the median scan period
+  bool infer_sweep_time = true;
 };
 
 /// How the sensor moved during a sweep, for deskewing: a constant body-frame velocity, and

@@ -44,6 +44,15 @@ struct Scan {
   bool beam_valid(std::size_t i) const;
   /// Time of the last beam relative to `timestamp` (s).
   double sweep_duration() const;
+  /// Angle the beams cover (rad): from the first to the last, plus one beam's spacing.
+  double field_of_view() const;
+  /// Whether the beams are stamped all at once although the scanner must have rotated through
+  /// them: a 360° scan (field of view at least 350°) with no beam timing. Scanners of 270° or
+  /// less may take their beams at once.
+  bool needs_sweep_time() const;
+  /// The same scan with its beams spread evenly over `duration` (s) from `timestamp`, as a
+  /// rotating scanner takes them.
+  Scan with_sweep_time(double duration) const;
   /// Points in the sensor frame, ignoring motion during the sweep.
   ScanPoints to_points() const;
   /// Throws std::invalid_argument when the per-beam arrays disagree in length.

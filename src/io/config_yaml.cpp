@@ -17,8 +17,8 @@ namespace {
 template <class T>
 void parse_into(const std::string& text, T* field) {
   YAML::Node node = YAML::Load(text);
-  if constexpr (std::is_same_v<T, RobustKernel>) {
-    *field = robust_kernel_from_string(node.as<std::string>());
+  if constexpr (std::is_enum_v<T>) {
+    parse_setting(node.as<std::string>(), field);
   } else if constexpr (std::is_same_v<T, std::size_t>) {
     const auto value = node.as<long long>();
     if (value < 0) throw std::invalid_argument("must not be negative");
@@ -33,7 +33,7 @@ void parse_into(const std::string& text, T* field) {
 
 template <class T>
 std::string format_value(const T& value) {
-  if constexpr (std::is_same_v<T, RobustKernel>) return to_string(value);
+  if constexpr (std::is_enum_v<T>) return to_string(value);
   else if constexpr (std::is_same_v<T, bool>) return value ? "true" : "false";
   else if constexpr (std::is_same_v<T, std::string>) return value;
   else if constexpr (std::is_same_v<T, double>) return fmt::format("{}", value);

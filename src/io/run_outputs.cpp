@@ -27,6 +27,14 @@ nlohmann::json percentiles(std::vector<double> v) {
   return {{"p50", at(0.5)}, {"p90", at(0.9)}, {"p99", at(0.99)}, {"max", v.back()}, {"mean", sum / static_cast<double>(v.size())}};
 }
 
+// Counts keyed by an enum, as a JSON object keyed by the enum's name.
+template <class Enum>
+nlohmann::json by_name(const std::map<Enum, std::size_t>& counts) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const auto& [key, n] : counts) j[to_string(key)] = n;
+  return j;
+}
+
 }  // namespace
 
 double peak_memory_mib() {
@@ -47,11 +55,13 @@ std::string format_stats_json(const Pipeline& pipeline, const RunInfo& info) {
   nlohmann::json j;
   j["input"] = info.input;
   j["reader"] = info.reader_summary;
-  j["scans"] = {{"read", s.scans}, {"used", s.accepted}, {"keyframes", s.keyframes}, {"rejected", s.rejected}};
-  j["registrations"] = {{"total", s.registrations}, {"gicp_iterations", s.iterations}, {"skip_factors", s.skip_factors}, {"failed", s.failed},
-                        {"degenerate", s.degenerate}, {"poor_fit", s.poor_fit}};
-  j["motion"] = {{"recoveries", s.recoveries}, {"redeskews", s.redeskews}, {"motion_only_scans", s.motion_only},
-                 {"turn_hypotheses", s.turn_hypotheses}};
+  const RegistrationCounts& r = s.registrations;
+  j["scans"] = {{"read", s.scans}, {"used", s.accepted}, {"keyframes", s.keyframes}, {"rejected", by_name(s.rejected)}};
+  j["registrations"] = {{"total", r.total}, {"gicp_iterations", r.iterations}, {"skip_factors", r.factors},
+                        {"failed", by_name(r.failed)}, {"degenerate", r.degenerate}, {"poor_fit", r.poor_fit}};
+  j["front_end"] = {{"anchors", by_name(s.anchors)}, {"correlative", by_name(s.correlative)}};
+  j["motion"] = {{"redeskews", s.redeskews}, {"motion_only_scans", s.motion_only}, {"turn_hypotheses", s.turn_hypotheses}};
+  j["sweep"] = {{"inferred_scans", s.inferred_sweeps}, {"inferred_time_s", s.inferred_sweep_time}};
   j["graph"] = {{"poses", pipeline.graph().size()}, {"factors", pipeline.graph().factors().size()}};
   j["window_solve"] = {{"iterations", s.window_iterations}};
   j["batch_solve"] = {{"iterations", info.batch.iterations}, {"converged", info.batch.converged},

@@ -1,0 +1,69 @@
+// factor_policy.hpp — which registrations become factors, and with what information: skip
+// factors from good registrations, odometry factors from odometry increments, a loose
+// motion-model factor when nothing registered, the prior on the first pose.
+#pragma once
+
+#include <cstdint>
+
+#include "a1slam/gicp.hpp"
+#include "a1slam/motion_model.hpp"
+#include "a1slam/pose_graph.hpp"
+
+namespace a1slam {
+
+/// Which information a skip factor carries.
+enum class SkipInformation : std::uint8_t {
+  fixed,  ///< factors.sigma_x, sigma_y, sigma_theta_deg
+  gicp,   ///< the registration's information × factors.gicp_scale
+};
+
+/// How registrations become skip factors.
+struct FactorSettings {
+  SkipInformation information = SkipInformation::fixed;
+  double sigma_x = 0.01;        ///< m, fixed sigma along x of the target keyframe
+  double sigma_y = 0.01;        ///< m, fixed sigma along y
+  double sigma_theta_deg = 1.0;  ///< deg, fixed sigma of the rotation
+  double gicp_scale = 1e-4;     ///< scale from GICP information (regularised covariances) to 1/m²
+  double min_degeneracy = 0.01;  ///< registrations less constrained than this add no factor
+  double max_fitness = 0.05;     ///< m, mean correspondence distance above which a registration adds no factor
+  RobustKernel kernel = RobustKernel::none;  ///< on skip factors in the graph
+  double kernel_width = 3.0;     ///< of that kernel, in sigmas
+};
+
+/// What became of one registration.
+enum class RegistrationOutcome : std::uint8_t {
+  factor,      ///< made a skip factor
+  failed,      ///< did not register (see its status)
+  degenerate,  ///< registered but left a direction unconstrained (factors.min_degeneracy)
+  poor_fit,    ///< registered with a mean correspondence distance above factors.max_fitness
+};
+
+struct SlamConfig;
+
+class FactorPolicy {
+ public:
+  explicit FactorPolicy(const SlamConfig& config);
+
+  RegistrationOutcome judge(const RegistrationResult& r) const;
+  /// How many of `results` make skip factors.
+  std::size_t usable(const std::vector<RegistrationResult>& results) const;
+  /// Whether at least half of `results` make skip factors.
+  bool most_usable(const std::vector<RegistrationResult>& results) const;
+
+  /// Holds the first pose where the prior says.
+  Factor prior(std::size_t pose, const SE2& measured) const;
+  /// From a registration of pose `to`'s scan onto keyframe `from` that judge() accepts.
+  Factor skip(std::size_t from, std::size_t to, const RegistrationResult& r) const;
+  /// From the odometry increment between consecutive poses; its sigma grows with the step.
+  Factor odometry(std::size_t from, std::size_t to, const SE2& step) const;
+  /// Loosely holds a pose that nothing registered to the motion model's prediction.
+  Factor motion(std::size_t from, std::size_t to, const SE2& predicted_step) const;
+
+ private:
+  FactorSettings factors_;
+  PriorSettings prior_;
+  MotionSettings motion_;
+  Eigen::Matrix3d fixed_skip_information_;
+};
+
+}  // namespace a1slam

@@ -1,0 +1,111 @@
+// frontend.hpp — the registration chain for one scan: preprocess it, anchor it on the newest
+// keyframe (GICP from the prediction; the correlative matcher against the window's submap
+// when GICP fails or moves further than the prediction is trusted), register it against
+// every window keyframe from there, and fall back to other starts when most of the window
+// disagrees. Returns one result by value; reads the graph, window and motion model it was
+// built with and never changes them.
+#pragma once
+
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+#include "a1slam/correlative_matcher.hpp"
+#include "a1slam/factor_policy.hpp"
+#include "a1slam/gicp.hpp"
+#include "a1slam/motion_model.hpp"
+#include "a1slam/parallel.hpp"
+#include "a1slam/pose_graph.hpp"
+#include "a1slam/preprocess.hpp"
+#include "a1slam/sliding_window.hpp"
+
+namespace a1slam {
+
+struct FrontEndSettings {
+  bool correlative = true;  ///< use the correlative matcher where GICP alone does not hold
+  /// m: an anchor registration that moves the prediction further than this is checked by the
+  /// correlative matcher (GICP can slide into a wrong minimum when the guess is far off)
+  double trusted_correction = 0.3;
+  double trusted_correction_deg = 10.0;  ///< deg, the same for rotation
+  /// A correlative match whose clearly different rival scores above this share of its own
+  /// score is ambiguous (a corridor) and not used.
+  double max_ambiguity = 1.0;
+  int submap_keyframes = 12;  ///< newest window keyframes rasterised into the matcher's target
+};
+
+/// How the scan was placed before the window registered it.
+enum class Anchor : std::uint8_t {
+  none,         ///< no keyframe, or nothing registered: the window starts from the prediction
+  prediction,   ///< GICP against the newest keyframe from the prediction
+  correlative,  ///< the correlative matcher against the window's submap, refined by GICP
+  yaw_search,   ///< GICP from yaw offsets of the prediction (motion.recovery_yaw_*)
+};
+const char* to_string(Anchor anchor);
+
+/// What the correlative matcher made of the scan, when it ran.
+enum class CorrelativeOutcome : std::uint8_t {
+  not_run,
+  matched,    ///< a confident match, used
+  weak,       ///< best score below correlative.min_score
+  ambiguous,  ///< a clearly different pose scored nearly as well (frontend.max_ambiguity)
+  refused,    ///< GICP could not refine the match
+};
+const char* to_string(CorrelativeOutcome outcome);
+
+struct FrontEndResult {
+  Prediction prediction;  ///< the pose (and twist) the window was registered from
+  std::shared_ptr<const PreparedScan> scan;  ///< as finally deskewed
+  std::vector<RegistrationResult> registrations;  ///< one per window keyframe, oldest first
+  Anchor anchor = Anchor::none;
+  CorrelativeOutcome correlative = CorrelativeOutcome::not_run;
+  bool redeskewed = false;       ///< deskewed again with the motion the anchor measured
+  bool turn_hypothesis = false;  ///< registered under a turn-rate hypothesis (motion.turn_rate_*)
+};
+
+class FrontEnd {
+ public:
+  /// Keeps references to the pipeline's graph, window, motion model, factor rules and
+  /// threads: they must outlive it.
+  FrontEnd(const PreprocessSettings& preprocess, const GicpSettings& gicp, const MotionSettings& motion,
+           const FrontEndSettings& settings, const CorrelativeSettings& correlative, const PoseGraph& graph,
+           const SlidingWindow& window, const MotionModel& motion_model, const FactorPolicy& policy,
+           const Parallel& parallel);
+
+  /// The scan preprocessed with the motion `predicted` says it made during the sweep.
+  std::shared_ptr<const PreparedScan> prepare(const Scan& raw, const Prediction& predicted) const;
+  /// Registers `scan` (prepare()'s result for `raw`) against the window.
+  FrontEndResult register_scan(const Scan& raw, std::shared_ptr<const PreparedScan> scan,
+                               const Prediction& predicted) const;
+
+ private:
+  /// The anchor chain from `predicted`, then the window.
+  FrontEndResult attempt(const Scan& raw, std::shared_ptr<const PreparedScan> scan, const Prediction& predicted,
+                         bool allow_correlative) const;
+  /// GICP against the newest keyframe from the pose `from`: fine stage, then coarse to fine.
+  RegistrationResult register_newest(const PreparedScan& scan, const SE2& from) const;
+  /// Moves the anchored result to `registered` and deskews again if the measured motion
+  /// bends the sweep differently from `result.prediction`'s.
+  void settle(const Scan& raw, const RegistrationResult& registered, FrontEndResult* result) const;
+  /// The correlative matcher against the window's submap around `predicted`: the pose of a
+  /// confident match, with the outcome.
+  std::pair<std::optional<SE2>, CorrelativeOutcome> correlative_pose(const PreparedScan& scan,
+                                                                     const SE2& predicted) const;
+  std::optional<RegistrationResult> yaw_search(const PreparedScan& scan, const SE2& predicted) const;
+  std::vector<RegistrationResult> register_window(const PreparedScan& scan, const SE2& from, bool anchored) const;
+  /// Under turn-rate hypotheses about the time since the last scan: the best, if better.
+  void try_turn_rates(const Scan& raw, const Prediction& predicted, FrontEndResult* best) const;
+  bool trusted(const SE2& registered, const SE2& predicted) const;
+
+  PreprocessSettings preprocess_;
+  GicpSettings gicp_, fine_only_;
+  MotionSettings motion_;
+  FrontEndSettings settings_;
+  CorrelativeSettings correlative_;
+  const PoseGraph& graph_;
+  const SlidingWindow& window_;
+  const MotionModel& motion_model_;
+  const FactorPolicy& policy_;
+  const Parallel& parallel_;
+};
+
+}  // namespace a1slam

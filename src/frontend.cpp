@@ -1,0 +1,249 @@
+#include "a1slam/frontend.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+namespace a1slam {
+
+namespace {
+constexpr double kRadPerDeg = std::numbers::pi / 180.0;
+}  // namespace
+
+const char* to_string(Anchor anchor) {
+  switch (anchor) {
+    case Anchor::prediction: return "prediction";
+    case Anchor::correlative: return "correlative";
+    case Anchor::yaw_search: return "yaw_search";
+    case Anchor::none: break;
+  }
+  return "none";
+}
+
+const char* to_string(CorrelativeOutcome outcome) {
+  switch (outcome) {
+    case CorrelativeOutcome::matched: return "matched";
+    case CorrelativeOutcome::weak: return "weak";
+    case CorrelativeOutcome::ambiguous: return "ambiguous";
+    case CorrelativeOutcome::refused: return "refused";
+    case CorrelativeOutcome::not_run: break;
+  }
+  return "not_run";
+}
+
+FrontEnd::FrontEnd(const PreprocessSettings& preprocess, const GicpSettings& gicp, const MotionSettings& motion,
+                   const FrontEndSettings& settings, const CorrelativeSettings& correlative, const PoseGraph& graph,
+                   const SlidingWindow& window, const MotionModel& motion_model, const FactorPolicy& policy,
+                   const Parallel& parallel)
+    : preprocess_(preprocess),
+      gicp_(gicp),
+      fine_only_(gicp),
+      motion_(motion),
+      settings_(settings),
+      correlative_(correlative),
+      graph_(graph),
+      window_(window),
+      motion_model_(motion_model),
+      policy_(policy),
+      parallel_(parallel) {
+  fine_only_.coarse_correspondence_distance = 0.0;
+}
+
+std::shared_ptr<const PreparedScan> FrontEnd::prepare(const Scan& raw, const Prediction& predicted) const {
+  return std::make_shared<const PreparedScan>(
+      preprocess(raw, preprocess_, motion_model_.sweep_motion(predicted.twist, raw)));
+}
+
+FrontEndResult FrontEnd::register_scan(const Scan& raw, std::shared_ptr<const PreparedScan> scan,
+                                       const Prediction& predicted) const {
+  FrontEndResult best = attempt(raw, scan, predicted, true);
+  if (best.anchor != Anchor::none && !policy_.most_usable(best.registrations)) {
+    // Most of the window disagrees with the anchor: it found a wrong minimum. Register the
+    // window from the plain prediction instead, with the coarse stage.
+    FrontEndResult plain{predicted, scan, register_window(*scan, predicted.pose, false)};
+    plain.correlative = best.correlative;
+    if (policy_.usable(plain.registrations) > policy_.usable(best.registrations)) best = std::move(plain);
+  }
+  if (!policy_.most_usable(best.registrations)) try_turn_rates(raw, predicted, &best);
+  return best;
+}
+
+FrontEndResult FrontEnd::attempt(const Scan& raw, std::shared_ptr<const PreparedScan> scan,
+                                 const Prediction& predicted, bool allow_correlative) const {
+  FrontEndResult result{predicted, std::move(scan)};
+  if (window_.empty()) return result;
+  const SE2& keyframe_pose = graph_.pose(window_.keyframes().back().pose);
+  const PreparedScan& prepared = *result.scan;
+  // An anchor must fix every direction: along a corridor the prediction stays.
+  const auto fixes_all = [this](const RegistrationResult& r) {
+    const RegistrationOutcome outcome = policy_.judge(r);
+    return outcome != RegistrationOutcome::failed;
+  };
+  const RegistrationResult direct = register_newest(prepared, predicted.pose);
+  // After a gap longer than motion.max_gap the model predicts no motion: nothing bounds how
+  // far the robot went, so GICP's answer is always checked.
+  const bool predicted_motion = raw.timestamp - graph_.time(graph_.size() - 1) <= motion_.max_gap;
+  const bool direct_trusted =
+      fixes_all(direct) && predicted_motion && trusted(keyframe_pose * direct.T_target_source, predicted.pose);
+  std::optional<RegistrationResult> anchored;
+  if (direct_trusted) {
+    anchored = direct, result.anchor = Anchor::prediction;
+  } else if (allow_correlative && settings_.correlative) {
+    // GICP failed, or moved further than the prediction is trusted: the wide search decides.
+    const auto [pose, outcome] = correlative_pose(prepared, predicted.pose);
+    result.correlative = outcome;
+    if (pose) {
+      const RegistrationResult refined = register_newest(prepared, *pose);
+      if (fixes_all(refined)) {
+        anchored = refined, result.anchor = Anchor::correlative;
+      } else {
+        result.correlative = CorrelativeOutcome::refused;
+      }
+    }
+  }
+  if (!anchored && fixes_all(direct)) anchored = direct, result.anchor = Anchor::prediction;
+  if (!anchored && !direct.ok()) {
+    if ((anchored = yaw_search(prepared, predicted.pose))) result.anchor = Anchor::yaw_search;
+  }
+  if (anchored) settle(raw, *anchored, &result);
+  result.registrations = register_window(*result.scan, result.prediction.pose, anchored.has_value());
+  return result;
+}
+
+bool FrontEnd::trusted(const SE2& registered, const SE2& predicted) const {
+  const SE2 correction = predicted.between(registered);
+  return correction.translation().norm() <= settings_.trusted_correction &&
+         std::abs(correction.theta()) <= settings_.trusted_correction_deg * kRadPerDeg;
+}
+
+RegistrationResult FrontEnd::register_newest(const PreparedScan& scan, const SE2& from) const {
+  const Keyframe& newest = window_.keyframes().back();
+  const SE2 guess = graph_.pose(newest.pose).between(from);
+  // The guess is usually inside the fine stage's basin, and starting the fine stage from it
+  // rather than from the coarse stage's optimum is both cheaper and closer (office loop:
+  // 0.087 -> 0.040 m APE); the coarse stage is the fallback.
+  RegistrationResult r = register_scans(*newest.scan, scan, guess, fine_only_, &parallel_);
+  if (!r.ok()) r = register_scans(*newest.scan, scan, guess, gicp_, &parallel_);
+  return r;
+}
+
+std::optional<RegistrationResult> FrontEnd::yaw_search(const PreparedScan& scan, const SE2& predicted) const {
+  // A sudden turn (a teleoperated robot, a slipping leg) leaves the constant-velocity guess
+  // outside GICP's basin: try yaw offsets, keep the best that registers.
+  const Keyframe& newest = window_.keyframes().back();
+  const SE2& keyframe_pose = graph_.pose(newest.pose);
+  std::optional<RegistrationResult> best;
+  for (int k = 1; k <= motion_.recovery_yaw_steps && !best; ++k) {
+    for (const int sign : {1, -1}) {
+      const SE2 turned = predicted * SE2(0, 0, sign * k * motion_.recovery_yaw_step_deg * kRadPerDeg);
+      const RegistrationResult candidate =
+          register_scans(*newest.scan, scan, keyframe_pose.between(turned), gicp_, &parallel_);
+      if (candidate.ok() && (!best || candidate.inlier_ratio > best->inlier_ratio)) best = candidate;
+    }
+  }
+  return best;
+}
+
+std::pair<std::optional<SE2>, CorrelativeOutcome> FrontEnd::correlative_pose(const PreparedScan& scan,
+                                                                             const SE2& predicted) const {
+  // The target: the newest keyframes in the newest one's frame, cropped to what the scan can
+  // reach from anywhere in the search window.
+  const auto& keyframes = window_.keyframes();
+  const SE2& frame = graph_.pose(keyframes.back().pose);
+  const SE2 prior = frame.between(predicted);
+  double reach = 0.0;
+  for (const auto& p : scan.points) reach = std::max(reach, p.norm());
+  reach += std::sqrt(2.0) * correlative_.linear_window + correlative_.sigma * 3.0;
+  std::vector<Eigen::Vector2d> points;
+  const std::size_t count = std::min(keyframes.size(), static_cast<std::size_t>(settings_.submap_keyframes));
+  for (std::size_t i = keyframes.size() - count; i < keyframes.size(); ++i) {
+    const SE2 T_frame_keyframe = frame.between(graph_.pose(keyframes[i].pose));
+    for (const auto& p : keyframes[i].scan->points) {
+      const Eigen::Vector2d q = T_frame_keyframe * p;
+      if ((q - prior.translation()).norm() <= reach) points.push_back(q);
+    }
+  }
+  const CorrelativeMatch m = match(CorrelativeTarget(points, correlative_), scan.points, prior);
+  if (!m.found) return {std::nullopt, CorrelativeOutcome::weak};
+  if (m.distinct_score > settings_.max_ambiguity * m.score) return {std::nullopt, CorrelativeOutcome::ambiguous};
+  return {frame * m.T_target_source, CorrelativeOutcome::matched};
+}
+
+void FrontEnd::settle(const Scan& raw, const RegistrationResult& registered_result, FrontEndResult* result) const {
+  const Keyframe& newest = window_.keyframes().back();
+  const SE2& keyframe_pose = graph_.pose(newest.pose);
+  const SE2 registered = keyframe_pose * registered_result.T_target_source;
+  Prediction& prediction = result->prediction;
+  prediction.pose = registered;
+  const std::size_t n = graph_.size();
+  const double dt = raw.timestamp - graph_.time(n - 1);
+  if (!preprocess_.deskew || !(dt > 0.0) || dt > motion_.max_gap) return;
+  // The sweep was deskewed with the velocity averaged over the past; where the registration
+  // says the robot moved otherwise (a turn burst starting), deskew with the motion just
+  // measured. The error of this pose then only feeds its own deskew.
+  const Eigen::Vector3d twist = graph_.pose(n - 1).between(registered).log() / dt;
+  const double sweep = raw.sweep_duration();
+  const SE2 drift = SE2::exp(prediction.twist * sweep).between(SE2::exp(twist * sweep));
+  const double threshold = motion_.redeskew_threshold;
+  if (drift.translation().norm() >= threshold || std::abs(drift.theta()) >= threshold) {
+    const SweepMotion before = motion_model_.sweep_motion(prediction.twist, raw);
+    const SweepMotion after = motion_model_.sweep_motion(twist, raw);
+    result->scan = std::make_shared<const PreparedScan>(redeskew(*result->scan, before, after));
+    result->redeskewed = true;
+    // The registration fitted the sweep as first deskewed; deskewing again moves each point
+    // by after(τ)·before(τ)⁻¹, so the pose that fits the new points moves back by about that
+    // motion at mid-sweep (the points' mean time). From there, register the new points
+    // again: the window's registrations then start within a millimetre or so of their
+    // optimum (office loop: 2.7 -> 1.9 GICP iterations each).
+    const double mid = 0.5 * sweep;
+    prediction.pose = registered * (after.at(mid) * before.at(mid).inverse()).inverse();
+    const RegistrationResult again = register_scans(*newest.scan, *result->scan, keyframe_pose.between(prediction.pose),
+                                                    fine_only_, &parallel_);
+    if (again.ok()) prediction.pose = keyframe_pose * again.T_target_source;
+  }
+  prediction.twist = twist;
+}
+
+std::vector<RegistrationResult> FrontEnd::register_window(const PreparedScan& scan, const SE2& from,
+                                                          bool anchored) const {
+  std::vector<const PreparedScan*> targets;
+  std::vector<SE2> guesses;
+  for (const Keyframe& k : window_.keyframes()) {
+    targets.push_back(k.scan.get());
+    guesses.push_back(graph_.pose(k.pose).between(from));
+  }
+  // After an anchor the guesses are already in the fine stage's basin.
+  return register_many(targets, scan, guesses, anchored ? fine_only_ : gicp_, parallel_);
+}
+
+void FrontEnd::try_turn_rates(const Scan& raw, const Prediction& predicted, FrontEndResult* best) const {
+  // With a gyro or odometry the turn is measured, not guessed.
+  if (motion_.turn_rate_steps <= 0 || best->registrations.empty() || motion_model_.measures_turns()) return;
+  // A turn burst that began after the last scan bends this sweep and moved its start: both
+  // the deskew and the prediction are off. Try the scan as if the robot had been turning
+  // faster or slower since the last scan, and keep the hypothesis that the most of the window
+  // agrees with (on a tie the one nearest the prediction: breaking ties by fitness instead
+  // chose wrong turns on the 5 Hz aggressive presets).
+  // Only a sweep (beams spread in time) that follows the last closely is bent by a turn burst
+  // the model missed.
+  const double dt = raw.timestamp - graph_.time(graph_.size() - 1);
+  if (dt > motion_.max_gap || !(raw.sweep_duration() > 0.0)) return;
+  std::size_t most = policy_.usable(best->registrations);
+  for (int k = 1; k <= motion_.turn_rate_steps; ++k) {
+    for (const int sign : {1, -1}) {
+      const double offset = sign * k * motion_.turn_rate_step;
+      Prediction trial = predicted;
+      trial.twist.z() += offset;
+      trial.pose = predicted.pose * SE2(0.0, 0.0, offset * dt);
+      FrontEndResult candidate = attempt(raw, prepare(raw, trial), trial, false);
+      const std::size_t usable = policy_.usable(candidate.registrations);
+      if (usable <= most) continue;
+      most = usable;
+      candidate.turn_hypothesis = true;
+      candidate.correlative = best->correlative;
+      *best = std::move(candidate);
+    }
+  }
+}
+
+}  // namespace a1slam

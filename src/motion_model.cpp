@@ -1,0 +1,109 @@
+#include "a1slam/motion_model.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <vector>
+
+namespace a1slam {
+
+namespace {
+constexpr double kRadPerDeg = std::numbers::pi / 180.0;
+}  // namespace
+
+MotionModel::MotionModel(const MotionSettings& motion, const PriorSettings& prior)
+    : settings_(motion), first_pose_(prior.x, prior.y, prior.theta_deg * kRadPerDeg) {}
+
+Prediction MotionModel::predict(const PoseGraph& graph, double timestamp,
+                                const std::optional<SE2>& odometry) const {
+  const std::size_t n = graph.size();
+  if (n == 0) return {first_pose_, Eigen::Vector3d::Zero()};
+  const SE2& last = graph.pose(n - 1);
+  const double dt = timestamp - graph.time(n - 1);
+  // Constant velocity, averaged over the last velocity_span seconds of estimates. Taken from
+  // the last two poses alone it feeds back: a pose error skews the velocity, the deskewed
+  // next scan registers with the opposite error, and the estimates oscillate scan to scan.
+  Eigen::Vector3d twist = Eigen::Vector3d::Zero();
+  if (n >= 2) {
+    std::size_t first = n - 2;
+    while (first > 0 && graph.time(n - 1) - graph.time(first - 1) <= settings_.velocity_span) --first;
+    const double span = graph.time(n - 1) - graph.time(first);
+    if (span > 0.0 && graph.time(n - 1) - graph.time(n - 2) <= gap_limit(graph)) {
+      twist = graph.pose(first).between(last).log() / span;
+    }
+  }
+  if (dt > gap_limit(graph) || !last_registered_) twist.setZero();
+  // Across more than max_gap (a stream of keyframes seconds apart) the translation goes on
+  // but the turn rate is not extrapolated: turns come in bursts, and a turn measured over one
+  // second extrapolated over five is a spin.
+  if (dt > settings_.max_gap) twist.z() = 0.0;
+  SE2 motion = SE2::exp(twist * dt);
+  if (odometry && last_odometry_) motion = last_odometry_->between(*odometry);
+  if (settings_.use_imu && !imu_.empty()) {
+    motion = SE2(motion.x(), motion.y(), integrate_yaw(graph.time(n - 1), timestamp));
+  }
+  if (dt > 0.0) twist = motion.log() / dt;
+  return {last * motion, twist};
+}
+
+std::optional<double> MotionModel::scan_period(const PoseGraph& graph) const {
+  const std::size_t n = graph.size();
+  const std::size_t count = std::min<std::size_t>(n > 0 ? n - 1 : 0, 10);
+  if (count == 0) return std::nullopt;
+  std::vector<double> intervals;
+  for (std::size_t i = n - count; i < n; ++i) intervals.push_back(graph.time(i) - graph.time(i - 1));
+  const auto mid = intervals.begin() + static_cast<std::ptrdiff_t>(intervals.size() / 2);
+  std::nth_element(intervals.begin(), mid, intervals.end());
+  return *mid;
+}
+
+double MotionModel::gap_limit(const PoseGraph& graph) const {
+  const std::optional<double> period = scan_period(graph);
+  return period ? std::max(settings_.max_gap, settings_.max_gap_periods * *period) : settings_.max_gap;
+}
+
+SweepMotion MotionModel::sweep_motion(const Eigen::Vector3d& twist, const Scan& scan) const {
+  SweepMotion motion{twist, {}};
+  if (!settings_.use_imu || imu_.empty()) return motion;
+  // The gyro's yaw over the sweep, sampled at the beams' spacing in time (20 samples suffice).
+  const double duration = scan.sweep_duration();
+  if (!(duration > 0.0)) return motion;
+  for (int i = 0; i <= 20; ++i) {
+    const double tau = duration * i / 20.0;
+    motion.yaw.emplace_back(tau, integrate_yaw(scan.timestamp, scan.timestamp + tau));
+  }
+  return motion;
+}
+
+double MotionModel::integrate_yaw(double from, double to) const {
+  // Trapezoids between samples, the end samples held at the interval's edges.
+  double yaw = 0.0;
+  for (std::size_t i = 0; i + 1 < imu_.size(); ++i) {
+    const double a = std::max(from, imu_[i].first), b = std::min(to, imu_[i + 1].first);
+    if (b <= a) continue;
+    yaw += 0.5 * (imu_[i].second + imu_[i + 1].second) * (b - a);
+  }
+  if (!imu_.empty() && to > imu_.back().first) {
+    yaw += imu_.back().second * (to - std::max(from, imu_.back().first));
+  }
+  return yaw;
+}
+
+void MotionModel::add_imu(double time, double yaw_rate, double keep_after) {
+  if (!std::isfinite(time) || !std::isfinite(yaw_rate)) return;
+  if (!imu_.empty() && !(time > imu_.back().first)) return;
+  imu_.emplace_back(time, yaw_rate);
+  // Keep only what the next prediction can need.
+  while (imu_.size() > 2 && imu_[1].first <= keep_after) imu_.pop_front();
+}
+
+void MotionModel::set_last_scan(const std::optional<SE2>& odometry, bool registered) {
+  if (odometry) last_odometry_ = odometry;
+  last_registered_ = registered;
+}
+
+bool MotionModel::measures_turns() const {
+  return (settings_.use_imu && !imu_.empty()) || (settings_.use_odometry && last_odometry_);
+}
+
+}  // namespace a1slam
