@@ -4,7 +4,7 @@ BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-.PHONY: deps configure build demo test bench bench-deps clean
+.PHONY: deps configure build demo test format-check bench bench-deps clean
 
 deps:
 	@bash scripts/install-deps.sh
@@ -20,6 +20,11 @@ demo: build
 
 test: build
 	@cd $(BUILD) && ctest --output-on-failure -j $(JOBS)
+
+# Every C++ file as .clang-format says (Debian's clang-format 14); CI runs this.
+format-check:
+	@command -v clang-format >/dev/null || { echo "format-check: clang-format is not installed (apt-get install clang-format)"; exit 1; }
+	@git ls-files '*.cpp' '*.hpp' | xargs clang-format --dry-run -Werror && echo "format-check: every C++ file is formatted"
 
 bench: deps
 	@cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release \

@@ -1,5 +1,6 @@
 // a1slam eval ape|rpe|relations: trajectory errors, evo's definitions.
 #include <fmt/core.h>
+
 #include <nlohmann/json.hpp>
 
 #include "a1slam/eval/metrics.hpp"
@@ -18,8 +19,8 @@ struct EvalOptions {
   double delta = 1.0;
   std::string unit = "frames";
   bool json = false;
-  std::string plot;  // directory for pictures
-  double max_translation = 0.1;  // m, tracking bound
+  std::string plot;               // directory for pictures
+  double max_translation = 0.1;   // m, tracking bound
   double max_rotation_deg = 2.0;  // deg, tracking bound
 };
 
@@ -29,32 +30,40 @@ nlohmann::json to_json(const eval::ErrorStats& s) {
 }
 
 void print_stats(const char* what, const char* unit, const eval::ErrorStats& s) {
-  fmt::print("{:<12} rmse {:.4f} {}  mean {:.4f}  median {:.4f}  std {:.4f}  min {:.4f}  max {:.4f}  ({} poses)\n",
-             what, s.rmse, unit, s.mean, s.median, s.std, s.min, s.max, s.count);
+  fmt::print(
+      "{:<12} rmse {:.4f} {}  mean {:.4f}  median {:.4f}  std {:.4f}  min {:.4f}  max {:.4f}  ({} "
+      "poses)\n",
+      what, s.rmse, unit, s.mean, s.median, s.std, s.min, s.max, s.count);
 }
 
 // Trajectories overlaid (estimate aligned onto the reference) and the error over time.
-void write_ape_plots(const std::string& dir, const Trajectory& reference, const Trajectory& estimate,
-                     const eval::ApeResult& result) {
+void write_ape_plots(const std::string& dir, const Trajectory& reference,
+                     const Trajectory& estimate, const eval::ApeResult& result) {
   Trajectory aligned;
   for (const auto& p : estimate.poses()) aligned.push_back(p.time, result.alignment * p.pose);
   std::filesystem::create_directories(dir);
-  io::write_trajectory_plot(std::filesystem::path(dir) / "trajectories.png",
-                            {{reference, {0.95, 0.55, 0.1}, "reference", 3.0}, {aligned, {0.1, 0.35, 0.95}, "estimate"}},
-                            "Trajectories (estimate aligned)");
-  io::write_error_plot(std::filesystem::path(dir) / "ape_over_time.png", result.times, result.translation_errors,
+  io::write_trajectory_plot(
+      std::filesystem::path(dir) / "trajectories.png",
+      {{reference, {0.95, 0.55, 0.1}, "reference", 3.0}, {aligned, {0.1, 0.35, 0.95}, "estimate"}},
+      "Trajectories (estimate aligned)");
+  io::write_error_plot(std::filesystem::path(dir) / "ape_over_time.png", result.times,
+                       result.translation_errors,
                        fmt::format("APE over time, rmse {:.4f} m", result.translation.rmse));
 }
 
 int run_ape(const EvalOptions& o) {
   if (o.align != "se2" && o.align != "none") throw std::invalid_argument("--align is se2 or none");
-  const Trajectory reference = io::read_trajectory(o.reference), estimate = io::read_trajectory(o.estimate);
-  const auto result = eval::ape(reference, estimate, o.max_dt, o.align == "se2" ? eval::Alignment::se2 : eval::Alignment::none);
+  const Trajectory reference = io::read_trajectory(o.reference),
+                   estimate = io::read_trajectory(o.estimate);
+  const auto result = eval::ape(reference, estimate, o.max_dt,
+                                o.align == "se2" ? eval::Alignment::se2 : eval::Alignment::none);
   if (!o.plot.empty()) write_ape_plots(o.plot, reference, estimate, result);
   if (o.json) {
-    fmt::print("{}\n", nlohmann::json{{"metric", "ape"}, {"alignment", o.align},
+    fmt::print("{}\n", nlohmann::json{{"metric", "ape"},
+                                      {"alignment", o.align},
                                       {"translation_m", to_json(result.translation)},
-                                      {"rotation_deg", to_json(result.rotation)}}.dump(2));
+                                      {"rotation_deg", to_json(result.rotation)}}
+                           .dump(2));
   } else {
     fmt::print("APE (alignment: {})\n", o.align);
     print_stats("translation", "m", result.translation);
@@ -65,12 +74,16 @@ int run_ape(const EvalOptions& o) {
 
 int run_rpe(const EvalOptions& o) {
   if (o.unit != "frames" && o.unit != "m") throw std::invalid_argument("--unit is frames or m");
-  const auto result = eval::rpe(io::read_trajectory(o.reference), io::read_trajectory(o.estimate), o.delta,
-                                o.unit == "m" ? eval::DeltaUnit::meters : eval::DeltaUnit::frames, o.max_dt);
+  const auto result =
+      eval::rpe(io::read_trajectory(o.reference), io::read_trajectory(o.estimate), o.delta,
+                o.unit == "m" ? eval::DeltaUnit::meters : eval::DeltaUnit::frames, o.max_dt);
   if (o.json) {
-    fmt::print("{}\n", nlohmann::json{{"metric", "rpe"}, {"delta", o.delta}, {"unit", o.unit},
+    fmt::print("{}\n", nlohmann::json{{"metric", "rpe"},
+                                      {"delta", o.delta},
+                                      {"unit", o.unit},
                                       {"translation_m", to_json(result.translation)},
-                                      {"rotation_deg", to_json(result.rotation)}}.dump(2));
+                                      {"rotation_deg", to_json(result.rotation)}}
+                           .dump(2));
   } else {
     fmt::print("RPE (delta {} {})\n", o.delta, o.unit);
     print_stats("translation", "m", result.translation);
@@ -80,14 +93,22 @@ int run_rpe(const EvalOptions& o) {
 }
 
 int run_relations(const EvalOptions& o) {
-  const auto r = eval::relations(io::read_relations(o.reference), io::read_trajectory(o.estimate), o.max_dt);
+  const auto r =
+      eval::relations(io::read_relations(o.reference), io::read_trajectory(o.estimate), o.max_dt);
   if (r.used == 0) throw std::invalid_argument("no relation has estimate poses within --max-dt");
   if (o.json) {
-    fmt::print("{}\n", nlohmann::json{{"metric", "relations"}, {"used", r.used}, {"missing", r.missing},
-                                      {"translation_mean_m", r.translation_mean}, {"translation_std_m", r.translation_std},
-                                      {"translation_sq_mean_m2", r.translation_sq_mean}, {"translation_sq_std_m2", r.translation_sq_std},
-                                      {"rotation_mean_deg", r.rotation_mean}, {"rotation_std_deg", r.rotation_std},
-                                      {"rotation_sq_mean_deg2", r.rotation_sq_mean}, {"rotation_sq_std_deg2", r.rotation_sq_std}}.dump(2));
+    fmt::print("{}\n", nlohmann::json{{"metric", "relations"},
+                                      {"used", r.used},
+                                      {"missing", r.missing},
+                                      {"translation_mean_m", r.translation_mean},
+                                      {"translation_std_m", r.translation_std},
+                                      {"translation_sq_mean_m2", r.translation_sq_mean},
+                                      {"translation_sq_std_m2", r.translation_sq_std},
+                                      {"rotation_mean_deg", r.rotation_mean},
+                                      {"rotation_std_deg", r.rotation_std},
+                                      {"rotation_sq_mean_deg2", r.rotation_sq_mean},
+                                      {"rotation_sq_std_deg2", r.rotation_sq_std}}
+                           .dump(2));
   } else {
     fmt::print("relations: {} used, {} without estimate poses\n", r.used, r.missing);
     fmt::print("translation  {:.4f} ± {:.4f} m    squared {:.5f} ± {:.5f} m²\n", r.translation_mean,
@@ -103,29 +124,39 @@ int run_tracking(const EvalOptions& o) {
                                 o.max_translation, o.max_rotation_deg, o.max_dt);
   if (o.json) {
     const auto pair_json = [](const eval::TrackingPair& p) {
-      return nlohmann::json{{"t1", p.t1}, {"t2", p.t2}, {"translation_error_m", p.translation_error},
-                            {"rotation_error_deg", p.rotation_error}, {"bad", p.bad}};
+      return nlohmann::json{{"t1", p.t1},
+                            {"t2", p.t2},
+                            {"translation_error_m", p.translation_error},
+                            {"rotation_error_deg", p.rotation_error},
+                            {"bad", p.bad}};
     };
     nlohmann::json list = nlohmann::json::array();
     for (const auto& p : r.list) list.push_back(pair_json(p));
-    fmt::print("{}\n", nlohmann::json{{"metric", "tracking"}, {"max_translation_m", o.max_translation},
-                                      {"max_rotation_deg", o.max_rotation_deg}, {"pairs", r.pairs},
-                                      {"bad", r.bad}, {"bad_share", r.bad_share},
-                                      {"worst", pair_json(r.worst)}, {"list", list}}.dump(2));
+    fmt::print("{}\n", nlohmann::json{{"metric", "tracking"},
+                                      {"max_translation_m", o.max_translation},
+                                      {"max_rotation_deg", o.max_rotation_deg},
+                                      {"pairs", r.pairs},
+                                      {"bad", r.bad},
+                                      {"bad_share", r.bad_share},
+                                      {"worst", pair_json(r.worst)},
+                                      {"list", list}}
+                           .dump(2));
   } else {
-    fmt::print("tracking: {} of {} consecutive pairs bad ({:.1f} %) with bounds {} m, {} deg\n", r.bad,
-               r.pairs, 100.0 * r.bad_share, o.max_translation, o.max_rotation_deg);
+    fmt::print("tracking: {} of {} consecutive pairs bad ({:.1f} %) with bounds {} m, {} deg\n",
+               r.bad, r.pairs, 100.0 * r.bad_share, o.max_translation, o.max_rotation_deg);
     fmt::print("worst pair: {:.3f} -> {:.3f} s, {:.3f} m, {:.2f} deg\n", r.worst.t1, r.worst.t2,
                r.worst.translation_error, r.worst.rotation_error);
   }
   return 0;
 }
 
-CLI::App* add_pair(CLI::App* parent, const char* name, const char* help, EvalOptions& o, const char* first) {
+CLI::App* add_pair(CLI::App* parent, const char* name, const char* help, EvalOptions& o,
+                   const char* first) {
   CLI::App* sub = parent->add_subcommand(name, help);
   sub->add_option("reference", o.reference, first)->required();
   sub->add_option("estimate", o.estimate, "Estimated trajectory (TUM)")->required();
-  sub->add_option("--max-dt", o.max_dt, "Largest time difference when associating poses, s")->capture_default_str();
+  sub->add_option("--max-dt", o.max_dt, "Largest time difference when associating poses, s")
+      ->capture_default_str();
   sub->add_flag("--json", o.json, "Print JSON instead of text");
   return sub;
 }
@@ -144,11 +175,16 @@ Command add_eval_command(CLI::App& parent) {
   rpe->add_option("--delta", o->delta, "Distance between pose pairs")->capture_default_str();
   rpe->add_option("--unit", o->unit, "frames or m")->capture_default_str();
   add_pair(sub, "relations", "Kümmerle et al. 2009 relation metric", *o,
-                           "Relation file: t1 t2 x y z roll pitch yaw");
-  CLI::App* tracking = add_pair(sub, "tracking", "Share of consecutive pose pairs whose motion is wrong", *o, ref);
-  tracking->add_option("--max-translation", o->max_translation, "Bound on a pair's translation error, m")
+           "Relation file: t1 t2 x y z roll pitch yaw");
+  CLI::App* tracking =
+      add_pair(sub, "tracking", "Share of consecutive pose pairs whose motion is wrong", *o, ref);
+  tracking
+      ->add_option("--max-translation", o->max_translation,
+                   "Bound on a pair's translation error, m")
       ->capture_default_str();
-  tracking->add_option("--max-rotation-deg", o->max_rotation_deg, "Bound on a pair's rotation error, deg")
+  tracking
+      ->add_option("--max-rotation-deg", o->max_rotation_deg,
+                   "Bound on a pair's rotation error, deg")
       ->capture_default_str();
   return {sub, [o, ape, rpe, tracking] {
             if (ape->parsed()) return run_ape(*o);

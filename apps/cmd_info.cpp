@@ -27,7 +27,8 @@ int run_info(const InfoOptions& options) {
     if (++warnings <= 5) fmt::print(stderr, "warning: {}\n", message);
   };
   io::CarmenReader reader(options.path, reader_options);
-  std::size_t scans = 0, backwards = 0, scans_with_odometry = 0, valid_beams = 0, beams = 0, untimed_full_turns = 0;
+  std::size_t scans = 0, backwards = 0, scans_with_odometry = 0, valid_beams = 0, beams = 0,
+              untimed_full_turns = 0;
   std::set<std::size_t> beam_counts;
   std::set<std::string> laser_types;
   std::vector<double> gaps;
@@ -38,8 +39,10 @@ int run_info(const InfoOptions& options) {
     const Scan& scan = laser->scan;
     if (scans == 0) first = scan.timestamp;
     if (scans > 0) {
-      if (scan.timestamp <= last) ++backwards;
-      else gaps.push_back(scan.timestamp - last);
+      if (scan.timestamp <= last)
+        ++backwards;
+      else
+        gaps.push_back(scan.timestamp - last);
     }
     last = scans == 0 || scan.timestamp > last ? scan.timestamp : last;
     ++scans;
@@ -52,8 +55,8 @@ int run_info(const InfoOptions& options) {
   }
   const auto& counts = reader.counts();
   if (scans == 0) {
-    throw io::InputError(options.path + ": no laser scans found (" +
-                         std::to_string(counts.lines) + " lines read)");
+    throw io::InputError(options.path + ": no laser scans found (" + std::to_string(counts.lines) +
+                         " lines read)");
   }
   std::string types, sizes;
   for (const auto& t : laser_types) types += (types.empty() ? "" : ", ") + t;
@@ -67,7 +70,8 @@ int run_info(const InfoOptions& options) {
   fmt::print("file:          {}\n", options.path);
   fmt::print("scans:         {} ({})\n", scans, types);
   fmt::print("beams:         {} per scan, {:.1f} % valid\n", sizes,
-             100.0 * static_cast<double>(valid_beams) / static_cast<double>(std::max<std::size_t>(beams, 1)));
+             100.0 * static_cast<double>(valid_beams) /
+                 static_cast<double>(std::max<std::size_t>(beams, 1)));
   fmt::print("time:          {:.3f} .. {:.3f} s, duration {:.1f} s\n", first, last, duration);
   if (duration > 0.0) {
     fmt::print("rate:          {:.2f} Hz mean, median gap {:.3f} s\n",
@@ -82,9 +86,10 @@ int run_info(const InfoOptions& options) {
   if (reader.sweep_time() > 0.0) {
     sweep = fmt::format("{:.4f} s", reader.sweep_time());
   } else if (untimed_full_turns > 0) {
-    sweep = fmt::format("not recorded; {} scans cover 360 degrees (a rotating scanner): run deskews them over "
-                        "the median scan period, {:.4f} s",
-                        untimed_full_turns, median_gap);
+    sweep = fmt::format(
+        "not recorded; {} scans cover 360 degrees (a rotating scanner): run deskews them over "
+        "the median scan period, {:.4f} s",
+        untimed_full_turns, median_gap);
   }
   fmt::print("sweep time:    {}\n", sweep);
   std::string skipped;
@@ -98,9 +103,11 @@ int run_info(const InfoOptions& options) {
 
 Command add_info_command(CLI::App& parent) {
   auto options = std::make_shared<InfoOptions>();
-  CLI::App* sub = parent.add_subcommand("info", "Summarise a log: scans, beams, duration, rate, odometry");
+  CLI::App* sub =
+      parent.add_subcommand("info", "Summarise a log: scans, beams, duration, rate, odometry");
   sub->add_option("log", options->path, "CARMEN log (.log, .clf, .log.gz)")->required();
-  sub->add_flag("--strict", options->strict, "Treat a malformed line as an error instead of skipping it");
+  sub->add_flag("--strict", options->strict,
+                "Treat a malformed line as an error instead of skipping it");
   return {sub, [options] { return run_info(*options); }};
 }
 

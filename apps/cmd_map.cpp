@@ -38,21 +38,28 @@ int run_map(const MapOptions& o) {
     // Deskew with the trajectory's own motion over the sweep, when it covers the sweep.
     SweepMotion motion;
     const double sweep = record->scan.sweep_duration();
-    if (const auto end = trajectory.interpolate(t + sweep); end && sweep > 0.0) motion.twist = pose->between(*end).log() / sweep;
-    const auto points = deskewed_points(record->scan, motion, config.preprocess.range_min, config.preprocess.range_max);
-    keyframes.push_back({*pose, std::make_shared<const MapScan>(make_map_scan(record->scan, points))});
+    if (const auto end = trajectory.interpolate(t + sweep); end && sweep > 0.0)
+      motion.twist = pose->between(*end).log() / sweep;
+    const auto points = deskewed_points(record->scan, motion, config.preprocess.range_min,
+                                        config.preprocess.range_max);
+    keyframes.push_back(
+        {*pose, std::make_shared<const MapScan>(make_map_scan(record->scan, points))});
   }
   if (keyframes.empty()) {
-    throw io::InputError(fmt::format("{}: none of its {} scans falls within the time span of {}", o.log, scans, o.trajectory));
+    throw io::InputError(fmt::format("{}: none of its {} scans falls within the time span of {}",
+                                     o.log, scans, o.trajectory));
   }
   const OccupancyGrid grid = build_grid(keyframes, config.map);
   std::vector<io::Curve> curves;
-  if (!o.ground_truth.empty()) curves.push_back({io::read_trajectory(o.ground_truth), {0.95, 0.55, 0.1}, "ground truth", 3.0});
-  curves.push_back({trajectory, {0.1, 0.35, 0.95}, std::filesystem::path(o.trajectory).filename().string()});
+  if (!o.ground_truth.empty())
+    curves.push_back({io::read_trajectory(o.ground_truth), {0.95, 0.55, 0.1}, "ground truth", 3.0});
+  curves.push_back(
+      {trajectory, {0.1, 0.35, 0.95}, std::filesystem::path(o.trajectory).filename().string()});
   std::filesystem::create_directories(o.output);
   io::write_map_outputs(o.output, grid, curves);
-  fmt::print("map of {} scans ({} x {} cells at {} m) written to {}/{{map.pgm, map.yaml, map.png}}\n", keyframes.size(),
-             grid.width(), grid.height(), config.map.resolution, o.output);
+  fmt::print(
+      "map of {} scans ({} x {} cells at {} m) written to {}/{{map.pgm, map.yaml, map.png}}\n",
+      keyframes.size(), grid.width(), grid.height(), config.map.resolution, o.output);
   return 0;
 }
 
@@ -60,9 +67,12 @@ int run_map(const MapOptions& o) {
 
 Command add_map_command(CLI::App& parent) {
   auto o = std::make_shared<MapOptions>();
-  CLI::App* sub = parent.add_subcommand("map", "Occupancy grid from a log's scans at a trajectory's poses");
+  CLI::App* sub =
+      parent.add_subcommand("map", "Occupancy grid from a log's scans at a trajectory's poses");
   sub->add_option("log", o->log, "Log with the scans (CARMEN)")->required();
-  sub->add_option("trajectory", o->trajectory, "Poses for the scans (TUM, e.g. a run's trajectory.tum, or a CARMEN log)")->required();
+  sub->add_option("trajectory", o->trajectory,
+                  "Poses for the scans (TUM, e.g. a run's trajectory.tum, or a CARMEN log)")
+      ->required();
   sub->add_option("-o,--output", o->output, "Output directory")->required();
   sub->add_option("-c,--config", o->config_file, "YAML config (the map.* settings apply)");
   sub->add_option("--set", o->assignments, "Override one setting, e.g. map.resolution=0.1")

@@ -44,7 +44,8 @@ SlamConfig build_config(const RunOptions& o) {
   if (!o.initial_pose.empty()) {
     double x = 0, y = 0, theta = 0;
     if (std::sscanf(o.initial_pose.c_str(), "%lf,%lf,%lf", &x, &y, &theta) != 3) {
-      throw std::invalid_argument("--initial-pose expects x,y,theta_deg, got '" + o.initial_pose + "'");
+      throw std::invalid_argument("--initial-pose expects x,y,theta_deg, got '" + o.initial_pose +
+                                  "'");
     }
     config.prior.x = x, config.prior.y = y, config.prior.theta_deg = theta;
   }
@@ -58,8 +59,10 @@ int run(const RunOptions& o) {
     fmt::print("{}", io::dump_config(config));
     return 0;
   }
-  if (o.input.empty() || o.output.empty()) throw std::invalid_argument("run needs a LOG and -o DIR (see --help)");
-  const std::vector<sim::ImuSample> imu = o.imu_file.empty() ? std::vector<sim::ImuSample>{} : io::read_imu_csv(o.imu_file);
+  if (o.input.empty() || o.output.empty())
+    throw std::invalid_argument("run needs a LOG and -o DIR (see --help)");
+  const std::vector<sim::ImuSample> imu =
+      o.imu_file.empty() ? std::vector<sim::ImuSample>{} : io::read_imu_csv(o.imu_file);
   io::RunInfo info;
   // Read before the run: a bad reference must not cost a finished run its outputs.
   if (!o.ground_truth.empty()) info.ground_truth = io::read_trajectory(o.ground_truth);
@@ -70,7 +73,8 @@ int run(const RunOptions& o) {
   log_options.topics = o.topics;
   log_options.on_warning = [&](const std::string& w) {
     if (++warnings <= 10 || o.verbose) fmt::print(stderr, "warning: {}\n", w);
-    if (warnings == 11 && !o.verbose) fmt::print(stderr, "warning: more malformed lines; --verbose shows all\n");
+    if (warnings == 11 && !o.verbose)
+      fmt::print(stderr, "warning: more malformed lines; --verbose shows all\n");
   };
   io::LogReader reader(o.input, log_options);
   const bool tty = ::isatty(STDERR_FILENO) != 0 && !o.quiet;
@@ -87,7 +91,8 @@ int run(const RunOptions& o) {
   while (!interrupted && (o.max_scans == 0 || pipeline.stats().scans < o.max_scans)) {
     auto next = reader.next();
     if (!next) break;
-    if (const auto* gyro = std::get_if<io::LogImu>(&*next)) {  // a bag's own gyro, in recording order
+    if (const auto* gyro =
+            std::get_if<io::LogImu>(&*next)) {  // a bag's own gyro, in recording order
       if (o.bag_imu) pipeline.add_imu(gyro->time, gyro->yaw_rate);
       continue;
     }
@@ -105,21 +110,26 @@ int run(const RunOptions& o) {
     progress.update(pipeline.stats().scans);
     const auto now = std::chrono::steady_clock::now();
     if (std::chrono::duration<double>(now - last_save).count() > o.save_every) {
-      io::write_tum(out / "online.tum", pipeline.online_trajectory());  // a crash keeps the work so far
+      io::write_tum(out / "online.tum",
+                    pipeline.online_trajectory());  // a crash keeps the work so far
       map_builder.submit(pipeline.map_keyframes());
       last_save = now;
     }
   }
   progress.finish();
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const PipelineStats& stats = pipeline.stats();
   std::string reasons;
-  for (const auto& [why, n] : stats.rejected) reasons += fmt::format("; {} x {}", n, to_string(why));
-  const std::string unusable = fmt::format("{}: only {} of {} scans usable{}", o.input, stats.accepted, stats.scans, reasons);
+  for (const auto& [why, n] : stats.rejected)
+    reasons += fmt::format("; {} x {}", n, to_string(why));
+  const std::string unusable = fmt::format("{}: only {} of {} scans usable{}", o.input,
+                                           stats.accepted, stats.scans, reasons);
   if (stats.accepted < 2) throw io::InputError(unusable);
   const auto batch_start = std::chrono::steady_clock::now();
   info.batch = pipeline.optimize_all();
-  info.batch_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - batch_start).count();
+  info.batch_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - batch_start).count();
   info.input = o.input;
   info.wall_time = wall;
   const Trajectory& online = pipeline.online_trajectory();
@@ -132,21 +142,29 @@ int run(const RunOptions& o) {
     const RegistrationCounts& r = stats.registrations;
     std::size_t failed = 0;
     for (const auto& [why, n] : r.failed) failed += n;
-    fmt::print("{}{} scans ({} used, {} keyframes) in {:.2f} s: {:.0f}x real time, {:.2f} ms per scan\n",
-               interrupted ? "interrupted: " : "", stats.scans, stats.accepted, stats.keyframes, wall,
-               wall > 0 ? info.log_duration / wall : 0.0, 1000.0 * wall / static_cast<double>(stats.accepted));
-    fmt::print("registrations: {} ({} skip factors, {} failed, {} degenerate, {} poor fit); {} scans on motion model only\n",
-               r.total, r.factors, failed, r.degenerate, r.poor_fit, stats.motion_only);
+    fmt::print(
+        "{}{} scans ({} used, {} keyframes) in {:.2f} s: {:.0f}x real time, {:.2f} ms per scan\n",
+        interrupted ? "interrupted: " : "", stats.scans, stats.accepted, stats.keyframes, wall,
+        wall > 0 ? info.log_duration / wall : 0.0,
+        1000.0 * wall / static_cast<double>(stats.accepted));
+    fmt::print(
+        "registrations: {} ({} skip factors, {} failed, {} degenerate, {} poor fit); {} scans on "
+        "motion model only\n",
+        r.total, r.factors, failed, r.degenerate, r.poor_fit, stats.motion_only);
     if (stats.inferred_sweeps > 0) {
-      fmt::print("sweep time: not given for 360-degree scans; {} deskewed over the median scan period, {:.4f} s "
-                 "(--sweep-time or preprocess.infer_sweep_time to change)\n",
-                 stats.inferred_sweeps, stats.inferred_sweep_time);
+      fmt::print(
+          "sweep time: not given for 360-degree scans; {} deskewed over the median scan period, "
+          "{:.4f} s "
+          "(--sweep-time or preprocess.infer_sweep_time to change)\n",
+          stats.inferred_sweeps, stats.inferred_sweep_time);
     }
     std::size_t rejected = 0;
     for (const auto& [why, n] : stats.rejected) rejected += n;
     if (rejected > 0) fmt::print("skipped scans: {}\n", rejected);
-    fmt::print("wrote {}/{{trajectory.tum, online.tum, graph.g2o, stats.json, map.pgm, map.yaml, map.png, report.html}}\n",
-               out.string());
+    fmt::print(
+        "wrote {}/{{trajectory.tum, online.tum, graph.g2o, stats.json, map.pgm, map.yaml, map.png, "
+        "report.html}}\n",
+        out.string());
   }
   if (2 * stats.accepted < stats.scans) {
     // The outputs are written, but most of the log was unusable: that is not a success.
@@ -160,26 +178,39 @@ int run(const RunOptions& o) {
 
 Command add_run_command(CLI::App& parent) {
   auto o = std::make_shared<RunOptions>();
-  CLI::App* sub = parent.add_subcommand("run", "Run SLAM on a log; write trajectories, graph, stats, map and report");
+  CLI::App* sub = parent.add_subcommand(
+      "run", "Run SLAM on a log; write trajectories, graph, stats, map and report");
   sub->add_option("log", o->input, "Input: ROS1 bag (.bag) or CARMEN log (.log, .clf, .log.gz)");
   sub->add_option("-o,--output", o->output, "Output directory");
-  sub->add_option("-c,--config", o->config_file, "YAML config overriding the defaults (see --dump-config)");
+  sub->add_option("-c,--config", o->config_file,
+                  "YAML config overriding the defaults (see --dump-config)");
   sub->add_option("--set", o->assignments, "Override one setting: section.key=value (repeatable)")
       ->allow_extra_args(false);  // one value per --set: a LOG after it stays the LOG
   sub->add_flag("--dump-config", o->dump_config, "Print every setting in effect and exit");
-  sub->add_flag("--odometry", o->odometry, "Use the log's odometry for prediction and odometry factors");
-  sub->add_option("--imu", o->imu_file, "Gyro yaw rates (CSV time,yaw_rate, as simulate writes) for prediction and deskewing");
-  sub->add_option("--scan-topic", o->topics.scan, "Bags: sensor_msgs/LaserScan topic (default: the only one)");
-  sub->add_option("--imu-topic", o->topics.imu, "Bags: sensor_msgs/Imu topic (default: the only one)");
-  sub->add_option("--odom-topic", o->topics.odometry, "Bags: nav_msgs/Odometry topic (default: the only one)");
+  sub->add_flag("--odometry", o->odometry,
+                "Use the log's odometry for prediction and odometry factors");
+  sub->add_option(
+      "--imu", o->imu_file,
+      "Gyro yaw rates (CSV time,yaw_rate, as simulate writes) for prediction and deskewing");
+  sub->add_option("--scan-topic", o->topics.scan,
+                  "Bags: sensor_msgs/LaserScan topic (default: the only one)");
+  sub->add_option("--imu-topic", o->topics.imu,
+                  "Bags: sensor_msgs/Imu topic (default: the only one)");
+  sub->add_option("--odom-topic", o->topics.odometry,
+                  "Bags: nav_msgs/Odometry topic (default: the only one)");
   sub->add_flag("--bag-imu", o->bag_imu, "Bags: use the bag's gyro for prediction and deskewing");
   sub->add_option("--threads", o->threads, "Registration threads (default: config threads)");
-  sub->add_option("--sweep-time", o->sweep_time, "Seconds one sweep takes, when the log does not say (deskewing)");
+  sub->add_option("--sweep-time", o->sweep_time,
+                  "Seconds one sweep takes, when the log does not say (deskewing)");
   sub->add_option("--initial-pose", o->initial_pose, "First pose as x,y,theta_deg");
-  sub->add_option("--ground-truth", o->ground_truth, "Reference trajectory (TUM or CARMEN log) to draw and score in the report");
+  sub->add_option("--ground-truth", o->ground_truth,
+                  "Reference trajectory (TUM or CARMEN log) to draw and score in the report");
   sub->add_option("--max-scans", o->max_scans, "Stop after this many scans");
-  sub->add_option("--save-every", o->save_every, "Seconds between saves of online.tum during the run")->capture_default_str();
-  sub->add_flag("--strict", o->strict, "A malformed log line is an error instead of a skipped warning");
+  sub->add_option("--save-every", o->save_every,
+                  "Seconds between saves of online.tum during the run")
+      ->capture_default_str();
+  sub->add_flag("--strict", o->strict,
+                "A malformed log line is an error instead of a skipped warning");
   sub->add_flag("-v,--verbose", o->verbose, "Report every skipped scan and warning");
   sub->add_flag("-q,--quiet", o->quiet, "No progress bar or summary");
   return {sub, [o] { return run(*o); }};

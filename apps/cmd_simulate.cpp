@@ -1,9 +1,9 @@
 // a1slam simulate: a quadruped with a 2D LiDAR in a known world, written as sensor logs plus
 // ground truth.
 #include <fmt/core.h>
-#include <nlohmann/json.hpp>
 
 #include <filesystem>
+#include <nlohmann/json.hpp>
 
 #include "a1slam/io/atomic_file.hpp"
 #include "a1slam/io/bag.hpp"
@@ -33,7 +33,8 @@ struct SimulateOptions {
 sim::SimulationSettings settings_from(const SimulateOptions& o) {
   sim::SimulationSettings s = sim::preset(o.preset, o.hard, o.aggressive);
   if (!o.world.empty()) {
-    s.world = std::filesystem::exists(o.world) ? io::read_world(o.world) : sim::builtin_world(o.world);
+    s.world =
+        std::filesystem::exists(o.world) ? io::read_world(o.world) : sim::builtin_world(o.world);
   }
   if (!o.shape.empty()) s.path.shape = o.shape;
   if (o.duration > 0.0) s.path.duration = o.duration;
@@ -67,20 +68,29 @@ int run_simulate(const SimulateOptions& options) {
   io::write_imu_csv(dir / "imu.csv", run.imu);
   io::write_file_atomic(dir / "world.yaml", io::format_world(settings.world));
   const nlohmann::json info = {
-      {"preset", options.preset}, {"world", settings.world.name}, {"shape", settings.path.shape},
-      {"duration_s", settings.path.duration}, {"speed_mps", settings.path.speed},
-      {"hard", options.hard}, {"aggressive", settings.path.aggressive},
-      {"beams", settings.lidar.beams}, {"rate_hz", settings.lidar.rate},
-      {"range_max_m", settings.lidar.range_max}, {"seed", settings.seed},
-      {"scans", run.scans.size()}, {"path_length_m", run.ground_truth.path_length()},
+      {"preset", options.preset},
+      {"world", settings.world.name},
+      {"shape", settings.path.shape},
+      {"duration_s", settings.path.duration},
+      {"speed_mps", settings.path.speed},
+      {"hard", options.hard},
+      {"aggressive", settings.path.aggressive},
+      {"beams", settings.lidar.beams},
+      {"rate_hz", settings.lidar.rate},
+      {"range_max_m", settings.lidar.range_max},
+      {"seed", settings.seed},
+      {"scans", run.scans.size()},
+      {"path_length_m", run.ground_truth.path_length()},
       {"ground_truth_instant", "start of each sweep (the scan timestamp)"}};
   io::write_file_atomic(dir / "simulation.json", info.dump(2) + "\n");
   if (options.bag) io::write_simulation_bag(dir / "run.bag", run);
   fmt::print("simulated {} scans, {:.2f} m in {:.1f} s ({}{}{})\n", run.scans.size(),
              run.ground_truth.path_length(), settings.path.duration, options.preset,
              options.hard ? ", hard" : "", settings.path.aggressive ? ", aggressive" : "");
-  fmt::print("wrote {}/{{scans.log, ground_truth.tum, odometry.tum, imu.csv, world.yaml, simulation.json{}}}\n",
-             dir.string(), options.bag ? ", run.bag" : "");
+  fmt::print(
+      "wrote {}/{{scans.log, ground_truth.tum, odometry.tum, imu.csv, world.yaml, "
+      "simulation.json{}}}\n",
+      dir.string(), options.bag ? ", run.bag" : "");
   return 0;
 }
 
@@ -93,14 +103,16 @@ Command add_simulate_command(CLI::App& parent) {
   sub->add_option("-o,--output", o->output, "Output directory")->required();
   sub->add_option("--preset", o->preset, "a1_1, a1_2, a1_3, a1_4 (A1 experiments) or office_loop")
       ->capture_default_str();
-  sub->add_option("--world", o->world, "Built-in world (mocap_room, office, corridor) or a world YAML file");
+  sub->add_option("--world", o->world,
+                  "Built-in world (mocap_room, office, corridor) or a world YAML file");
   sub->add_option("--path", o->shape, "Path shape: circle, square, figure8, random_walk");
   sub->add_option("--duration", o->duration, "Seconds to simulate (default: the preset's)");
   sub->add_option("--speed", o->speed, "Walking speed, m/s (default: the preset's)");
   sub->add_option("--width", o->width, "Path width / diameter, m");
   sub->add_option("--height", o->height, "Path height, m");
   sub->add_flag("--hard", o->hard, "Hard profile: ±5° tilt with floor hits, 360 beams, more noise");
-  sub->add_flag("--aggressive", o->aggressive, "Teleoperated motion: stop-and-go, sidesteps, 2 rad/s turn bursts");
+  sub->add_flag("--aggressive", o->aggressive,
+                "Teleoperated motion: stop-and-go, sidesteps, 2 rad/s turn bursts");
   sub->add_flag("--no-gait", o->no_gait, "No legged sway, wobble or tilt");
   sub->add_flag("--no-distortion", o->no_distortion, "All beams of a sweep from one pose");
   sub->add_option("--beams", o->beams, "Beams per 360° sweep (default 720)");
@@ -109,7 +121,9 @@ Command add_simulate_command(CLI::App& parent) {
   sub->add_option("--noise", o->noise, "Range noise standard deviation, m (replaces the preset's)");
   sub->add_option("--dropout", o->dropout, "Probability of a beam with no return");
   sub->add_option("--seed", o->seed, "Random seed (default: the preset's)");
-  sub->add_flag("--bag", o->bag, "Also write run.bag (ROS1: LaserScan on /slamware_ros_sdk_server_node/scan, /imu, /odom, /ground_truth)");
+  sub->add_flag("--bag", o->bag,
+                "Also write run.bag (ROS1: LaserScan on /slamware_ros_sdk_server_node/scan, /imu, "
+                "/odom, /ground_truth)");
   return {sub, [o] { return run_simulate(*o); }};
 }
 

@@ -8,7 +8,10 @@
 namespace a1slam::app {
 
 Progress::Progress(std::size_t total, bool enabled)
-    : total_(total), enabled_(enabled), start_(std::chrono::steady_clock::now()), last_draw_(start_) {}
+    : total_(total),
+      enabled_(enabled),
+      start_(std::chrono::steady_clock::now()),
+      last_draw_(start_) {}
 
 void Progress::update(std::size_t done) {
   if (!enabled_) return;
@@ -21,9 +24,11 @@ void Progress::update(std::size_t done) {
   if (total_ > 0) {
     const double fraction = std::min(1.0, static_cast<double>(done) / static_cast<double>(total_));
     const int width = 30, filled = static_cast<int>(fraction * width);
-    const double eta = rate > 0.0 ? static_cast<double>(total_ - std::min(done, total_)) / rate : 0.0;
-    line = fmt::format("[{}{}] {:3.0f}% {}/{} scans, {:.0f} scans/s, ETA {:.0f} s", std::string(filled, '='),
-                       std::string(width - filled, ' '), 100.0 * fraction, done, total_, rate, eta);
+    const double eta =
+        rate > 0.0 ? static_cast<double>(total_ - std::min(done, total_)) / rate : 0.0;
+    line = fmt::format("[{}{}] {:3.0f}% {}/{} scans, {:.0f} scans/s, ETA {:.0f} s",
+                       std::string(filled, '='), std::string(width - filled, ' '), 100.0 * fraction,
+                       done, total_, rate, eta);
   } else {
     line = fmt::format("{} scans, {:.0f} scans/s", done, rate);
   }

@@ -36,7 +36,8 @@ const std::vector<Pair>& pairs(int beams) {
   if (!out.empty()) return out;
   const sim::World room = sim::mocap_room();
   std::mt19937 rng(42);
-  std::uniform_real_distribution<double> pos(-1.0, 1.0), step(-0.15, 0.15), turn(-0.08, 0.08), off(-0.03, 0.03);
+  std::uniform_real_distribution<double> pos(-1.0, 1.0), step(-0.15, 0.15), turn(-0.08, 0.08),
+      off(-0.03, 0.03);
   for (int i = 0; i < 16; ++i) {
     const SE2 a(pos(rng), pos(rng), 3.0 * turn(rng) * 10);
     const SE2 b = a * SE2(0.1 + std::abs(step(rng)), step(rng), turn(rng));
@@ -100,13 +101,15 @@ void BM_a1slam_prepare_deskew(benchmark::State& state) {
 void BM_a1slam_align(benchmark::State& state) {
   const auto& ps = pairs(static_cast<int>(state.range(0)));
   std::vector<std::pair<PreparedScan, PreparedScan>> prepared;
-  for (const auto& p : ps) prepared.emplace_back(preprocess(p.target, {}), preprocess(p.source, {}));
+  for (const auto& p : ps)
+    prepared.emplace_back(preprocess(p.target, {}), preprocess(p.source, {}));
   const Parallel parallel(static_cast<int>(state.range(1)));
   double err_m = 0, err_rad = 0, iterations = 0;
   std::size_t n = 0, k = 0;
   for (auto _ : state) {
     const std::size_t i = k++ % ps.size();
-    const RegistrationResult r = register_scans(prepared[i].first, prepared[i].second, ps[i].guess, GicpSettings{}, &parallel);
+    const RegistrationResult r = register_scans(prepared[i].first, prepared[i].second, ps[i].guess,
+                                                GicpSettings{}, &parallel);
     benchmark::DoNotOptimize(r);
     if (n < ps.size()) {
       accumulate_error(r.T_target_source, ps[i].truth, &err_m, &err_rad);
@@ -123,9 +126,13 @@ struct Cloud {
   std::vector<Eigen::Vector2d> pts;
   std::size_t kdtree_get_point_count() const { return pts.size(); }
   double kdtree_get_pt(std::size_t i, std::size_t d) const { return pts[i][static_cast<int>(d)]; }
-  template <class B> bool kdtree_get_bbox(B&) const { return false; }
+  template <class B>
+  bool kdtree_get_bbox(B&) const {
+    return false;
+  }
 };
-using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>, Cloud, 2, std::size_t>;
+using Tree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, Cloud>, Cloud,
+                                                 2, std::size_t>;
 
 SE2 point_to_point_icp(const Cloud& target, const Tree& tree, const Cloud& source, SE2 pose) {
   for (int it = 0; it < 50; ++it) {
@@ -186,13 +193,15 @@ void BM_icp(benchmark::State& state) {
 #ifdef A1SLAM_BENCH_PCL
 pcl::PointCloud<pcl::PointXYZ>::Ptr to_pcl(const Scan& scan) {
   auto cloud = pcl::make_shared<pcl::PointCloud<pcl::PointXYZ>>();
-  for (const auto& p : to_cloud(scan).pts) cloud->push_back(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()), 0.0f));
+  for (const auto& p : to_cloud(scan).pts)
+    cloud->push_back(pcl::PointXYZ(static_cast<float>(p.x()), static_cast<float>(p.y()), 0.0f));
   return cloud;
 }
 
 void BM_pcl(benchmark::State& state) {
   const auto& ps = pairs(static_cast<int>(state.range(0)));
-  std::vector<std::pair<pcl::PointCloud<pcl::PointXYZ>::Ptr, pcl::PointCloud<pcl::PointXYZ>::Ptr>> clouds;
+  std::vector<std::pair<pcl::PointCloud<pcl::PointXYZ>::Ptr, pcl::PointCloud<pcl::PointXYZ>::Ptr>>
+      clouds;
   for (const auto& p : ps) clouds.emplace_back(to_pcl(p.target), to_pcl(p.source));
   double err_m = 0, err_rad = 0;
   std::size_t n = 0, k = 0, reported_converged_wrong = 0;
@@ -204,7 +213,9 @@ void BM_pcl(benchmark::State& state) {
     gicp.setInputSource(clouds[i].second);
     pcl::PointCloud<pcl::PointXYZ> aligned;
     Eigen::Matrix4f guess = Eigen::Matrix4f::Identity();
-    guess.topLeftCorner<3, 3>() = Eigen::AngleAxisf(static_cast<float>(ps[i].guess.theta()), Eigen::Vector3f::UnitZ()).toRotationMatrix();
+    guess.topLeftCorner<3, 3>() =
+        Eigen::AngleAxisf(static_cast<float>(ps[i].guess.theta()), Eigen::Vector3f::UnitZ())
+            .toRotationMatrix();
     guess(0, 3) = static_cast<float>(ps[i].guess.x());
     guess(1, 3) = static_cast<float>(ps[i].guess.y());
     gicp.align(aligned, guess);
@@ -212,7 +223,8 @@ void BM_pcl(benchmark::State& state) {
     const SE2 r(m(0, 3), m(1, 3), std::atan2(m(1, 0), m(0, 0)));
     if (n < ps.size()) {
       accumulate_error(r, ps[i].truth, &err_m, &err_rad);
-      if (gicp.hasConverged() && ps[i].truth.between(r).translation().norm() > 0.01) ++reported_converged_wrong;
+      if (gicp.hasConverged() && ps[i].truth.between(r).translation().norm() > 0.01)
+        ++reported_converged_wrong;
       ++n;
     }
   }
@@ -234,7 +246,9 @@ void beam_args(benchmark::internal::Benchmark* b, bool threads) {
 
 BENCHMARK(BM_a1slam)->Name("a1slam")->Apply([](auto* b) { beam_args(b, true); });
 BENCHMARK(BM_a1slam_prepare)->Name("a1slam_prepare")->Apply([](auto* b) { beam_args(b, false); });
-BENCHMARK(BM_a1slam_prepare_deskew)->Name("a1slam_prepare_deskew")->Apply([](auto* b) { beam_args(b, false); });
+BENCHMARK(BM_a1slam_prepare_deskew)->Name("a1slam_prepare_deskew")->Apply([](auto* b) {
+  beam_args(b, false);
+});
 BENCHMARK(BM_a1slam_align)->Name("a1slam_align")->Apply([](auto* b) { beam_args(b, true); });
 BENCHMARK(BM_icp)->Name("icp")->Apply([](auto* b) { beam_args(b, false); });
 #ifdef A1SLAM_BENCH_PCL

@@ -36,12 +36,18 @@ int main(int argc, char** argv) {
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
     const double value = std::atof(argv[i + 1]);
-    if (flag == "--set") assignments.emplace_back(argv[i + 1]);
-    else if (flag == "--scans") scans = static_cast<std::size_t>(value);
-    else if (flag == "--beams") beams = static_cast<int>(value);
-    else if (flag == "--rate") rate = value;
-    else if (flag == "--window") window = static_cast<int>(value);
-    else if (flag == "--threads") threads = static_cast<int>(value);
+    if (flag == "--set")
+      assignments.emplace_back(argv[i + 1]);
+    else if (flag == "--scans")
+      scans = static_cast<std::size_t>(value);
+    else if (flag == "--beams")
+      beams = static_cast<int>(value);
+    else if (flag == "--rate")
+      rate = value;
+    else if (flag == "--window")
+      window = static_cast<int>(value);
+    else if (flag == "--threads")
+      threads = static_cast<int>(value);
     else {
       std::cerr << "bench_pipeline: unknown option " << flag << "\n";
       return 2;
@@ -54,7 +60,8 @@ int main(int argc, char** argv) {
   s.path.duration = static_cast<double>(scans) / rate;
   const auto sim_start = std::chrono::steady_clock::now();
   const sim::SimulatedRun run = sim::simulate(s);
-  const double sim_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - sim_start).count();
+  const double sim_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - sim_start).count();
 
   SlamConfig config;
   config.window.size = window;
@@ -74,10 +81,12 @@ int main(int argc, char** argv) {
     r.scan.reset();  // keep the results small
     results.push_back(std::move(r));
   }
-  const double wall = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  const double wall =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const auto batch_start = std::chrono::steady_clock::now();
   const SolveReport batch = pipeline.optimize_all();
-  const double batch_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - batch_start).count();
+  const double batch_seconds =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - batch_start).count();
 
   nlohmann::json blocks = nlohmann::json::array();
   for (std::size_t b = 0; b < results.size(); b += 1000) {
@@ -88,29 +97,45 @@ int main(int argc, char** argv) {
       solve.push_back(results[i].timings.solve);
       total.push_back(results[i].timings.total);
     }
-    blocks.push_back({{"first_scan", b}, {"median_us", {{"preprocess", median(pre)}, {"registration", median(reg)},
-                                                        {"solve", median(solve)}, {"total", median(total)}}}});
+    blocks.push_back({{"first_scan", b},
+                      {"median_us",
+                       {{"preprocess", median(pre)},
+                        {"registration", median(reg)},
+                        {"solve", median(solve)},
+                        {"total", median(total)}}}});
   }
   const double duration = run.scans.size() / rate;
   nlohmann::json out = {
       {"benchmark", "pipeline"},
-      {"workload", {{"scans", run.scans.size()}, {"beams", beams}, {"rate_hz", rate}, {"window", window},
-                    {"threads", threads}, {"settings", assignments}, {"world", s.world.name}, {"path_m", run.ground_truth.path_length()}}},
+      {"workload",
+       {{"scans", run.scans.size()},
+        {"beams", beams},
+        {"rate_hz", rate},
+        {"window", window},
+        {"threads", threads},
+        {"settings", assignments},
+        {"world", s.world.name},
+        {"path_m", run.ground_truth.path_length()}}},
       {"simulation_seconds", sim_seconds},
       {"wall_seconds", wall},
       {"ms_per_scan", 1000.0 * wall / static_cast<double>(run.scans.size())},
       {"real_time_factor", duration / wall},
       {"blocks_of_1000", blocks},
-      {"batch_solve", {{"seconds", batch_seconds}, {"iterations", batch.iterations}, {"poses", pipeline.graph().size()},
-                       {"factors", pipeline.graph().factors().size()}}},
+      {"batch_solve",
+       {{"seconds", batch_seconds},
+        {"iterations", batch.iterations},
+        {"poses", pipeline.graph().size()},
+        {"factors", pipeline.graph().factors().size()}}},
       {"ape_online_m", eval::ape(run.ground_truth, pipeline.online_trajectory()).translation.rmse},
       {"ape_final_m", eval::ape(run.ground_truth, pipeline.trajectory()).translation.rmse},
       {"peak_memory_mib", io::peak_memory_mib()},
       {"redeskews", pipeline.stats().redeskews},
       {"window_iterations_per_scan",
-       static_cast<double>(pipeline.stats().window_iterations) / std::max<double>(1.0, static_cast<double>(pipeline.stats().accepted))},
+       static_cast<double>(pipeline.stats().window_iterations) /
+           std::max<double>(1.0, static_cast<double>(pipeline.stats().accepted))},
       {"gicp_iterations_per_registration",
-       static_cast<double>(pipeline.stats().registrations.iterations) / std::max<double>(1.0, static_cast<double>(pipeline.stats().registrations.total))}};
+       static_cast<double>(pipeline.stats().registrations.iterations) /
+           std::max<double>(1.0, static_cast<double>(pipeline.stats().registrations.total))}};
   std::cout << out.dump(2) << "\n";
   return 0;
 }

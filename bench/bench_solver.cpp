@@ -50,10 +50,12 @@ const Problem& problem(int poses) {
     const SE2 start = j == 0 ? p.truth[0] : p.initial.pose(j - 1) * measured(j - 1, j);
     p.initial.add_pose(0.1 * j, start, true);
     if (j == 0) {
-      p.initial.add_factor({FactorKind::prior, 0, 0, p.truth[0], information_from_sigmas(1e-3, 1e-3, 1e-4)});
+      p.initial.add_factor(
+          {FactorKind::prior, 0, 0, p.truth[0], information_from_sigmas(1e-3, 1e-3, 1e-4)});
     }
     for (int i = std::max(0, j - kWindow); i < j; ++i) {
-      p.initial.add_factor({FactorKind::skip, static_cast<std::size_t>(i), static_cast<std::size_t>(j), measured(i, j), information});
+      p.initial.add_factor({FactorKind::skip, static_cast<std::size_t>(i),
+                            static_cast<std::size_t>(j), measured(i, j), information});
     }
   }
   return p;
@@ -61,7 +63,8 @@ const Problem& problem(int poses) {
 
 double mean_error_mm(const PoseGraph& g, const std::vector<SE2>& truth, std::size_t from) {
   double sum = 0.0;
-  for (std::size_t i = from; i < truth.size(); ++i) sum += (g.pose(i).translation() - truth[i].translation()).norm();
+  for (std::size_t i = from; i < truth.size(); ++i)
+    sum += (g.pose(i).translation() - truth[i].translation()).norm();
   return 1000.0 * sum / static_cast<double>(truth.size() - from);
 }
 
@@ -74,10 +77,12 @@ struct BetweenCost {
   bool operator()(const T* a, const T* b, T* residual) const {
     const T c = ceres::cos(a[2]), s = ceres::sin(a[2]);
     const T dx = b[0] - a[0], dy = b[1] - a[1];
-    T e[3] = {c * dx + s * dy - measurement.x(), -s * dx + c * dy - measurement.y(), b[2] - a[2] - measurement.theta()};
+    T e[3] = {c * dx + s * dy - measurement.x(), -s * dx + c * dy - measurement.y(),
+              b[2] - a[2] - measurement.theta()};
     e[2] = ceres::atan2(ceres::sin(e[2]), ceres::cos(e[2]));
     for (int r = 0; r < 3; ++r) {
-      residual[r] = T(sqrt_information(r, 0)) * e[0] + T(sqrt_information(r, 1)) * e[1] + T(sqrt_information(r, 2)) * e[2];
+      residual[r] = T(sqrt_information(r, 0)) * e[0] + T(sqrt_information(r, 1)) * e[1] +
+                    T(sqrt_information(r, 2)) * e[2];
     }
     return true;
   }
@@ -91,7 +96,8 @@ struct PriorCost {
     T e[3] = {a[0] - measurement.x(), a[1] - measurement.y(), a[2] - measurement.theta()};
     e[2] = ceres::atan2(ceres::sin(e[2]), ceres::cos(e[2]));
     for (int r = 0; r < 3; ++r) {
-      residual[r] = T(sqrt_information(r, 0)) * e[0] + T(sqrt_information(r, 1)) * e[1] + T(sqrt_information(r, 2)) * e[2];
+      residual[r] = T(sqrt_information(r, 0)) * e[0] + T(sqrt_information(r, 1)) * e[1] +
+                    T(sqrt_information(r, 2)) * e[2];
     }
     return true;
   }
@@ -100,16 +106,19 @@ struct PriorCost {
 // Solves `graph` over the poses from `first_free` on with Ceres, the others held constant.
 ceres::Solver::Summary solve_with_ceres(PoseGraph& graph, std::size_t first_free, int threads) {
   std::vector<std::array<double, 3>> x(graph.size());
-  for (std::size_t i = 0; i < graph.size(); ++i) x[i] = {graph.pose(i).x(), graph.pose(i).y(), graph.pose(i).theta()};
+  for (std::size_t i = 0; i < graph.size(); ++i)
+    x[i] = {graph.pose(i).x(), graph.pose(i).y(), graph.pose(i).theta()};
   ceres::Problem problem;
   for (const Factor& f : graph.factors()) {
     if (std::max(f.from, f.to) < first_free) continue;
     const Eigen::Matrix3d sqrt_information = Eigen::LLT<Eigen::Matrix3d>(f.information).matrixU();
     if (f.is_prior()) {
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PriorCost, 3, 3>(new PriorCost{f.measurement, sqrt_information}),
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<PriorCost, 3, 3>(
+                                   new PriorCost{f.measurement, sqrt_information}),
                                nullptr, x[f.from].data());
     } else {
-      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<BetweenCost, 3, 3, 3>(new BetweenCost{f.measurement, sqrt_information}),
+      problem.AddResidualBlock(new ceres::AutoDiffCostFunction<BetweenCost, 3, 3, 3>(
+                                   new BetweenCost{f.measurement, sqrt_information}),
                                nullptr, x[f.from].data(), x[f.to].data());
     }
   }
@@ -125,7 +134,8 @@ ceres::Solver::Summary solve_with_ceres(PoseGraph& graph, std::size_t first_free
   solver.logging_type = ceres::SILENT;
   ceres::Solver::Summary summary;
   ceres::Solve(solver, &problem, &summary);
-  for (std::size_t i = first_free; i < graph.size(); ++i) graph.set_pose(i, SE2(x[i][0], x[i][1], x[i][2]));
+  for (std::size_t i = first_free; i < graph.size(); ++i)
+    graph.set_pose(i, SE2(x[i][0], x[i][1], x[i][2]));
   return summary;
 }
 
@@ -141,7 +151,8 @@ PoseGraph window_graph(int poses) {
 // Times `solve(graph)` (returning its iteration count) on fresh copies of `start`, then reports
 // the cost, iterations and error of the poses from `first_free` on.
 template <class Solve>
-void time_solves(benchmark::State& state, const PoseGraph& start, const Problem& p, std::size_t first_free, Solve solve) {
+void time_solves(benchmark::State& state, const PoseGraph& start, const Problem& p,
+                 std::size_t first_free, Solve solve) {
   PoseGraph g;
   double iterations = 0.0;
   for (auto _ : state) {
@@ -159,18 +170,22 @@ std::size_t first_window_pose(int poses) { return static_cast<std::size_t>(poses
 
 void BM_ours_batch(benchmark::State& state) {
   const Problem& p = problem(static_cast<int>(state.range(0)));
-  time_solves(state, p.initial, p, 0, [](PoseGraph& g) { return SparseSolver().solve(g, all_poses(g), 30, 1e-6).iterations; });
+  time_solves(state, p.initial, p, 0, [](PoseGraph& g) {
+    return SparseSolver().solve(g, all_poses(g), 30, 1e-6).iterations;
+  });
 }
 
 void BM_ceres_batch(benchmark::State& state) {
   const Problem& p = problem(static_cast<int>(state.range(0)));
-  time_solves(state, p.initial, p, 0, [](PoseGraph& g) { return solve_with_ceres(g, 0, 2).iterations.size(); });
+  time_solves(state, p.initial, p, 0,
+              [](PoseGraph& g) { return solve_with_ceres(g, 0, 2).iterations.size(); });
 }
 
 void BM_ours_window(benchmark::State& state) {
   const int poses = static_cast<int>(state.range(0));
   std::vector<std::size_t> free;
-  for (std::size_t i = first_window_pose(poses); i < static_cast<std::size_t>(poses); ++i) free.push_back(i);
+  for (std::size_t i = first_window_pose(poses); i < static_cast<std::size_t>(poses); ++i)
+    free.push_back(i);
   time_solves(state, window_graph(poses), problem(poses), free.front(),
               [&](PoseGraph& g) { return DenseSolver().solve(g, free, 5, 1e-6).iterations; });
 }
@@ -184,8 +199,18 @@ void BM_ceres_window(benchmark::State& state) {
 
 }  // namespace
 
-BENCHMARK(BM_ours_batch)->Name("ours_batch")->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond)->Iterations(3);
-BENCHMARK(BM_ceres_batch)->Name("ceres_batch")->Arg(1000)->Arg(10000)->Unit(benchmark::kMillisecond)->Iterations(3);
+BENCHMARK(BM_ours_batch)
+    ->Name("ours_batch")
+    ->Arg(1000)
+    ->Arg(10000)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
+BENCHMARK(BM_ceres_batch)
+    ->Name("ceres_batch")
+    ->Arg(1000)
+    ->Arg(10000)
+    ->Unit(benchmark::kMillisecond)
+    ->Iterations(3);
 BENCHMARK(BM_ours_window)->Name("ours_window")->Arg(1000)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_ceres_window)->Name("ceres_window")->Arg(1000)->Unit(benchmark::kMicrosecond);
 

@@ -89,11 +89,16 @@ SlamConfig load_config(const ros::NodeHandle& pnh) {
     auto& v = *const_cast<XmlRpc::XmlRpcValue*>(value);
     using T = std::decay_t<decltype(field)>;
     const auto type = v.getType();
-    const auto wrong = [&] { throw std::invalid_argument("parameter ~" + key + " has the wrong type"); };
+    const auto wrong = [&] {
+      throw std::invalid_argument("parameter ~" + key + " has the wrong type");
+    };
     if constexpr (std::is_same_v<T, double>) {
-      if (type == XmlRpc::XmlRpcValue::TypeDouble) field = static_cast<double>(v);
-      else if (type == XmlRpc::XmlRpcValue::TypeInt) field = static_cast<int>(v);
-      else wrong();
+      if (type == XmlRpc::XmlRpcValue::TypeDouble)
+        field = static_cast<double>(v);
+      else if (type == XmlRpc::XmlRpcValue::TypeInt)
+        field = static_cast<int>(v);
+      else
+        wrong();
     } else if constexpr (std::is_same_v<T, bool>) {
       if (type != XmlRpc::XmlRpcValue::TypeBoolean) wrong();
       field = static_cast<bool>(v);
@@ -115,7 +120,11 @@ SlamConfig load_config(const ros::NodeHandle& pnh) {
 class SlamNode {
  public:
   SlamNode(ros::NodeHandle& nh, ros::NodeHandle& pnh)
-      : pnh_(pnh), config_(load_config(pnh)), pipeline_(config_), map_builder_(config_.map), tf_listener_(tf_buffer_) {
+      : pnh_(pnh),
+        config_(load_config(pnh)),
+        pipeline_(config_),
+        map_builder_(config_.map),
+        tf_listener_(tf_buffer_) {
     pnh.param<std::string>("scan_topic", scan_topic_, "/slamware_ros_sdk_server_node/scan");
     pnh.param<std::string>("imu_topic", imu_topic_, "/imu");
     pnh.param<std::string>("odom_topic", odom_topic_, "/odom");
@@ -131,12 +140,16 @@ class SlamNode {
     cloud_pub_ = nh.advertise<sensor_msgs::PointCloud2>("registered_scan", 5);
     scan_sub_ = nh.subscribe(scan_topic_, 200, &SlamNode::on_scan, this);
     if (config_.motion.use_imu) imu_sub_ = nh.subscribe(imu_topic_, 2000, &SlamNode::on_imu, this);
-    if (config_.motion.use_odometry) odom_sub_ = nh.subscribe(odom_topic_, 2000, &SlamNode::on_odometry, this);
+    if (config_.motion.use_odometry)
+      odom_sub_ = nh.subscribe(odom_topic_, 2000, &SlamNode::on_odometry, this);
     save_srv_ = pnh.advertiseService("save", &SlamNode::on_save, this);
-    traj_timer_ = nh.createTimer(ros::Duration(1.0 / std::max(traj_rate_, 0.01)), [this](const ros::TimerEvent&) { publish_trajectory(); });
-    map_timer_ = nh.createTimer(ros::Duration(1.0 / std::max(map_rate_, 0.01)), [this](const ros::TimerEvent&) { publish_map(); });
-    ROS_INFO("a1slam: scans from %s, window %d, %d threads%s%s", scan_sub_.getTopic().c_str(), config_.window.size,
-             config_.threads, config_.motion.use_imu ? ", gyro" : "", config_.motion.use_odometry ? ", odometry" : "");
+    traj_timer_ = nh.createTimer(ros::Duration(1.0 / std::max(traj_rate_, 0.01)),
+                                 [this](const ros::TimerEvent&) { publish_trajectory(); });
+    map_timer_ = nh.createTimer(ros::Duration(1.0 / std::max(map_rate_, 0.01)),
+                                [this](const ros::TimerEvent&) { publish_map(); });
+    ROS_INFO("a1slam: scans from %s, window %d, %d threads%s%s", scan_sub_.getTopic().c_str(),
+             config_.window.size, config_.threads, config_.motion.use_imu ? ", gyro" : "",
+             config_.motion.use_odometry ? ", odometry" : "");
   }
 
   /// Writes the run's outputs into ~output_dir after a whole-graph solve.
@@ -147,10 +160,12 @@ class SlamNode {
     io::RunInfo info;
     const auto start = std::chrono::steady_clock::now();
     info.batch = pipeline_.optimize_all();
-    info.batch_seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    info.batch_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     info.input = "ROS topic " + scan_sub_.getTopic();
     info.wall_time = processing_seconds_;
-    info.log_duration = pipeline_.online_trajectory().end_time() - pipeline_.online_trajectory().start_time();
+    info.log_duration =
+        pipeline_.online_trajectory().end_time() - pipeline_.online_trajectory().start_time();
     map_builder_.submit(pipeline_.map_keyframes());
     map_builder_.wait_idle();
     std::filesystem::create_directories(dir);
@@ -161,13 +176,17 @@ class SlamNode {
  private:
   void on_scan(const sensor_msgs::LaserScan::ConstPtr& msg) {
     const auto start = std::chrono::steady_clock::now();
-    ScanMetadata meta{msg->angle_min, msg->angle_increment, msg->range_min, msg->range_max, msg->scan_time, msg->time_increment};
-    const Scan scan = Scan::uniform(msg->header.stamp.toSec(), meta, std::vector<double>(msg->ranges.begin(), msg->ranges.end()));
+    ScanMetadata meta{msg->angle_min, msg->angle_increment, msg->range_min,
+                      msg->range_max, msg->scan_time,       msg->time_increment};
+    const Scan scan = Scan::uniform(msg->header.stamp.toSec(), meta,
+                                    std::vector<double>(msg->ranges.begin(), msg->ranges.end()));
     const std::optional<SE2> odom = odometry_at(scan.timestamp);
     const ScanResult r = pipeline_.add_scan(scan, odom);
-    processing_seconds_ += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    processing_seconds_ +=
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     if (!r.accepted) {
-      ROS_WARN_THROTTLE(5.0, "a1slam: scan at %.3f skipped: %s", scan.timestamp, r.rejection_detail.c_str());
+      ROS_WARN_THROTTLE(5.0, "a1slam: scan at %.3f skipped: %s", scan.timestamp,
+                        r.rejection_detail.c_str());
       return;
     }
     const SE2 T_map_base = r.T_world_scan * laser_to_base(msg->header.frame_id);
@@ -176,11 +195,14 @@ class SlamNode {
     publish_cloud(msg->header.stamp, r);
   }
 
-  void on_imu(const sensor_msgs::Imu::ConstPtr& msg) { pipeline_.add_imu(msg->header.stamp.toSec(), msg->angular_velocity.z); }
+  void on_imu(const sensor_msgs::Imu::ConstPtr& msg) {
+    pipeline_.add_imu(msg->header.stamp.toSec(), msg->angular_velocity.z);
+  }
 
   void on_odometry(const nav_msgs::Odometry::ConstPtr& msg) {
     odometry_.emplace_back(msg->header.stamp.toSec(),
-                           SE2(msg->pose.pose.position.x, msg->pose.pose.position.y, yaw_of(msg->pose.pose.orientation)));
+                           SE2(msg->pose.pose.position.x, msg->pose.pose.position.y,
+                               yaw_of(msg->pose.pose.orientation)));
     while (odometry_.size() > 1000) odometry_.pop_front();
   }
 
@@ -190,7 +212,8 @@ class SlamNode {
     for (std::size_t i = odometry_.size() - 1; i > 0; --i) {
       if (odometry_[i - 1].first <= t && t <= odometry_[i].first) {
         const double span = odometry_[i].first - odometry_[i - 1].first;
-        return SE2::interpolate(odometry_[i - 1].second, odometry_[i].second, span > 0 ? (t - odometry_[i - 1].first) / span : 0.0);
+        return SE2::interpolate(odometry_[i - 1].second, odometry_[i].second,
+                                span > 0 ? (t - odometry_[i - 1].first) / span : 0.0);
       }
     }
     return odometry_.back().first <= t ? std::optional<SE2>(odometry_.back().second) : std::nullopt;
@@ -203,11 +226,13 @@ class SlamNode {
     if (laser_frame.empty() || laser_frame == base_frame_) return SE2();
     if (!laser_to_base_) {
       if (!tf_buffer_.canTransform(laser_frame, base_frame_, ros::Time(0))) {
-        ROS_WARN_ONCE("a1slam: no tf %s -> %s yet: taking the laser as mounted at the base", base_frame_.c_str(), laser_frame.c_str());
+        ROS_WARN_ONCE("a1slam: no tf %s -> %s yet: taking the laser as mounted at the base",
+                      base_frame_.c_str(), laser_frame.c_str());
         return SE2();
       }
       const auto t = tf_buffer_.lookupTransform(laser_frame, base_frame_, ros::Time(0));
-      laser_to_base_ = SE2(t.transform.translation.x, t.transform.translation.y, yaw_of(t.transform.rotation));
+      laser_to_base_ =
+          SE2(t.transform.translation.x, t.transform.translation.y, yaw_of(t.transform.rotation));
     }
     return *laser_to_base_;
   }
@@ -223,12 +248,14 @@ class SlamNode {
     c.pose.pose = p.pose;
     const int index[3] = {0, 1, 5};  // x, y, yaw in the 6×6 (x, y, z, roll, pitch, yaw)
     for (int i = 0; i < 3; ++i) {
-      for (int j = 0; j < 3; ++j) c.pose.covariance[static_cast<std::size_t>(6 * index[i] + index[j])] = covariance(i, j);
+      for (int j = 0; j < 3; ++j)
+        c.pose.covariance[static_cast<std::size_t>(6 * index[i] + index[j])] = covariance(i, j);
     }
     pose_cov_pub_.publish(c);
   }
 
-  void publish_tf(const ros::Time& stamp, const SE2& T_map_base, const std::optional<SE2>& T_odom_base) {
+  void publish_tf(const ros::Time& stamp, const SE2& T_map_base,
+                  const std::optional<SE2>& T_odom_base) {
     geometry_msgs::TransformStamped t;
     t.header.stamp = stamp;
     t.header.frame_id = map_frame_;
@@ -295,7 +322,9 @@ class SlamNode {
       for (int x = 0; x < grid->width(); ++x) {
         const auto state = grid->state(x, y);
         msg.data[static_cast<std::size_t>(y) * grid->width() + x] =
-            state == OccupancyGrid::Cell::unknown ? -1 : state == OccupancyGrid::Cell::occupied ? 100 : 0;
+            state == OccupancyGrid::Cell::unknown    ? -1
+            : state == OccupancyGrid::Cell::occupied ? 100
+                                                     : 0;
       }
     }
     map_pub_.publish(msg);
@@ -340,7 +369,8 @@ int main(int argc, char** argv) {
   try {
     SlamNode node(nh, pnh);
     // One thread for callbacks, in arrival order: scans, gyro and odometry never race.
-    while (ros::ok() && stop_requested == 0) ros::getGlobalCallbackQueue()->callAvailable(ros::WallDuration(0.02));
+    while (ros::ok() && stop_requested == 0)
+      ros::getGlobalCallbackQueue()->callAvailable(ros::WallDuration(0.02));
     ROS_INFO("a1slam: %s", node.save().c_str());
   } catch (const std::exception& e) {
     ROS_FATAL("a1slam: %s", e.what());

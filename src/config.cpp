@@ -16,21 +16,25 @@ bool non_negative(double x) { return std::isfinite(x) && x >= 0.0; }
 void SlamConfig::validate() const {
   require(threads >= 1 && threads <= 256, "threads", "must be between 1 and 256");
   require(non_negative(preprocess.range_min), "preprocess.range_min", "must be >= 0");
-  require(preprocess.range_max > preprocess.range_min, "preprocess.range_max", "must be above range_min");
+  require(preprocess.range_max > preprocess.range_min, "preprocess.range_max",
+          "must be above range_min");
   require(non_negative(preprocess.voxel_size), "preprocess.voxel_size", "must be >= 0");
   require(preprocess.covariance_neighbors >= 3 && preprocess.covariance_neighbors <= 127,
           "preprocess.covariance_neighbors", "must be between 3 and 127");
   require(positive(preprocess.neighbor_radius), "preprocess.neighbor_radius", "must be > 0");
   require(positive(preprocess.covariance_epsilon) && preprocess.covariance_epsilon < 1.0,
           "preprocess.covariance_epsilon", "must be in (0, 1)");
-  require(positive(gicp.max_correspondence_distance), "gicp.max_correspondence_distance", "must be > 0");
-  require(non_negative(gicp.coarse_correspondence_distance), "gicp.coarse_correspondence_distance", "must be >= 0");
+  require(positive(gicp.max_correspondence_distance), "gicp.max_correspondence_distance",
+          "must be > 0");
+  require(non_negative(gicp.coarse_correspondence_distance), "gicp.coarse_correspondence_distance",
+          "must be >= 0");
   require(gicp.max_iterations >= 1, "gicp.max_iterations", "must be >= 1");
   require(positive(gicp.translation_tolerance), "gicp.translation_tolerance", "must be > 0");
   require(positive(gicp.rotation_tolerance), "gicp.rotation_tolerance", "must be > 0");
   require(positive(gicp.kernel_width), "gicp.kernel_width", "must be > 0");
   require(gicp.min_points >= 3, "gicp.min_points", "must be >= 3");
-  require(gicp.min_inlier_ratio >= 0.0 && gicp.min_inlier_ratio <= 1.0, "gicp.min_inlier_ratio", "must be in [0, 1]");
+  require(gicp.min_inlier_ratio >= 0.0 && gicp.min_inlier_ratio <= 1.0, "gicp.min_inlier_ratio",
+          "must be in [0, 1]");
   require(window.size >= 1 && window.size <= 1000, "window.size", "must be between 1 and 1000");
   require(non_negative(window.keyframe_distance), "window.keyframe_distance", "must be >= 0");
   require(non_negative(window.keyframe_angle), "window.keyframe_angle", "must be >= 0");
@@ -38,44 +42,53 @@ void SlamConfig::validate() const {
   require(positive(factors.sigma_y), "factors.sigma_y", "must be > 0");
   require(positive(factors.sigma_theta_deg), "factors.sigma_theta_deg", "must be > 0");
   require(positive(factors.gicp_scale), "factors.gicp_scale", "must be > 0");
-  require(factors.min_degeneracy >= 0.0 && factors.min_degeneracy < 1.0, "factors.min_degeneracy", "must be in [0, 1)");
+  require(factors.min_degeneracy >= 0.0 && factors.min_degeneracy < 1.0, "factors.min_degeneracy",
+          "must be in [0, 1)");
   require(positive(factors.max_fitness), "factors.max_fitness", "must be > 0");
   require(positive(factors.kernel_width), "factors.kernel_width", "must be > 0");
-  require(std::isfinite(prior.x) && std::isfinite(prior.y) && std::isfinite(prior.theta_deg), "prior",
-          "x, y and theta_deg must be finite");
+  require(std::isfinite(prior.x) && std::isfinite(prior.y) && std::isfinite(prior.theta_deg),
+          "prior", "x, y and theta_deg must be finite");
   require(positive(prior.sigma_xy), "prior.sigma_xy", "must be > 0");
   require(positive(prior.sigma_theta_deg), "prior.sigma_theta_deg", "must be > 0");
   require(positive(motion.odometry_sigma_xy), "motion.odometry_sigma_xy", "must be > 0");
-  require(positive(motion.odometry_sigma_theta_deg), "motion.odometry_sigma_theta_deg", "must be > 0");
+  require(positive(motion.odometry_sigma_theta_deg), "motion.odometry_sigma_theta_deg",
+          "must be > 0");
   require(positive(motion.max_gap), "motion.max_gap", "must be > 0");
   require(positive(motion.max_gap_periods), "motion.max_gap_periods", "must be > 0");
   require(positive(motion.velocity_span), "motion.velocity_span", "must be > 0");
   require(positive(motion.redeskew_threshold), "motion.redeskew_threshold", "must be > 0");
   require(positive(motion.recovery_yaw_step_deg), "motion.recovery_yaw_step_deg", "must be > 0");
-  require(motion.recovery_yaw_steps >= 0 && motion.recovery_yaw_steps <= 30, "motion.recovery_yaw_steps",
-          "must be between 0 and 30");
+  require(motion.recovery_yaw_steps >= 0 && motion.recovery_yaw_steps <= 30,
+          "motion.recovery_yaw_steps", "must be between 0 and 30");
   require(positive(motion.turn_rate_step), "motion.turn_rate_step", "must be > 0");
-  require(motion.turn_rate_steps >= 0 && motion.turn_rate_steps <= 10, "motion.turn_rate_steps", "must be between 0 and 10");
+  require(motion.turn_rate_steps >= 0 && motion.turn_rate_steps <= 10, "motion.turn_rate_steps",
+          "must be between 0 and 10");
   require(positive(motion.fallback_sigma_xy), "motion.fallback_sigma_xy", "must be > 0");
-  require(positive(motion.fallback_sigma_theta_deg), "motion.fallback_sigma_theta_deg", "must be > 0");
+  require(positive(motion.fallback_sigma_theta_deg), "motion.fallback_sigma_theta_deg",
+          "must be > 0");
   require(positive(frontend.trusted_correction), "frontend.trusted_correction", "must be > 0");
-  require(positive(frontend.trusted_correction_deg), "frontend.trusted_correction_deg", "must be > 0");
-  require(frontend.max_ambiguity > 0.0 && frontend.max_ambiguity <= 1.0, "frontend.max_ambiguity", "must be in (0, 1]");
+  require(positive(frontend.trusted_correction_deg), "frontend.trusted_correction_deg",
+          "must be > 0");
+  require(frontend.max_ambiguity > 0.0 && frontend.max_ambiguity <= 1.0, "frontend.max_ambiguity",
+          "must be in (0, 1]");
   require(frontend.submap_keyframes >= 1, "frontend.submap_keyframes", "must be >= 1");
   a1slam::validate(correlative);
   require(solver.window_iterations >= 1, "solver.window_iterations", "must be >= 1");
   require(solver.batch_iterations >= 0, "solver.batch_iterations", "must be >= 0");
   require(positive(solver.tolerance), "solver.tolerance", "must be > 0");
   const auto probability = [](double p) { return std::isfinite(p) && p > 0.0 && p < 1.0; };
-  require(positive(map.resolution) && map.resolution >= 0.001, "map.resolution", "must be at least 0.001");
-  require(probability(map.hit_probability) && map.hit_probability > 0.5, "map.hit_probability", "must be in (0.5, 1)");
-  require(probability(map.miss_probability) && map.miss_probability < 0.5, "map.miss_probability", "must be in (0, 0.5)");
+  require(positive(map.resolution) && map.resolution >= 0.001, "map.resolution",
+          "must be at least 0.001");
+  require(probability(map.hit_probability) && map.hit_probability > 0.5, "map.hit_probability",
+          "must be in (0.5, 1)");
+  require(probability(map.miss_probability) && map.miss_probability < 0.5, "map.miss_probability",
+          "must be in (0, 0.5)");
   require(positive(map.clamp), "map.clamp", "must be > 0");
   require(non_negative(map.no_return_range), "map.no_return_range", "must be >= 0");
   require(positive(map.max_range), "map.max_range", "must be > 0");
   require(probability(map.occupied_threshold), "map.occupied_threshold", "must be in (0, 1)");
-  require(probability(map.free_threshold) && map.free_threshold < map.occupied_threshold, "map.free_threshold",
-          "must be in (0, occupied_threshold)");
+  require(probability(map.free_threshold) && map.free_threshold < map.occupied_threshold,
+          "map.free_threshold", "must be in (0, occupied_threshold)");
 }
 
 std::string to_string(SkipInformation information) {
@@ -83,11 +96,16 @@ std::string to_string(SkipInformation information) {
 }
 
 void parse_setting(const std::string& name, SkipInformation* value) {
-  if (name == "fixed") *value = SkipInformation::fixed;
-  else if (name == "gicp") *value = SkipInformation::gicp;
-  else throw std::invalid_argument("'" + name + "' is not one of fixed, gicp");
+  if (name == "fixed")
+    *value = SkipInformation::fixed;
+  else if (name == "gicp")
+    *value = SkipInformation::gicp;
+  else
+    throw std::invalid_argument("'" + name + "' is not one of fixed, gicp");
 }
 
-void parse_setting(const std::string& name, RobustKernel* value) { *value = robust_kernel_from_string(name); }
+void parse_setting(const std::string& name, RobustKernel* value) {
+  *value = robust_kernel_from_string(name);
+}
 
 }  // namespace a1slam

@@ -16,8 +16,9 @@ FactorPolicy::FactorPolicy(const SlamConfig& config)
     : factors_(config.factors),
       prior_(config.prior),
       motion_(config.motion),
-      fixed_skip_information_(information_from_sigmas(config.factors.sigma_x, config.factors.sigma_y,
-                                                      config.factors.sigma_theta_deg * kRadPerDeg)) {}
+      fixed_skip_information_(
+          information_from_sigmas(config.factors.sigma_x, config.factors.sigma_y,
+                                  config.factors.sigma_theta_deg * kRadPerDeg)) {}
 
 RegistrationOutcome FactorPolicy::judge(const RegistrationResult& r) const {
   if (!r.ok()) return RegistrationOutcome::failed;
@@ -27,9 +28,9 @@ RegistrationOutcome FactorPolicy::judge(const RegistrationResult& r) const {
 }
 
 std::size_t FactorPolicy::usable(const std::vector<RegistrationResult>& results) const {
-  return static_cast<std::size_t>(std::count_if(results.begin(), results.end(), [this](const RegistrationResult& r) {
-    return judge(r) == RegistrationOutcome::factor;
-  }));
+  return static_cast<std::size_t>(std::count_if(
+      results.begin(), results.end(),
+      [this](const RegistrationResult& r) { return judge(r) == RegistrationOutcome::factor; }));
 }
 
 bool FactorPolicy::most_usable(const std::vector<RegistrationResult>& results) const {
@@ -38,21 +39,24 @@ bool FactorPolicy::most_usable(const std::vector<RegistrationResult>& results) c
 
 Factor FactorPolicy::prior(std::size_t pose, const SE2& measured) const {
   return {FactorKind::prior, pose, pose, measured,
-          information_from_sigmas(prior_.sigma_xy, prior_.sigma_xy, prior_.sigma_theta_deg * kRadPerDeg)};
+          information_from_sigmas(prior_.sigma_xy, prior_.sigma_xy,
+                                  prior_.sigma_theta_deg * kRadPerDeg)};
 }
 
 Factor FactorPolicy::skip(std::size_t from, std::size_t to, const RegistrationResult& r) const {
-  const Eigen::Matrix3d information =
-      factors_.information == SkipInformation::gicp ? Eigen::Matrix3d(r.information * factors_.gicp_scale)
-                                                    : fixed_skip_information_;
-  return {FactorKind::skip, from, to, r.T_target_source, information, factors_.kernel, factors_.kernel_width};
+  const Eigen::Matrix3d information = factors_.information == SkipInformation::gicp
+                                          ? Eigen::Matrix3d(r.information * factors_.gicp_scale)
+                                          : fixed_skip_information_;
+  return {FactorKind::skip,     from, to, r.T_target_source, information, factors_.kernel,
+          factors_.kernel_width};
 }
 
 Factor FactorPolicy::odometry(std::size_t from, std::size_t to, const SE2& step) const {
   const double sigma_xy = motion_.odometry_sigma_xy * std::max(step.translation().norm(), 0.01);
   const double sigma_theta =
       motion_.odometry_sigma_theta_deg * kRadPerDeg * std::abs(step.theta()) + 0.5 * kRadPerDeg;
-  return {FactorKind::odometry, from, to, step, information_from_sigmas(sigma_xy, sigma_xy, sigma_theta)};
+  return {FactorKind::odometry, from, to, step,
+          information_from_sigmas(sigma_xy, sigma_xy, sigma_theta)};
 }
 
 Factor FactorPolicy::motion(std::size_t from, std::size_t to, const SE2& predicted_step) const {

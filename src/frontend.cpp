@@ -12,29 +12,39 @@ constexpr double kRadPerDeg = std::numbers::pi / 180.0;
 
 const char* to_string(Anchor anchor) {
   switch (anchor) {
-    case Anchor::prediction: return "prediction";
-    case Anchor::correlative: return "correlative";
-    case Anchor::yaw_search: return "yaw_search";
-    case Anchor::none: break;
+    case Anchor::prediction:
+      return "prediction";
+    case Anchor::correlative:
+      return "correlative";
+    case Anchor::yaw_search:
+      return "yaw_search";
+    case Anchor::none:
+      break;
   }
   return "none";
 }
 
 const char* to_string(CorrelativeOutcome outcome) {
   switch (outcome) {
-    case CorrelativeOutcome::matched: return "matched";
-    case CorrelativeOutcome::weak: return "weak";
-    case CorrelativeOutcome::ambiguous: return "ambiguous";
-    case CorrelativeOutcome::refused: return "refused";
-    case CorrelativeOutcome::not_run: break;
+    case CorrelativeOutcome::matched:
+      return "matched";
+    case CorrelativeOutcome::weak:
+      return "weak";
+    case CorrelativeOutcome::ambiguous:
+      return "ambiguous";
+    case CorrelativeOutcome::refused:
+      return "refused";
+    case CorrelativeOutcome::not_run:
+      break;
   }
   return "not_run";
 }
 
-FrontEnd::FrontEnd(const PreprocessSettings& preprocess, const GicpSettings& gicp, const MotionSettings& motion,
-                   const FrontEndSettings& settings, const CorrelativeSettings& correlative, const PoseGraph& graph,
-                   const SlidingWindow& window, const MotionModel& motion_model, const FactorPolicy& policy,
-                   const Parallel& parallel)
+FrontEnd::FrontEnd(const PreprocessSettings& preprocess, const GicpSettings& gicp,
+                   const MotionSettings& motion, const FrontEndSettings& settings,
+                   const CorrelativeSettings& correlative, const PoseGraph& graph,
+                   const SlidingWindow& window, const MotionModel& motion_model,
+                   const FactorPolicy& policy, const Parallel& parallel)
     : preprocess_(preprocess),
       gicp_(gicp),
       fine_only_(gicp),
@@ -49,7 +59,8 @@ FrontEnd::FrontEnd(const PreprocessSettings& preprocess, const GicpSettings& gic
   fine_only_.coarse_correspondence_distance = 0.0;
 }
 
-std::shared_ptr<const PreparedScan> FrontEnd::prepare(const Scan& raw, const Prediction& predicted) const {
+std::shared_ptr<const PreparedScan> FrontEnd::prepare(const Scan& raw,
+                                                      const Prediction& predicted) const {
   return std::make_shared<const PreparedScan>(
       preprocess(raw, preprocess_, motion_model_.sweep_motion(predicted.twist, raw)));
 }
@@ -62,7 +73,8 @@ FrontEndResult FrontEnd::register_scan(const Scan& raw, std::shared_ptr<const Pr
     // window from the plain prediction instead, with the coarse stage.
     FrontEndResult plain{predicted, scan, register_window(*scan, predicted.pose, false)};
     plain.correlative = best.correlative;
-    if (policy_.usable(plain.registrations) > policy_.usable(best.registrations)) best = std::move(plain);
+    if (policy_.usable(plain.registrations) > policy_.usable(best.registrations))
+      best = std::move(plain);
   }
   if (!policy_.most_usable(best.registrations)) try_turn_rates(raw, predicted, &best);
   return best;
@@ -83,8 +95,8 @@ FrontEndResult FrontEnd::attempt(const Scan& raw, std::shared_ptr<const Prepared
   // After a gap longer than motion.max_gap the model predicts no motion: nothing bounds how
   // far the robot went, so GICP's answer is always checked.
   const bool predicted_motion = raw.timestamp - graph_.time(graph_.size() - 1) <= motion_.max_gap;
-  const bool direct_trusted =
-      fixes_all(direct) && predicted_motion && trusted(keyframe_pose * direct.T_target_source, predicted.pose);
+  const bool direct_trusted = fixes_all(direct) && predicted_motion &&
+                              trusted(keyframe_pose * direct.T_target_source, predicted.pose);
   std::optional<RegistrationResult> anchored;
   if (direct_trusted) {
     anchored = direct, result.anchor = Anchor::prediction;
@@ -106,7 +118,8 @@ FrontEndResult FrontEnd::attempt(const Scan& raw, std::shared_ptr<const Prepared
     if ((anchored = yaw_search(prepared, predicted.pose))) result.anchor = Anchor::yaw_search;
   }
   if (anchored) settle(raw, *anchored, &result);
-  result.registrations = register_window(*result.scan, result.prediction.pose, anchored.has_value());
+  result.registrations =
+      register_window(*result.scan, result.prediction.pose, anchored.has_value());
   return result;
 }
 
@@ -127,7 +140,8 @@ RegistrationResult FrontEnd::register_newest(const PreparedScan& scan, const SE2
   return r;
 }
 
-std::optional<RegistrationResult> FrontEnd::yaw_search(const PreparedScan& scan, const SE2& predicted) const {
+std::optional<RegistrationResult> FrontEnd::yaw_search(const PreparedScan& scan,
+                                                       const SE2& predicted) const {
   // A sudden turn (a teleoperated robot, a slipping leg) leaves the constant-velocity guess
   // outside GICP's basin: try yaw offsets, keep the best that registers.
   const Keyframe& newest = window_.keyframes().back();
@@ -135,17 +149,19 @@ std::optional<RegistrationResult> FrontEnd::yaw_search(const PreparedScan& scan,
   std::optional<RegistrationResult> best;
   for (int k = 1; k <= motion_.recovery_yaw_steps && !best; ++k) {
     for (const int sign : {1, -1}) {
-      const SE2 turned = predicted * SE2(0, 0, sign * k * motion_.recovery_yaw_step_deg * kRadPerDeg);
+      const SE2 turned =
+          predicted * SE2(0, 0, sign * k * motion_.recovery_yaw_step_deg * kRadPerDeg);
       const RegistrationResult candidate =
           register_scans(*newest.scan, scan, keyframe_pose.between(turned), gicp_, &parallel_);
-      if (candidate.ok() && (!best || candidate.inlier_ratio > best->inlier_ratio)) best = candidate;
+      if (candidate.ok() && (!best || candidate.inlier_ratio > best->inlier_ratio))
+        best = candidate;
     }
   }
   return best;
 }
 
-std::pair<std::optional<SE2>, CorrelativeOutcome> FrontEnd::correlative_pose(const PreparedScan& scan,
-                                                                             const SE2& predicted) const {
+std::pair<std::optional<SE2>, CorrelativeOutcome> FrontEnd::correlative_pose(
+    const PreparedScan& scan, const SE2& predicted) const {
   // The target: the newest keyframes in the newest one's frame, cropped to what the scan can
   // reach from anywhere in the search window.
   const auto& keyframes = window_.keyframes();
@@ -155,7 +171,8 @@ std::pair<std::optional<SE2>, CorrelativeOutcome> FrontEnd::correlative_pose(con
   for (const auto& p : scan.points) reach = std::max(reach, p.norm());
   reach += std::sqrt(2.0) * correlative_.linear_window + correlative_.sigma * 3.0;
   std::vector<Eigen::Vector2d> points;
-  const std::size_t count = std::min(keyframes.size(), static_cast<std::size_t>(settings_.submap_keyframes));
+  const std::size_t count =
+      std::min(keyframes.size(), static_cast<std::size_t>(settings_.submap_keyframes));
   for (std::size_t i = keyframes.size() - count; i < keyframes.size(); ++i) {
     const SE2 T_frame_keyframe = frame.between(graph_.pose(keyframes[i].pose));
     for (const auto& p : keyframes[i].scan->points) {
@@ -165,11 +182,13 @@ std::pair<std::optional<SE2>, CorrelativeOutcome> FrontEnd::correlative_pose(con
   }
   const CorrelativeMatch m = match(CorrelativeTarget(points, correlative_), scan.points, prior);
   if (!m.found) return {std::nullopt, CorrelativeOutcome::weak};
-  if (m.distinct_score > settings_.max_ambiguity * m.score) return {std::nullopt, CorrelativeOutcome::ambiguous};
+  if (m.distinct_score > settings_.max_ambiguity * m.score)
+    return {std::nullopt, CorrelativeOutcome::ambiguous};
   return {frame * m.T_target_source, CorrelativeOutcome::matched};
 }
 
-void FrontEnd::settle(const Scan& raw, const RegistrationResult& registered_result, FrontEndResult* result) const {
+void FrontEnd::settle(const Scan& raw, const RegistrationResult& registered_result,
+                      FrontEndResult* result) const {
   const Keyframe& newest = window_.keyframes().back();
   const SE2& keyframe_pose = graph_.pose(newest.pose);
   const SE2 registered = keyframe_pose * registered_result.T_target_source;
@@ -197,8 +216,9 @@ void FrontEnd::settle(const Scan& raw, const RegistrationResult& registered_resu
     // optimum (office loop: 2.7 -> 1.9 GICP iterations each).
     const double mid = 0.5 * sweep;
     prediction.pose = registered * (after.at(mid) * before.at(mid).inverse()).inverse();
-    const RegistrationResult again = register_scans(*newest.scan, *result->scan, keyframe_pose.between(prediction.pose),
-                                                    fine_only_, &parallel_);
+    const RegistrationResult again =
+        register_scans(*newest.scan, *result->scan, keyframe_pose.between(prediction.pose),
+                       fine_only_, &parallel_);
     if (again.ok()) prediction.pose = keyframe_pose * again.T_target_source;
   }
   prediction.twist = twist;
@@ -216,9 +236,11 @@ std::vector<RegistrationResult> FrontEnd::register_window(const PreparedScan& sc
   return register_many(targets, scan, guesses, anchored ? fine_only_ : gicp_, parallel_);
 }
 
-void FrontEnd::try_turn_rates(const Scan& raw, const Prediction& predicted, FrontEndResult* best) const {
+void FrontEnd::try_turn_rates(const Scan& raw, const Prediction& predicted,
+                              FrontEndResult* best) const {
   // With a gyro or odometry the turn is measured, not guessed.
-  if (motion_.turn_rate_steps <= 0 || best->registrations.empty() || motion_model_.measures_turns()) return;
+  if (motion_.turn_rate_steps <= 0 || best->registrations.empty() || motion_model_.measures_turns())
+    return;
   // A turn burst that began after the last scan bends this sweep and moved its start: both
   // the deskew and the prediction are off. Try the scan as if the robot had been turning
   // faster or slower since the last scan, and keep the hypothesis that the most of the window

@@ -30,9 +30,10 @@ struct Normal {
 constexpr std::size_t kChunk = 256;
 
 // How correspondences are found: afresh (from the bearing table, else the KD-tree), or by a
-// walk along the target's sweep order from the previous correspondence. Target points are in sweep order, so index neighbours are
-// surface neighbours, and once the pose moves by millimetres the nearest point is a step or
-// two away: the walk costs a few distance checks where the tree costs a full descent.
+// walk along the target's sweep order from the previous correspondence. Target points are in sweep
+// order, so index neighbours are surface neighbours, and once the pose moves by millimetres the
+// nearest point is a step or two away: the walk costs a few distance checks where the tree costs a
+// full descent.
 enum class Search { tree, walk };
 constexpr std::int32_t kNoMatch = -1;
 
@@ -71,7 +72,8 @@ Normal linearize_range(const PreparedScan& target, const PreparedScan& source, c
       match = kNoMatch;
       if (const auto seed = target.seen_towards(q)) {
         match = walk_to_nearest(target, q, static_cast<std::int32_t>(*seed));
-        if ((target.points[match] - q).squaredNorm() > max_distance * max_distance) match = kNoMatch;
+        if ((target.points[match] - q).squaredNorm() > max_distance * max_distance)
+          match = kNoMatch;
       }
       if (match == kNoMatch) {
         const auto j = target.nearest(q, 2.0 * max_distance);
@@ -84,11 +86,13 @@ Normal linearize_range(const PreparedScan& target, const PreparedScan& source, c
     const Eigen::Vector2d r = target.points[match] - q;
     if (r.squaredNorm() > max_distance * max_distance) continue;
     // W = C⁻¹ = adj(C) / det(C), the division shared with the weight's scale.
-    const Eigen::Matrix2d c = target.covariances[match] + rot * source.covariances[i] * rot.transpose();
+    const Eigen::Matrix2d c =
+        target.covariances[match] + rot * source.covariances[i] * rot.transpose();
     Eigen::Matrix2d adjugate;
     adjugate << c(1, 1), -c(0, 1), -c(1, 0), c(0, 0);
     const double inverse_det = 1.0 / (c(0, 0) * c(1, 1) - c(0, 1) * c(1, 0));
-    const double weight = robust_weight(s.kernel, s.kernel_width, r.dot(adjugate * r) * inverse_det);
+    const double weight =
+        robust_weight(s.kernel, s.kernel_width, r.dot(adjugate * r) * inverse_det);
     // J = [−I | g] with g = ((Rp)_y, −(Rp)_x), so JᵀWJ = [[W, −Wg], [−gᵀW, gᵀWg]] and
     // JᵀWr = [−Wr, gᵀWr]: accumulated directly, without general 3×2 products.
     const Eigen::Matrix2d ww = (weight * inverse_det) * adjugate;
@@ -125,8 +129,9 @@ Normal linearize(Problem& p, const SE2& pose, double max_distance, Search search
   const std::size_t chunks = (p.source.size() + kChunk - 1) / kChunk;
   std::vector<Normal> partial(chunks);
   const auto work = [&](std::size_t c) {
-    partial[c] = linearize_range(p.target, p.source, pose, max_distance, p.settings, search, p.matches,
-                                 c * kChunk, std::min(p.source.size(), (c + 1) * kChunk));
+    partial[c] =
+        linearize_range(p.target, p.source, pose, max_distance, p.settings, search, p.matches,
+                        c * kChunk, std::min(p.source.size(), (c + 1) * kChunk));
   };
   const Parallel* parallel = p.parallel;
   if (parallel != nullptr) {
@@ -136,13 +141,15 @@ Normal linearize(Problem& p, const SE2& pose, double max_distance, Search search
   }
   Normal total;
   for (const auto& p : partial) total.add(p);
-  total.h.bottomLeftCorner<1, 2>() = total.h.topRightCorner<2, 1>().transpose();  // only the upper part was summed
+  total.h.bottomLeftCorner<1, 2>() =
+      total.h.topRightCorner<2, 1>().transpose();  // only the upper part was summed
   return total;
 }
 
 void fill_quality(const Normal& n, std::size_t source_points, RegistrationResult* r) {
   r->inliers = n.inliers;
-  r->inlier_ratio = source_points > 0 ? static_cast<double>(n.inliers) / static_cast<double>(source_points) : 0.0;
+  r->inlier_ratio =
+      source_points > 0 ? static_cast<double>(n.inliers) / static_cast<double>(source_points) : 0.0;
   r->fitness = n.inliers > 0 ? n.distance_sum / static_cast<double>(n.inliers) : 0.0;
   r->information = n.h;
   if (n.inliers == 0) return;
@@ -193,10 +200,13 @@ bool solve_stage(Problem& p, double max_distance, const Eigen::Vector2d& toleran
   return false;
 }
 
-RegistrationResult register_impl(const PreparedScan& target, const PreparedScan& source, const SE2& guess,
-                                 const GicpSettings& s, const Parallel* parallel) {
-  if (!(s.max_correspondence_distance > 0.0) || s.coarse_correspondence_distance < 0.0 || s.max_iterations < 1) {
-    throw std::invalid_argument("GicpSettings: correspondence distances must be positive and max_iterations >= 1");
+RegistrationResult register_impl(const PreparedScan& target, const PreparedScan& source,
+                                 const SE2& guess, const GicpSettings& s,
+                                 const Parallel* parallel) {
+  if (!(s.max_correspondence_distance > 0.0) || s.coarse_correspondence_distance < 0.0 ||
+      s.max_iterations < 1) {
+    throw std::invalid_argument(
+        "GicpSettings: correspondence distances must be positive and max_iterations >= 1");
   }
   RegistrationResult result;
   result.T_target_source = guess;
@@ -213,8 +223,8 @@ RegistrationResult register_impl(const PreparedScan& target, const PreparedScan&
   Search search = Search::tree;
   Normal last;
   if (s.coarse_correspondence_distance > s.max_correspondence_distance) {
-    solve_stage(problem, s.coarse_correspondence_distance, {kCoarseTolerance, kCoarseTolerance}, &pose,
-                &result.iterations, &search, &last);
+    solve_stage(problem, s.coarse_correspondence_distance, {kCoarseTolerance, kCoarseTolerance},
+                &pose, &result.iterations, &search, &last);
   }
   result.converged = solve_stage(problem, s.max_correspondence_distance,
                                  {s.translation_tolerance, s.rotation_tolerance}, &pose,
@@ -239,23 +249,32 @@ RegistrationResult register_impl(const PreparedScan& target, const PreparedScan&
 
 std::string to_string(RegistrationStatus status) {
   switch (status) {
-    case RegistrationStatus::ok: return "ok";
-    case RegistrationStatus::too_few_points: return "too_few_points";
-    case RegistrationStatus::too_few_correspondences: return "too_few_correspondences";
-    case RegistrationStatus::not_converged: return "not_converged";
-    case RegistrationStatus::non_finite: return "non_finite";
+    case RegistrationStatus::ok:
+      return "ok";
+    case RegistrationStatus::too_few_points:
+      return "too_few_points";
+    case RegistrationStatus::too_few_correspondences:
+      return "too_few_correspondences";
+    case RegistrationStatus::not_converged:
+      return "not_converged";
+    case RegistrationStatus::non_finite:
+      return "non_finite";
   }
   return "unknown";
 }
 
-RegistrationResult register_scans(const PreparedScan& target, const PreparedScan& source, const SE2& guess,
-                                  const GicpSettings& settings, const Parallel* parallel) {
-  return register_impl(target, source, guess, settings, parallel != nullptr && parallel->threads() > 1 ? parallel : nullptr);
+RegistrationResult register_scans(const PreparedScan& target, const PreparedScan& source,
+                                  const SE2& guess, const GicpSettings& settings,
+                                  const Parallel* parallel) {
+  return register_impl(target, source, guess, settings,
+                       parallel != nullptr && parallel->threads() > 1 ? parallel : nullptr);
 }
 
 std::vector<RegistrationResult> register_many(const std::vector<const PreparedScan*>& targets,
-                                              const PreparedScan& source, const std::vector<SE2>& guesses,
-                                              const GicpSettings& settings, const Parallel& parallel) {
+                                              const PreparedScan& source,
+                                              const std::vector<SE2>& guesses,
+                                              const GicpSettings& settings,
+                                              const Parallel& parallel) {
   if (targets.size() != guesses.size()) {
     throw std::invalid_argument("register_many: one guess per target needed");
   }

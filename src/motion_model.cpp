@@ -26,7 +26,8 @@ Prediction MotionModel::predict(const PoseGraph& graph, double timestamp,
   Eigen::Vector3d twist = Eigen::Vector3d::Zero();
   if (n >= 2) {
     std::size_t first = n - 2;
-    while (first > 0 && graph.time(n - 1) - graph.time(first - 1) <= settings_.velocity_span) --first;
+    while (first > 0 && graph.time(n - 1) - graph.time(first - 1) <= settings_.velocity_span)
+      --first;
     const double span = graph.time(n - 1) - graph.time(first);
     if (span > 0.0 && graph.time(n - 1) - graph.time(n - 2) <= gap_limit(graph)) {
       twist = graph.pose(first).between(last).log() / span;
@@ -51,7 +52,8 @@ std::optional<double> MotionModel::scan_period(const PoseGraph& graph) const {
   const std::size_t count = std::min<std::size_t>(n > 0 ? n - 1 : 0, 10);
   if (count == 0) return std::nullopt;
   std::vector<double> intervals;
-  for (std::size_t i = n - count; i < n; ++i) intervals.push_back(graph.time(i) - graph.time(i - 1));
+  for (std::size_t i = n - count; i < n; ++i)
+    intervals.push_back(graph.time(i) - graph.time(i - 1));
   const auto mid = intervals.begin() + static_cast<std::ptrdiff_t>(intervals.size() / 2);
   std::nth_element(intervals.begin(), mid, intervals.end());
   return *mid;
@@ -59,7 +61,8 @@ std::optional<double> MotionModel::scan_period(const PoseGraph& graph) const {
 
 double MotionModel::gap_limit(const PoseGraph& graph) const {
   const std::optional<double> period = scan_period(graph);
-  return period ? std::max(settings_.max_gap, settings_.max_gap_periods * *period) : settings_.max_gap;
+  return period ? std::max(settings_.max_gap, settings_.max_gap_periods * *period)
+                : settings_.max_gap;
 }
 
 SweepMotion MotionModel::sweep_motion(const Eigen::Vector3d& twist, const Scan& scan) const {

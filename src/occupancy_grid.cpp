@@ -16,8 +16,10 @@ MapScan make_map_scan(const Scan& raw, const std::vector<Eigen::Vector2d>& point
   for (const auto& p : points) out.points.push_back(p.cast<float>());
   for (std::size_t i = 0; i < raw.size(); ++i) {
     const double r = raw.ranges[i];
-    if (std::isfinite(r) && raw.metadata.range_max > 0.0 && r >= raw.metadata.range_max && std::isfinite(raw.angles[i])) {
-      out.no_return.emplace_back(static_cast<float>(std::cos(raw.angles[i])), static_cast<float>(std::sin(raw.angles[i])));
+    if (std::isfinite(r) && raw.metadata.range_max > 0.0 && r >= raw.metadata.range_max &&
+        std::isfinite(raw.angles[i])) {
+      out.no_return.emplace_back(static_cast<float>(std::cos(raw.angles[i])),
+                                 static_cast<float>(std::sin(raw.angles[i])));
     }
   }
   return out;
@@ -25,9 +27,11 @@ MapScan make_map_scan(const Scan& raw, const std::vector<Eigen::Vector2d>& point
 
 OccupancyGrid::OccupancyGrid(const GridSettings& settings) : settings_(settings) {
   const auto in_unit = [](double p) { return p > 0.0 && p < 1.0; };
-  if (!(settings.resolution > 0.0) || !in_unit(settings.hit_probability) || !in_unit(settings.miss_probability) ||
-      !in_unit(settings.occupied_threshold) || !in_unit(settings.free_threshold) || !(settings.clamp > 0.0)) {
-    throw std::invalid_argument("GridSettings: resolution and clamp must be positive, probabilities in (0, 1)");
+  if (!(settings.resolution > 0.0) || !in_unit(settings.hit_probability) ||
+      !in_unit(settings.miss_probability) || !in_unit(settings.occupied_threshold) ||
+      !in_unit(settings.free_threshold) || !(settings.clamp > 0.0)) {
+    throw std::invalid_argument(
+        "GridSettings: resolution and clamp must be positive, probabilities in (0, 1)");
   }
   hit_ = log_odds_of(settings.hit_probability);
   miss_ = log_odds_of(settings.miss_probability);
@@ -81,13 +85,15 @@ void OccupancyGrid::ensure_contains(const Eigen::Vector2d& lo, const Eigen::Vect
   }
   const int w = static_cast<int>(std::ceil((new_hi.x() - new_lo.x()) / r));
   const int h = static_cast<int>(std::ceil((new_hi.y() - new_lo.y()) / r));
-  if (static_cast<long long>(w) * h > 400'000'000LL) throw std::invalid_argument("OccupancyGrid: map larger than 400 M cells");
+  if (static_cast<long long>(w) * h > 400'000'000LL)
+    throw std::invalid_argument("OccupancyGrid: map larger than 400 M cells");
   std::vector<float> cells(static_cast<std::size_t>(w) * h, 0.0f);
   const int dx = static_cast<int>(std::lround((origin_.x() - new_lo.x()) / r));
   const int dy = static_cast<int>(std::lround((origin_.y() - new_lo.y()) / r));
   for (int y = 0; y < height_; ++y) {
-    std::copy_n(cells_.begin() + static_cast<std::ptrdiff_t>(index(0, y)), width_,
-                cells.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(y + dy) * w + dx));
+    std::copy_n(
+        cells_.begin() + static_cast<std::ptrdiff_t>(index(0, y)), width_,
+        cells.begin() + static_cast<std::ptrdiff_t>(static_cast<std::size_t>(y + dy) * w + dx));
   }
   cells_ = std::move(cells);
   origin_ = new_lo;
@@ -110,7 +116,8 @@ void OccupancyGrid::trace(const Eigen::Vector2i& from, const Eigen::Vector2i& to
     if (e2 <= dx) err += dx, y += sy;
   }
   float& end = cells_[index(x, y)];
-  end = hit ? std::min(clamp, end + static_cast<float>(hit_)) : std::max(-clamp, end + static_cast<float>(miss_));
+  end = hit ? std::min(clamp, end + static_cast<float>(hit_))
+            : std::max(-clamp, end + static_cast<float>(miss_));
 }
 
 void OccupancyGrid::insert(const SE2& T_world_scan, const MapScan& scan) {
@@ -122,12 +129,15 @@ void OccupancyGrid::insert(const SE2& T_world_scan, const MapScan& scan) {
     const Eigen::Vector2d local = p.cast<double>();
     if (!local.allFinite()) continue;
     const double range = local.norm();
-    if (range > settings_.max_range) ends.emplace_back(T_world_scan * (local * (settings_.max_range / range)), false);
-    else ends.emplace_back(T_world_scan * local, true);
+    if (range > settings_.max_range)
+      ends.emplace_back(T_world_scan * (local * (settings_.max_range / range)), false);
+    else
+      ends.emplace_back(T_world_scan * local, true);
   }
   if (settings_.no_return_range > 0.0) {
     for (const auto& d : scan.no_return) {
-      if (d.allFinite()) ends.emplace_back(T_world_scan * (d.cast<double>() * settings_.no_return_range), false);
+      if (d.allFinite())
+        ends.emplace_back(T_world_scan * (d.cast<double>() * settings_.no_return_range), false);
     }
   }
   if (ends.empty()) return;
@@ -150,7 +160,9 @@ OccupancyGrid build_grid(const std::vector<MapKeyframe>& keyframes, const GridSe
 }
 
 MapBuilder::MapBuilder(const GridSettings& settings, double rebuild_shift)
-    : settings_((OccupancyGrid(settings), settings)), rebuild_shift_(rebuild_shift), thread_([this] { work(); }) {}
+    : settings_((OccupancyGrid(settings), settings)),
+      rebuild_shift_(rebuild_shift),
+      thread_([this] { work(); }) {}
 
 MapBuilder::~MapBuilder() {
   {
@@ -197,8 +209,10 @@ void MapBuilder::work() {
     bool moved = snapshot.size() < inserted.size();
     for (std::size_t i = 0; i < inserted.size() && !moved; ++i) {
       moved = snapshot[i].scan != inserted[i].scan ||
-              (snapshot[i].pose.translation() - inserted[i].pose.translation()).norm() > rebuild_shift_ ||
-              std::abs(normalize_angle(snapshot[i].pose.theta() - inserted[i].pose.theta())) > rebuild_shift_;
+              (snapshot[i].pose.translation() - inserted[i].pose.translation()).norm() >
+                  rebuild_shift_ ||
+              std::abs(normalize_angle(snapshot[i].pose.theta() - inserted[i].pose.theta())) >
+                  rebuild_shift_;
     }
     if (moved) {
       grid = OccupancyGrid(settings_);

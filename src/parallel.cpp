@@ -14,7 +14,8 @@ struct Parallel::Arena {
 };
 
 Parallel::Parallel(int threads) : threads_(threads) {
-  if (threads < 1) throw std::invalid_argument("Parallel: threads must be >= 1, got " + std::to_string(threads));
+  if (threads < 1)
+    throw std::invalid_argument("Parallel: threads must be >= 1, got " + std::to_string(threads));
   if (threads > 1) arena_ = std::make_unique<Arena>(threads);
 }
 

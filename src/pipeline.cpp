@@ -35,10 +35,14 @@ void add(const RegistrationCounts& from, RegistrationCounts* to) {
 
 const char* to_string(ScanRejection rejection) {
   switch (rejection) {
-    case ScanRejection::bad_timestamp: return "bad timestamp";
-    case ScanRejection::timestamp_not_increasing: return "timestamp not increasing";
-    case ScanRejection::too_few_points: return "too few points";
-    case ScanRejection::none: break;
+    case ScanRejection::bad_timestamp:
+      return "bad timestamp";
+    case ScanRejection::timestamp_not_increasing:
+      return "timestamp not increasing";
+    case ScanRejection::too_few_points:
+      return "too few points";
+    case ScanRejection::none:
+      break;
   }
   return "none";
 }
@@ -70,8 +74,8 @@ Pipeline::Pipeline(SlamConfig config)
       window_(config_.window),
       motion_(config_.motion, config_.prior),
       policy_(config_),
-      front_end_(config_.preprocess, config_.gicp, config_.motion, config_.frontend, config_.correlative, graph_,
-                 window_, motion_, policy_, parallel_) {}
+      front_end_(config_.preprocess, config_.gicp, config_.motion, config_.frontend,
+                 config_.correlative, graph_, window_, motion_, policy_, parallel_) {}
 
 ScanResult Pipeline::add_scan(const Scan& as_given, const std::optional<SE2>& odometry) {
   Stopwatch clock;
@@ -103,7 +107,8 @@ ScanResult Pipeline::add_scan(const Scan& as_given, const std::optional<SE2>& od
   out.covariance = pose_covariance(out.pose);
   out.scan = registered.scan;
   online_.push_back(scan.timestamp, out.T_world_scan);
-  out.timings.total = out.timings.preprocess + out.timings.registration + out.timings.solve + clock.lap_us();
+  out.timings.total =
+      out.timings.preprocess + out.timings.registration + out.timings.solve + clock.lap_us();
   stats_.count(out);
   return out;
 }
@@ -128,7 +133,8 @@ ScanRejection Pipeline::check_timestamp(const Scan& scan, std::string* detail) c
     return ScanRejection::bad_timestamp;
   }
   if (graph_.size() > 0 && !(scan.timestamp > graph_.time(graph_.size() - 1))) {
-    *detail = std::to_string(scan.timestamp) + " after " + std::to_string(graph_.time(graph_.size() - 1));
+    *detail =
+        std::to_string(scan.timestamp) + " after " + std::to_string(graph_.time(graph_.size() - 1));
     return ScanRejection::timestamp_not_increasing;
   }
   return ScanRejection::none;
@@ -147,8 +153,8 @@ void Pipeline::add_imu(double time, double yaw_rate) {
   motion_.add_imu(time, yaw_rate, graph_.size() > 0 ? graph_.time(graph_.size() - 1) : time);
 }
 
-std::size_t Pipeline::add_pose_and_factors(const FrontEndResult& registered, const std::optional<SE2>& odometry,
-                                           ScanResult* out) {
+std::size_t Pipeline::add_pose_and_factors(const FrontEndResult& registered,
+                                           const std::optional<SE2>& odometry, ScanResult* out) {
   const std::size_t pose = graph_.add_pose(out->timestamp, registered.prediction.pose, false);
   if (pose == 0) graph_.add_factor(policy_.prior(pose, registered.prediction.pose));
   const auto& keyframes = window_.keyframes();
@@ -162,9 +168,15 @@ std::size_t Pipeline::add_pose_and_factors(const FrontEndResult& registered, con
         graph_.add_factor(policy_.skip(keyframes[i].pose, pose, r));
         ++counts.factors;
         break;
-      case RegistrationOutcome::failed: ++counts.failed[r.status]; break;
-      case RegistrationOutcome::degenerate: ++counts.degenerate; break;
-      case RegistrationOutcome::poor_fit: ++counts.poor_fit; break;
+      case RegistrationOutcome::failed:
+        ++counts.failed[r.status];
+        break;
+      case RegistrationOutcome::degenerate:
+        ++counts.degenerate;
+        break;
+      case RegistrationOutcome::poor_fit:
+        ++counts.poor_fit;
+        break;
     }
   }
   const std::optional<SE2>& last_odometry = motion_.last_odometry();
@@ -176,7 +188,8 @@ std::size_t Pipeline::add_pose_and_factors(const FrontEndResult& registered, con
     // Nothing registered: hold the pose to the motion model, loosely, so the graph stays
     // connected and the next scan can register again.
     out->motion_only = true;
-    graph_.add_factor(policy_.motion(pose - 1, pose, graph_.pose(pose - 1).between(registered.prediction.pose)));
+    graph_.add_factor(
+        policy_.motion(pose - 1, pose, graph_.pose(pose - 1).between(registered.prediction.pose)));
   }
   out->anchor = registered.anchor;
   out->correlative = registered.correlative;
@@ -189,23 +202,25 @@ void Pipeline::solve_window(std::size_t pose) {
   std::vector<std::size_t> free{pose};
   for (const Keyframe& k : window_.keyframes()) free.push_back(k.pose);
   // The first keyframe of a run is held by the prior; later ones stay free in the window.
-  const SolveReport report =
-      window_solver_.solve(graph_, free, config_.solver.window_iterations, config_.solver.tolerance);
+  const SolveReport report = window_solver_.solve(graph_, free, config_.solver.window_iterations,
+                                                  config_.solver.tolerance);
   stats_.window_iterations += static_cast<std::size_t>(report.iterations);
 }
 
-void Pipeline::update_window(std::size_t pose, std::shared_ptr<const PreparedScan> scan, const Scan& raw,
-                             ScanResult* out) {
+void Pipeline::update_window(std::size_t pose, std::shared_ptr<const PreparedScan> scan,
+                             const Scan& raw, ScanResult* out) {
   const SE2 newest = window_.empty() ? SE2() : graph_.pose(window_.keyframes().back().pose);
   if (!window_.wants_keyframe(graph_.pose(pose), newest)) return;
   out->keyframe = true;
   graph_.set_keyframe(pose, true);
-  keyframe_scans_.push_back({pose, std::make_shared<const MapScan>(make_map_scan(raw, scan->points))});
+  keyframe_scans_.push_back(
+      {pose, std::make_shared<const MapScan>(make_map_scan(raw, scan->points))});
   window_.add({pose, std::move(scan)});
 }
 
 SolveReport Pipeline::optimize_all() {
-  return batch_solver_.solve(graph_, all_poses(graph_), config_.solver.batch_iterations, config_.solver.tolerance);
+  return batch_solver_.solve(graph_, all_poses(graph_), config_.solver.batch_iterations,
+                             config_.solver.tolerance);
 }
 
 std::vector<MapKeyframe> Pipeline::map_keyframes() const {

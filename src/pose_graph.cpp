@@ -8,11 +8,16 @@ namespace a1slam {
 
 const char* to_string(FactorKind kind) {
   switch (kind) {
-    case FactorKind::prior: return "prior";
-    case FactorKind::skip: return "skip";
-    case FactorKind::odometry: return "odometry";
-    case FactorKind::motion: return "motion";
-    case FactorKind::loop: return "loop";
+    case FactorKind::prior:
+      return "prior";
+    case FactorKind::skip:
+      return "skip";
+    case FactorKind::odometry:
+      return "odometry";
+    case FactorKind::motion:
+      return "motion";
+    case FactorKind::loop:
+      return "loop";
   }
   return "unknown";
 }
@@ -35,7 +40,8 @@ Eigen::Matrix3d information_from_sigmas(double sigma_x, double sigma_y, double s
     throw std::invalid_argument("information_from_sigmas: sigmas must be positive");
   }
   return Eigen::Vector3d(1.0 / (sigma_x * sigma_x), 1.0 / (sigma_y * sigma_y),
-                         1.0 / (sigma_theta * sigma_theta)).asDiagonal();
+                         1.0 / (sigma_theta * sigma_theta))
+      .asDiagonal();
 }
 
 std::size_t PoseGraph::add_pose(double time, const SE2& initial, bool keyframe) {
@@ -77,7 +83,8 @@ Eigen::Matrix3d PoseGraph::conditional_information(std::size_t i) const {
     const Factor& f = factors_[id];
     Eigen::Matrix3d d_i, d_j;
     const Eigen::Vector3d e = f.error(poses_[f.from], poses_[f.to], &d_i, &d_j);
-    const Eigen::Matrix3d omega = robust_weight(f.kernel, f.kernel_width, e.dot(f.information * e)) * f.information;
+    const Eigen::Matrix3d omega =
+        robust_weight(f.kernel, f.kernel_width, e.dot(f.information * e)) * f.information;
     const Eigen::Matrix3d& d = f.from == i ? d_i : d_j;
     h += d.transpose() * omega * d;
   }

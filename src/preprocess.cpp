@@ -5,8 +5,8 @@
 #include <cmath>
 #include <cstdint>
 #include <mutex>
-#include <optional>
 #include <nanoflann.hpp>
+#include <optional>
 
 #include "a1slam/se2.hpp"
 
@@ -17,13 +17,18 @@ namespace {
 struct CloudAdaptor {
   const std::vector<Eigen::Vector2d>* points;
   std::size_t kdtree_get_point_count() const { return points->size(); }
-  double kdtree_get_pt(std::size_t i, std::size_t dim) const { return (*points)[i][static_cast<int>(dim)]; }
+  double kdtree_get_pt(std::size_t i, std::size_t dim) const {
+    return (*points)[i][static_cast<int>(dim)];
+  }
   template <class BBox>
-  bool kdtree_get_bbox(BBox&) const { return false; }
+  bool kdtree_get_bbox(BBox&) const {
+    return false;
+  }
 };
 
-using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, CloudAdaptor>,
-                                                   CloudAdaptor, 2, std::size_t>;
+using KdTree =
+    nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, CloudAdaptor>,
+                                        CloudAdaptor, 2, std::size_t>;
 
 // Points in sweep order with the time of each (s after the sweep start).
 struct TimedPoints {
@@ -54,7 +59,8 @@ TimedPoints voxel_downsample(TimedPoints timed, double voxel) {
     const Eigen::Vector2d& p = in[i];
     const auto ix = static_cast<std::int64_t>(std::floor(p.x() * inv));
     const auto iy = static_cast<std::int64_t>(std::floor(p.y() * inv));
-    const std::uint64_t key = (static_cast<std::uint64_t>(ix) << 32) ^ (static_cast<std::uint64_t>(iy) & 0xffffffffu);
+    const std::uint64_t key =
+        (static_cast<std::uint64_t>(ix) << 32) ^ (static_cast<std::uint64_t>(iy) & 0xffffffffu);
     // Fibonacci hashing: the product's top bits depend on every bit of the key (its low bits
     // would ignore the x cell, and a wall along x would fill one long probe chain).
     std::size_t h = (key * 0x9E3779B97F4A7C15ull) >> (64 - bits);
@@ -86,7 +92,8 @@ Eigen::Matrix2d regularized_covariance(const Eigen::Matrix2d& cov, double epsilo
   const double half = 0.5 * (a - c);
   const double largest = 0.5 * (a + c) + std::sqrt(half * half + b * b);
   // Two forms of the eigenvector of `largest`; take the better-conditioned one.
-  Eigen::Vector2d tangent = a >= c ? Eigen::Vector2d(largest - c, b) : Eigen::Vector2d(b, largest - a);
+  Eigen::Vector2d tangent =
+      a >= c ? Eigen::Vector2d(largest - c, b) : Eigen::Vector2d(b, largest - a);
   const double norm = tangent.norm();
   tangent = norm > 0.0 ? Eigen::Vector2d(tangent / norm) : Eigen::Vector2d(1.0, 0.0);
   const Eigen::Vector2d normal(-tangent.y(), tangent.x());
@@ -114,17 +121,21 @@ class WindowMoments {
   /// Whether the path through the points from `center` to either end of [lo, hi] is at most
   /// `radius` long: then every point of the window is within the radius of the centre
   /// (triangle inequality), the same set the point-by-point sum would keep.
-  bool span_within(std::ptrdiff_t lo, std::ptrdiff_t center, std::ptrdiff_t hi, double radius) const {
+  bool span_within(std::ptrdiff_t lo, std::ptrdiff_t center, std::ptrdiff_t hi,
+                   double radius) const {
     const double at = path_[static_cast<std::size_t>(center)];
-    return at - path_[static_cast<std::size_t>(lo)] <= radius && path_[static_cast<std::size_t>(hi)] - at <= radius;
+    return at - path_[static_cast<std::size_t>(lo)] <= radius &&
+           path_[static_cast<std::size_t>(hi)] - at <= radius;
   }
-  void window(std::ptrdiff_t lo, std::ptrdiff_t hi, Eigen::Vector2d* mean, Eigen::Matrix2d* cov) const {
+  void window(std::ptrdiff_t lo, std::ptrdiff_t hi, Eigen::Vector2d* mean,
+              Eigen::Matrix2d* cov) const {
     const auto a = static_cast<std::size_t>(lo), b = static_cast<std::size_t>(hi) + 1;
     const double count = static_cast<double>(b - a);
     const Eigen::Vector2d m = (sum_[b] - sum_[a]) / count;
     const Eigen::Vector3d sq = (sum_sq_[b] - sum_sq_[a]) / count;
     *mean = m + origin_;
-    *cov << sq(0) - m.x() * m.x(), sq(1) - m.x() * m.y(), sq(1) - m.x() * m.y(), sq(2) - m.y() * m.y();
+    *cov << sq(0) - m.x() * m.x(), sq(1) - m.x() * m.y(), sq(1) - m.x() * m.y(),
+        sq(2) - m.y() * m.y();
   }
 
  private:
@@ -142,9 +153,10 @@ class BeamDirections {
   explicit BeamDirections(const Scan& scan) : scan_(scan) {
     const auto& a = scan.angles;
     const double inc = scan.metadata.angle_increment;
-    uniform_ = !a.empty() && std::isfinite(inc) &&
-               std::abs(a.back() - (a.front() + inc * static_cast<double>(a.size() - 1))) < 1e-9 &&
-               std::abs(a[a.size() / 2] - (a.front() + inc * static_cast<double>(a.size() / 2))) < 1e-9;
+    uniform_ =
+        !a.empty() && std::isfinite(inc) &&
+        std::abs(a.back() - (a.front() + inc * static_cast<double>(a.size() - 1))) < 1e-9 &&
+        std::abs(a[a.size() / 2] - (a.front() + inc * static_cast<double>(a.size() / 2))) < 1e-9;
     step_ = Eigen::Vector2d(std::cos(inc), std::sin(inc));
   }
   Eigen::Vector2d next() {
@@ -171,7 +183,8 @@ class BeamDirections {
 // The tree is built on first use (most searches start from the bearing table and never need
 // it), once, even when several registration threads ask at the same time.
 struct NeighborIndex {
-  explicit NeighborIndex(std::vector<Eigen::Vector2d> cloud) : points(std::move(cloud)), adaptor{&points} {}
+  explicit NeighborIndex(std::vector<Eigen::Vector2d> cloud)
+      : points(std::move(cloud)), adaptor{&points} {}
   NeighborIndex(const NeighborIndex&) = delete;
   NeighborIndex& operator=(const NeighborIndex&) = delete;
   const KdTree& tree() const {
@@ -203,7 +216,8 @@ double fast_atan2(double y, double x) {
 }
 
 int bearing_bin(const Eigen::Vector2d& p) {
-  const int bin = static_cast<int>((fast_atan2(p.y(), p.x()) + 3.141592653589793) * (kBearingBins / 6.283185307179586));
+  const int bin = static_cast<int>((fast_atan2(p.y(), p.x()) + 3.141592653589793) *
+                                   (kBearingBins / 6.283185307179586));
   return std::clamp(bin, 0, kBearingBins - 1);
 }
 
@@ -211,16 +225,20 @@ int bearing_bin(const Eigen::Vector2d& p) {
 // around the circle.
 std::vector<std::int32_t> build_bearing_index(const std::vector<Eigen::Vector2d>& points) {
   std::vector<std::int32_t> bins(kBearingBins, -1);
-  for (std::size_t i = 0; i < points.size(); ++i) bins[static_cast<std::size_t>(bearing_bin(points[i]))] = static_cast<std::int32_t>(i);
+  for (std::size_t i = 0; i < points.size(); ++i)
+    bins[static_cast<std::size_t>(bearing_bin(points[i]))] = static_cast<std::int32_t>(i);
   if (points.empty()) return {};
   std::vector<int> distance(kBearingBins, kBearingBins);
   std::vector<std::int32_t> filled = bins;
   for (int dir : {1, -1}) {  // two laps in each direction reach every bin, across the wrap too
     int last = -1, since = kBearingBins;
     for (int k = 0; k < 2 * kBearingBins; ++k) {
-      const auto b = static_cast<std::size_t>(dir > 0 ? k % kBearingBins : (2 * kBearingBins - 1 - k) % kBearingBins);
-      if (bins[b] >= 0) last = bins[b], since = 0;
-      else if (last >= 0) ++since;
+      const auto b = static_cast<std::size_t>(dir > 0 ? k % kBearingBins
+                                                      : (2 * kBearingBins - 1 - k) % kBearingBins);
+      if (bins[b] >= 0)
+        last = bins[b], since = 0;
+      else if (last >= 0)
+        ++since;
       if (last >= 0 && since < distance[b]) {
         distance[b] = since;
         filled[b] = last;
@@ -257,7 +275,8 @@ class NearestWithin {
 
 }  // namespace
 
-std::optional<std::size_t> PreparedScan::nearest(const Eigen::Vector2d& query, double max_distance) const {
+std::optional<std::size_t> PreparedScan::nearest(const Eigen::Vector2d& query,
+                                                 double max_distance) const {
   if (!index || points.empty() || !(max_distance > 0.0)) return std::nullopt;
   NearestWithin result(max_distance);
   index->tree().findNeighbors(result, query.data(), nanoflann::SearchParams());
@@ -267,8 +286,9 @@ std::optional<std::size_t> PreparedScan::nearest(const Eigen::Vector2d& query, d
 SE2 SweepMotion::at(double tau) const {
   if (yaw.empty()) return SE2::exp(tau * twist);
   // Gyro yaw, interpolated; the translation integrated at the mean heading (midpoint rule).
-  const auto it = std::lower_bound(yaw.begin(), yaw.end(), tau,
-                                   [](const std::pair<double, double>& s, double t) { return s.first < t; });
+  const auto it =
+      std::lower_bound(yaw.begin(), yaw.end(), tau,
+                       [](const std::pair<double, double>& s, double t) { return s.first < t; });
   double heading = 0.0;
   if (it == yaw.end()) {
     heading = yaw.back().second;
@@ -308,7 +328,9 @@ class SampledSweep {
   /// A rigid motion of the plane, as sampled or interpolated.
   struct Motion {
     double x, y, c, s;
-    Eigen::Vector2d apply(const Eigen::Vector2d& p) const { return {x + c * p.x() - s * p.y(), y + s * p.x() + c * p.y()}; }
+    Eigen::Vector2d apply(const Eigen::Vector2d& p) const {
+      return {x + c * p.x() - s * p.y(), y + s * p.x() + c * p.y()};
+    }
     Eigen::Matrix2d rotation() const {
       Eigen::Matrix2d r;
       r << c, -s, s, c;
@@ -317,12 +339,15 @@ class SampledSweep {
   };
   /// The motion at τ, clamped to the sampled span.
   Motion at(double tau) const {
-    const double u = step_ > 0.0 ? std::clamp((tau - begin_) / step_, 0.0, static_cast<double>(kIntervals)) : 0.0;
+    const double u = step_ > 0.0
+                         ? std::clamp((tau - begin_) / step_, 0.0, static_cast<double>(kIntervals))
+                         : 0.0;
     const int k = std::min(static_cast<int>(u), kIntervals - 1);
     const double t = u - k;
     const Motion& a = samples_[k];
     const Motion& b = samples_[k + 1];
-    Motion m{a.x + t * (b.x - a.x), a.y + t * (b.y - a.y), a.c + t * (b.c - a.c), a.s + t * (b.s - a.s)};
+    Motion m{a.x + t * (b.x - a.x), a.y + t * (b.y - a.y), a.c + t * (b.c - a.c),
+             a.s + t * (b.s - a.s)};
     // One Newton step towards unit length: the chord is short by at most 1e-5 here.
     const double f = 1.5 - 0.5 * (m.c * m.c + m.s * m.s);
     m.c *= f;
@@ -350,7 +375,8 @@ std::pair<double, double> time_span(const std::vector<double>& times) {
 }
 
 // The gated beams as points, deskewed, with their times (0 where the scan has none).
-TimedPoints timed_points(const Scan& scan, const SweepMotion& motion, double range_min, double range_max) {
+TimedPoints timed_points(const Scan& scan, const SweepMotion& motion, double range_min,
+                         double range_max) {
   scan.check_consistent();
   TimedPoints out;
   out.points.reserve(scan.size());
@@ -358,7 +384,8 @@ TimedPoints timed_points(const Scan& scan, const SweepMotion& motion, double ran
   std::optional<SampledSweep> sweep;
   if (motion.moving()) {
     const auto [begin, end] = time_span(scan.relative_times);
-    sweep.emplace(std::min(begin, 0.0), std::max(end, 0.0), [&](double tau) { return motion.at(tau); });
+    sweep.emplace(std::min(begin, 0.0), std::max(end, 0.0),
+                  [&](double tau) { return motion.at(tau); });
   }
   BeamDirections directions(scan);
   for (std::size_t i = 0; i < scan.size(); ++i) {
@@ -388,7 +415,8 @@ std::vector<Eigen::Vector2d> deskewed_points(const Scan& scan, const SweepMotion
   return timed_points(scan, motion, range_min, range_max).points;
 }
 
-PreparedScan redeskew(const PreparedScan& prepared, const SweepMotion& before, const SweepMotion& after) {
+PreparedScan redeskew(const PreparedScan& prepared, const SweepMotion& before,
+                      const SweepMotion& after) {
   PreparedScan out;
   out.timestamp = prepared.timestamp;
   out.beams = prepared.beams;
@@ -397,7 +425,8 @@ PreparedScan redeskew(const PreparedScan& prepared, const SweepMotion& before, c
   out.points.reserve(prepared.size());
   out.covariances.reserve(prepared.size());
   const auto [begin, end] = time_span(prepared.times);
-  const SampledSweep move(begin, end, [&](double tau) { return after.at(tau) * before.at(tau).inverse(); });
+  const SampledSweep move(begin, end,
+                          [&](double tau) { return after.at(tau) * before.at(tau).inverse(); });
   for (std::size_t i = 0; i < prepared.size(); ++i) {
     const SampledSweep::Motion m = move.at(prepared.times[i]);
     const Eigen::Matrix2d rotation = m.rotation();
@@ -408,11 +437,13 @@ PreparedScan redeskew(const PreparedScan& prepared, const SweepMotion& before, c
   return out;
 }
 
-PreparedScan preprocess(const Scan& scan, const PreprocessSettings& settings, const SweepMotion& motion) {
+PreparedScan preprocess(const Scan& scan, const PreprocessSettings& settings,
+                        const SweepMotion& motion) {
   PreparedScan out;
   out.timestamp = scan.timestamp;
   out.beams = scan.size();
-  TimedPoints gated = timed_points(scan, settings.deskew ? motion : SweepMotion{}, settings.range_min, settings.range_max);
+  TimedPoints gated = timed_points(scan, settings.deskew ? motion : SweepMotion{},
+                                   settings.range_min, settings.range_max);
   out.valid_beams = gated.points.size();
   const TimedPoints timed = voxel_downsample(std::move(gated), settings.voxel_size);
   const std::vector<Eigen::Vector2d>& points = timed.points;

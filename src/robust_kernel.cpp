@@ -7,9 +7,12 @@ namespace a1slam {
 
 std::string to_string(RobustKernel kernel) {
   switch (kernel) {
-    case RobustKernel::none: return "none";
-    case RobustKernel::huber: return "huber";
-    case RobustKernel::cauchy: return "cauchy";
+    case RobustKernel::none:
+      return "none";
+    case RobustKernel::huber:
+      return "huber";
+    case RobustKernel::cauchy:
+      return "cauchy";
   }
   return "none";
 }

@@ -50,7 +50,8 @@ Scan Scan::with_sweep_time(double duration) const {
   Scan timed = *this;
   const std::size_t n = size();
   timed.metadata.time_increment = n > 0 ? duration / static_cast<double>(n) : 0.0;
-  for (std::size_t i = 0; i < n; ++i) timed.relative_times[i] = static_cast<double>(i) * timed.metadata.time_increment;
+  for (std::size_t i = 0; i < n; ++i)
+    timed.relative_times[i] = static_cast<double>(i) * timed.metadata.time_increment;
   return timed;
 }
 

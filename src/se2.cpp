@@ -12,14 +12,20 @@ double normalize_angle(double angle) {
   return wrapped;
 }
 
-Quaternion quaternion_from_yaw(double yaw) { return {0.0, 0.0, std::sin(0.5 * yaw), std::cos(0.5 * yaw)}; }
+Quaternion quaternion_from_yaw(double yaw) {
+  return {0.0, 0.0, std::sin(0.5 * yaw), std::cos(0.5 * yaw)};
+}
 
 double yaw_from_quaternion(const Quaternion& q) {
   return std::atan2(2.0 * (q.w * q.z + q.x * q.y), 1.0 - 2.0 * (q.y * q.y + q.z * q.z));
 }
 
 SE2::SE2(double x, double y, double theta)
-    : x_(x), y_(y), theta_(normalize_angle(theta)), cos_(std::cos(theta_)), sin_(std::sin(theta_)) {}
+    : x_(x),
+      y_(y),
+      theta_(normalize_angle(theta)),
+      cos_(std::cos(theta_)),
+      sin_(std::sin(theta_)) {}
 
 Eigen::Matrix2d SE2::rotation() const {
   Eigen::Matrix2d r;
@@ -37,7 +43,8 @@ SE2::Matrix3 SE2::matrix() const {
 SE2 SE2::operator*(const SE2& other) const {
   const double c = cos_, s = sin_;
   return {x_ + c * other.x_ - s * other.y_, y_ + s * other.x_ + c * other.y_,
-          normalize_angle(theta_ + other.theta_), c * other.cos_ - s * other.sin_, s * other.cos_ + c * other.sin_};
+          normalize_angle(theta_ + other.theta_), c * other.cos_ - s * other.sin_,
+          s * other.cos_ + c * other.sin_};
 }
 
 SE2 SE2::inverse() const {

@@ -15,7 +15,8 @@ bool SlidingWindow::wants_keyframe(const SE2& pose, const SE2& newest_keyframe_p
   if (keyframes_.empty()) return true;
   if (settings_.keyframe_distance <= 0.0 && settings_.keyframe_angle <= 0.0) return true;
   const SE2 motion = newest_keyframe_pose.between(pose);
-  return (settings_.keyframe_distance > 0.0 && motion.translation().norm() >= settings_.keyframe_distance) ||
+  return (settings_.keyframe_distance > 0.0 &&
+          motion.translation().norm() >= settings_.keyframe_distance) ||
          (settings_.keyframe_angle > 0.0 && std::abs(motion.theta()) >= settings_.keyframe_angle);
 }
 

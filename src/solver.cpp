@@ -31,7 +31,8 @@ Problem make_problem(const PoseGraph& graph, std::vector<std::size_t> free) {
   Problem p;
   std::sort(free.begin(), free.end());
   free.erase(std::unique(free.begin(), free.end()), free.end());
-  if (!free.empty() && free.back() >= graph.size()) throw std::invalid_argument("Solver: unknown pose id");
+  if (!free.empty() && free.back() >= graph.size())
+    throw std::invalid_argument("Solver: unknown pose id");
   p.free = std::move(free);
   if (p.free.size() == graph.size()) {
     p.factors.resize(graph.factors().size());
@@ -171,23 +172,25 @@ std::vector<std::size_t> all_poses(const PoseGraph& graph) {
   return ids;
 }
 
-SolveReport DenseSolver::solve(PoseGraph& graph, const std::vector<std::size_t>& free_poses, int max_iterations,
-                               double tolerance) const {
+SolveReport DenseSolver::solve(PoseGraph& graph, const std::vector<std::size_t>& free_poses,
+                               int max_iterations, double tolerance) const {
   const Problem p = make_problem(graph, free_poses);
   const auto n = static_cast<Eigen::Index>(3 * p.free.size());
-  return gauss_newton(graph, p, max_iterations, tolerance, [&](Eigen::VectorXd* delta, double* cost, double* gain) {
-    Eigen::MatrixXd h = Eigen::MatrixXd::Zero(n, n);
-    Eigen::VectorXd b;
-    *cost = linearize(graph, p, &b, [&](int r, int c, const Eigen::Matrix3d& block) {
-      h.block<3, 3>(3 * r, 3 * c) += block;
-    });
-    h.diagonal() += kDamping * (h.diagonal().array() + 1.0).matrix();
-    const Eigen::LLT<Eigen::MatrixXd> llt(h);  // positive definite with the damping; no pivoting needed
-    if (llt.info() != Eigen::Success) return false;
-    *delta = llt.solve(-b);
-    *gain = -0.5 * b.dot(*delta);
-    return delta->allFinite();
-  });
+  return gauss_newton(
+      graph, p, max_iterations, tolerance, [&](Eigen::VectorXd* delta, double* cost, double* gain) {
+        Eigen::MatrixXd h = Eigen::MatrixXd::Zero(n, n);
+        Eigen::VectorXd b;
+        *cost = linearize(graph, p, &b, [&](int r, int c, const Eigen::Matrix3d& block) {
+          h.block<3, 3>(3 * r, 3 * c) += block;
+        });
+        h.diagonal() += kDamping * (h.diagonal().array() + 1.0).matrix();
+        const Eigen::LLT<Eigen::MatrixXd> llt(
+            h);  // positive definite with the damping; no pivoting needed
+        if (llt.info() != Eigen::Success) return false;
+        *delta = llt.solve(-b);
+        *gain = -0.5 * b.dot(*delta);
+        return delta->allFinite();
+      });
 }
 
 namespace {
@@ -201,7 +204,8 @@ class LowerBlockMatrix {
     const auto n = static_cast<Eigen::Index>(3 * p.free.size());
     std::vector<std::pair<int, int>> blocks;  // (block row, block column), row >= column
     blocks.reserve(p.free.size() + p.factors.size());
-    for (std::size_t k = 0; k < p.free.size(); ++k) blocks.emplace_back(static_cast<int>(k), static_cast<int>(k));
+    for (std::size_t k = 0; k < p.free.size(); ++k)
+      blocks.emplace_back(static_cast<int>(k), static_cast<int>(k));
     for (std::size_t id : p.factors) {
       const Factor& f = graph.factors()[id];
       const int si = p.slot(f.from), sj = f.is_prior() ? -1 : p.slot(f.to);
@@ -234,7 +238,8 @@ class LowerBlockMatrix {
       const int begin = matrix_.outerIndexPtr()[column], end = matrix_.outerIndexPtr()[column + 1];
       const int first_row = r == c ? column : 3 * r;  // the diagonal block's lower part only
       const int at = static_cast<int>(std::lower_bound(rows + begin, rows + end, first_row) - rows);
-      for (int row = first_row; row < 3 * r + 3; ++row) matrix_.valuePtr()[at + row - first_row] += block(row - 3 * r, j);
+      for (int row = first_row; row < 3 * r + 3; ++row)
+        matrix_.valuePtr()[at + row - first_row] += block(row - 3 * r, j);
     }
   }
   /// Adds `relative` times (diagonal + 1) to the diagonal: the first stored entry of each column.
@@ -252,23 +257,25 @@ class LowerBlockMatrix {
 
 }  // namespace
 
-SolveReport SparseSolver::solve(PoseGraph& graph, const std::vector<std::size_t>& free_poses, int max_iterations,
-                                double tolerance) const {
+SolveReport SparseSolver::solve(PoseGraph& graph, const std::vector<std::size_t>& free_poses,
+                                int max_iterations, double tolerance) const {
   const Problem p = make_problem(graph, free_poses);
   LowerBlockMatrix h(graph, p);
   Eigen::SimplicialLDLT<Eigen::SparseMatrix<double>, Eigen::Lower> ldlt;
   ldlt.analyzePattern(h.matrix());
-  return gauss_newton(graph, p, max_iterations, tolerance, [&](Eigen::VectorXd* delta, double* cost, double* gain) {
-    h.set_zero();
-    Eigen::VectorXd b;
-    *cost = linearize(graph, p, &b, [&](int r, int c, const Eigen::Matrix3d& block) { h.add(r, c, block); });
-    h.damp(kDamping);
-    ldlt.factorize(h.matrix());
-    if (ldlt.info() != Eigen::Success) return false;
-    *delta = ldlt.solve(-b);
-    *gain = -0.5 * b.dot(*delta);
-    return delta->allFinite();
-  });
+  return gauss_newton(
+      graph, p, max_iterations, tolerance, [&](Eigen::VectorXd* delta, double* cost, double* gain) {
+        h.set_zero();
+        Eigen::VectorXd b;
+        *cost = linearize(graph, p, &b,
+                          [&](int r, int c, const Eigen::Matrix3d& block) { h.add(r, c, block); });
+        h.damp(kDamping);
+        ldlt.factorize(h.matrix());
+        if (ldlt.info() != Eigen::Success) return false;
+        *delta = ldlt.solve(-b);
+        *gain = -0.5 * b.dot(*delta);
+        return delta->allFinite();
+      });
 }
 
 }  // namespace a1slam

@@ -14,8 +14,7 @@ Trajectory::Trajectory(std::vector<StampedPose> poses) {
 void Trajectory::push_back(double time, const SE2& pose) {
   if (!poses_.empty() && !(time > poses_.back().time)) {
     throw std::invalid_argument("Trajectory: time " + std::to_string(time) +
-                                " is not after the previous " +
-                                std::to_string(poses_.back().time));
+                                " is not after the previous " + std::to_string(poses_.back().time));
   }
   poses_.push_back({time, pose});
 }

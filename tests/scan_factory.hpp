@@ -11,8 +11,8 @@
 namespace a1slam::test {
 
 /// A 360° scan taken from `pose` in `world`, all beams at once, with Gaussian range noise.
-inline Scan static_scan(const sim::World& world, const SE2& pose, int beams = 720, double noise = 0.0,
-                        double range_max = 12.0, unsigned seed = 1) {
+inline Scan static_scan(const sim::World& world, const SE2& pose, int beams = 720,
+                        double noise = 0.0, double range_max = 12.0, unsigned seed = 1) {
   ScanMetadata m;
   m.angle_min = -std::numbers::pi;
   m.angle_increment = 2 * std::numbers::pi / beams;
@@ -24,7 +24,8 @@ inline Scan static_scan(const sim::World& world, const SE2& pose, int beams = 72
   for (std::size_t i = 0; i < scan.size(); ++i) {
     const double a = pose.theta() + scan.angles[i];
     const double r = world.cast_horizontal(pose.translation(), {std::cos(a), std::sin(a)});
-    scan.ranges[i] = std::isfinite(r) && r < range_max ? r + (noise > 0 ? noise * n(rng) : 0.0) : range_max;
+    scan.ranges[i] =
+        std::isfinite(r) && r < range_max ? r + (noise > 0 ? noise * n(rng) : 0.0) : range_max;
   }
   return scan;
 }

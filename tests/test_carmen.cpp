@@ -1,13 +1,12 @@
-#include "a1slam/io/carmen.hpp"
-
-#include <gtest/gtest.h>
 #include <fmt/format.h>
+#include <gtest/gtest.h>
 #include <zlib.h>
 
 #include <fstream>
 #include <numbers>
 
 #include "a1slam/io/atomic_file.hpp"
+#include "a1slam/io/carmen.hpp"
 #include "test_helpers.hpp"
 
 namespace a1slam {
@@ -135,7 +134,7 @@ TEST(Carmen, GzipFileReadsLikePlain) {
 TEST(Carmen, MalformedLinesAreSkippedWithLocatedWarnings) {
   test::TempDir dir;
   std::string text = flaser(180, 2.0, 1.0);
-  text += "FLASER 180 1 2 3\n";  // wrong count
+  text += "FLASER 180 1 2 3\n";                       // wrong count
   text += "FLASER 2 1 x 0 0 0 0 0 0 1.5 host 1.5\n";  // non-numeric
   text += flaser(180, 2.0, 2.0);
   std::string last = flaser(180, 2.0, 3.0);

@@ -1,10 +1,10 @@
 // The a1slam tool as a user runs it: subcommands, outputs that parse back, clear errors.
 #include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include <array>
 #include <cstdio>
 #include <fstream>
+#include <nlohmann/json.hpp>
 
 #include "a1slam/eval/metrics.hpp"
 #include "a1slam/io/atomic_file.hpp"
@@ -25,7 +25,8 @@ Result cli(const std::string& args) {
   Result r;
   FILE* pipe = popen(command.c_str(), "r");
   std::array<char, 4096> buffer{};
-  while (pipe != nullptr && std::fgets(buffer.data(), buffer.size(), pipe) != nullptr) r.output += buffer.data();
+  while (pipe != nullptr && std::fgets(buffer.data(), buffer.size(), pipe) != nullptr)
+    r.output += buffer.data();
   const int status = pipe != nullptr ? pclose(pipe) : -1;
   r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return r;
@@ -36,7 +37,8 @@ TEST(Cli, SimulateRunEvalEndToEnd) {
   const std::string sim = (dir / "sim").string(), out = (dir / "out").string();
   ASSERT_EQ(cli("simulate --preset a1_2 --duration 6 -o " + sim).code, 0);
   // --set before the log must not swallow it.
-  const Result run = cli("run --set window.size=10 " + sim + "/scans.log -o " + out + " --ground-truth " + sim + "/ground_truth.tum");
+  const Result run = cli("run --set window.size=10 " + sim + "/scans.log -o " + out +
+                         " --ground-truth " + sim + "/ground_truth.tum");
   ASSERT_EQ(run.code, 0) << run.output;
   EXPECT_NE(run.output.find("60 scans (60 used"), std::string::npos) << run.output;
   for (const char* file : {"map.pgm", "map.yaml", "map.png", "report.html", "ape_over_time.png"}) {
@@ -60,15 +62,18 @@ TEST(Cli, SimulateRunEvalEndToEnd) {
   const auto j = nlohmann::json::parse(ape.output);
   EXPECT_LT(j["translation_m"]["rmse"].get<double>(), 0.01);
   EXPECT_EQ(j["translation_m"]["count"], 60);
-  const Result rpe = cli("eval rpe " + sim + "/ground_truth.tum " + out + "/trajectory.tum --delta 1 --unit m");
+  const Result rpe =
+      cli("eval rpe " + sim + "/ground_truth.tum " + out + "/trajectory.tum --delta 1 --unit m");
   EXPECT_EQ(rpe.code, 0) << rpe.output;
   EXPECT_NE(rpe.output.find("RPE (delta 1 m)"), std::string::npos);
-  const Result map = cli("map " + sim + "/scans.log " + out + "/trajectory.tum -o " + (dir / "map").string() +
-                         " --ground-truth " + sim + "/ground_truth.tum --set map.resolution=0.1");
+  const Result map =
+      cli("map " + sim + "/scans.log " + out + "/trajectory.tum -o " + (dir / "map").string() +
+          " --ground-truth " + sim + "/ground_truth.tum --set map.resolution=0.1");
   ASSERT_EQ(map.code, 0) << map.output;
   const auto yaml = io::read_file((dir / "map/map.yaml").string());
   EXPECT_NE(yaml.find("resolution: 0.1"), std::string::npos) << yaml;
-  const Result plot = cli("eval ape " + sim + "/ground_truth.tum " + out + "/trajectory.tum --plot " + (dir / "plots").string());
+  const Result plot = cli("eval ape " + sim + "/ground_truth.tum " + out +
+                          "/trajectory.tum --plot " + (dir / "plots").string());
   EXPECT_EQ(plot.code, 0);
   EXPECT_TRUE(std::filesystem::exists(dir / "plots/trajectories.png"));
   EXPECT_TRUE(std::filesystem::exists(dir / "plots/ape_over_time.png"));
@@ -82,25 +87,32 @@ TEST(Cli, GyroInputIsAccepted) {
   ASSERT_EQ(cli("simulate --preset a1_1 --aggressive --rate 5 --duration 8 -o " + sim).code, 0);
   const Result run = cli("run " + sim + "/scans.log --imu " + sim + "/imu.csv -o " + out);
   ASSERT_EQ(run.code, 0) << run.output;
-  const auto ape = eval::ape(io::read_tum(sim + "/ground_truth.tum"), io::read_tum(out + "/trajectory.tum"));
+  const auto ape =
+      eval::ape(io::read_tum(sim + "/ground_truth.tum"), io::read_tum(out + "/trajectory.tum"));
   EXPECT_LT(ape.translation.rmse, 0.05);
 }
 
 TEST(Cli, BadInputGivesAClearErrorAndNoCrash) {
   test::TempDir dir;
   io::write_file_atomic(dir / "empty.log", "");
-  io::write_file_atomic(dir / "binary.log", std::string("\x7f" "ELF\x02\x01\x01\0\0\0", 10));
+  io::write_file_atomic(dir / "binary.log", std::string("\x7f"
+                                                        "ELF\x02\x01\x01\0\0\0",
+                                                        10));
   io::write_file_atomic(dir / "bad.yaml", "window:\n  sise: 3\n");
   const std::string out = (dir / "out").string();
   const std::pair<std::string, std::string> cases[] = {
       {"run " + (dir / "empty.log").string() + " -o " + out, "empty.log: only 0 of 0 scans usable"},
-      {"run " + (dir / "binary.log").string() + " -o " + out, "binary.log:1: not a text CARMEN log"},
+      {"run " + (dir / "binary.log").string() + " -o " + out,
+       "binary.log:1: not a text CARMEN log"},
       {"run " + (dir / "missing.log").string() + " -o " + out, "missing.log: cannot open"},
-      {"run x.log -o " + out + " -c " + (dir / "bad.yaml").string(), "bad.yaml:2: unknown key 'window.sise'"},
+      {"run x.log -o " + out + " -c " + (dir / "bad.yaml").string(),
+       "bad.yaml:2: unknown key 'window.sise'"},
       {"run x.log -o " + out + " --set window.size=-1", "window.size must be"},
       // The reference is read before the log, so a bad one fails before any work is done.
-      {"run x.log -o " + out + " --ground-truth " + (dir / "missing.tum").string(), "missing.tum: cannot open"},
-      {"eval ape " + (dir / "missing.tum").string() + " " + (dir / "missing.tum").string(), "missing.tum: cannot open"},
+      {"run x.log -o " + out + " --ground-truth " + (dir / "missing.tum").string(),
+       "missing.tum: cannot open"},
+      {"eval ape " + (dir / "missing.tum").string() + " " + (dir / "missing.tum").string(),
+       "missing.tum: cannot open"},
       {"simulate --preset nowhere -o " + out, "unknown preset 'nowhere'"},
   };
   for (const auto& [args, expected] : cases) {
@@ -111,11 +123,14 @@ TEST(Cli, BadInputGivesAClearErrorAndNoCrash) {
 }
 
 TEST(CliShared, BrokenTimestampsInARealLogAreAnErrorNotASilentSuccess) {
-  A1SLAM_REQUIRE_SHARED(path, "carmen/infinite-corridor-corrected.log.gz");  // uint32 wrap after scan 1
+  A1SLAM_REQUIRE_SHARED(path,
+                        "carmen/infinite-corridor-corrected.log.gz");  // uint32 wrap after scan 1
   test::TempDir dir;
   const Result r = cli("run " + path.string() + " -o " + (dir / "out").string());
   EXPECT_EQ(r.code, 1) << r.output;
-  EXPECT_NE(r.output.find("only 2 of 1941 scans usable; 1939 x timestamp not increasing"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("only 2 of 1941 scans usable; 1939 x timestamp not increasing"),
+            std::string::npos)
+      << r.output;
   EXPECT_TRUE(std::filesystem::exists(dir / "out/trajectory.tum"));  // what there was is kept
 }
 

@@ -1,8 +1,7 @@
-#include "a1slam/io/config_yaml.hpp"
-
 #include <gtest/gtest.h>
 
 #include "a1slam/io/atomic_file.hpp"
+#include "a1slam/io/config_yaml.hpp"
 #include "test_helpers.hpp"
 
 namespace a1slam {
@@ -10,7 +9,8 @@ namespace {
 
 TEST(ConfigYaml, OverridesOnlyWhatItNames) {
   SlamConfig config;
-  io::apply_config_yaml("window:\n  size: 8\ngicp:\n  kernel: huber\nmotion:\n  use_imu: true\n", "t.yaml", &config);
+  io::apply_config_yaml("window:\n  size: 8\ngicp:\n  kernel: huber\nmotion:\n  use_imu: true\n",
+                        "t.yaml", &config);
   EXPECT_EQ(config.window.size, 8);
   EXPECT_EQ(config.gicp.kernel, RobustKernel::huber);
   EXPECT_TRUE(config.motion.use_imu);
@@ -32,8 +32,10 @@ TEST(ConfigYaml, DumpReadsBackToTheSameValues) {
 
 TEST(ConfigYaml, ShippedDefaultFileMatchesTheDefaults) {
   // config/default.yaml documents every setting; it must say what the code does.
-  const std::string shipped = io::read_file(std::filesystem::path(A1SLAM_SOURCE_DIR) / "config/default.yaml");
-  EXPECT_EQ(shipped, io::dump_config(SlamConfig{})) << "regenerate with: a1slam run --dump-config > config/default.yaml";
+  const std::string shipped =
+      io::read_file(std::filesystem::path(A1SLAM_SOURCE_DIR) / "config/default.yaml");
+  EXPECT_EQ(shipped, io::dump_config(SlamConfig{}))
+      << "regenerate with: a1slam run --dump-config > config/default.yaml";
 }
 
 TEST(ConfigYaml, UnknownKeysAndBadValuesNameFileLineAndKey) {

@@ -1,8 +1,7 @@
-#include "a1slam/io/g2o.hpp"
-
 #include <gtest/gtest.h>
 
 #include "a1slam/io/atomic_file.hpp"
+#include "a1slam/io/g2o.hpp"
 #include "a1slam/solver.hpp"
 #include "test_helpers.hpp"
 

@@ -1,9 +1,8 @@
-#include "a1slam/gicp.hpp"
-
 #include <gtest/gtest.h>
 
 #include <numbers>
 
+#include "a1slam/gicp.hpp"
 #include "scan_factory.hpp"
 
 namespace a1slam {
@@ -58,7 +57,8 @@ TEST(Gicp, LargeInitialErrorWithinTheBasinAndPartialOverlap) {
   const SE2 a(-5.0, 5.0, 0.0), b(-3.5, 5.1, 0.2);
   const PreparedScan pa = prepare(office, a, 0.005, 1, 8.0), pb = prepare(office, b, 0.005, 2, 8.0);
   const SE2 truth = a.between(b);
-  const RegistrationResult r = register_scans(pa, pb, truth * SE2(0.25, -0.15, 8 * kDeg), GicpSettings{});
+  const RegistrationResult r =
+      register_scans(pa, pb, truth * SE2(0.25, -0.15, 8 * kDeg), GicpSettings{});
   ASSERT_TRUE(r.ok()) << to_string(r.status);
   expect_pose_near(r.T_target_source, truth, 5e-3, 0.2 * kDeg);
 }
@@ -69,7 +69,8 @@ TEST(Gicp, CorridorIsReportedDegenerate) {
   const PreparedScan pb = prepare(corridor, SE2(0.3, 0.05, 0.02), 0.0, 1, 8.0);
   const RegistrationResult r = register_scans(pa, pb, SE2(), GicpSettings{});
   const sim::World room = sim::mocap_room();
-  const RegistrationResult good = register_scans(prepare(room, SE2()), prepare(room, SE2(0.1, 0, 0)), SE2(), GicpSettings{});
+  const RegistrationResult good =
+      register_scans(prepare(room, SE2()), prepare(room, SE2(0.1, 0, 0)), SE2(), GicpSettings{});
   EXPECT_LT(r.degeneracy, 0.01) << r.degeneracy;
   EXPECT_GT(good.degeneracy, 0.05) << good.degeneracy;
   // Across the corridor and in rotation it is still well constrained.
@@ -84,10 +85,14 @@ TEST(Gicp, BadInputComesBackAsStatusNotCrash) {
   PreparedScan one = good;
   one.points.resize(1);
   one.covariances.resize(1);
-  EXPECT_EQ(register_scans(good, empty, SE2(), GicpSettings{}).status, RegistrationStatus::too_few_points);
-  EXPECT_EQ(register_scans(empty, good, SE2(), GicpSettings{}).status, RegistrationStatus::too_few_points);
-  EXPECT_EQ(register_scans(good, one, SE2(), GicpSettings{}).status, RegistrationStatus::too_few_points);
-  EXPECT_EQ(register_scans(good, good, SE2(std::nan(""), 0, 0), GicpSettings{}).status, RegistrationStatus::non_finite);
+  EXPECT_EQ(register_scans(good, empty, SE2(), GicpSettings{}).status,
+            RegistrationStatus::too_few_points);
+  EXPECT_EQ(register_scans(empty, good, SE2(), GicpSettings{}).status,
+            RegistrationStatus::too_few_points);
+  EXPECT_EQ(register_scans(good, one, SE2(), GicpSettings{}).status,
+            RegistrationStatus::too_few_points);
+  EXPECT_EQ(register_scans(good, good, SE2(std::nan(""), 0, 0), GicpSettings{}).status,
+            RegistrationStatus::non_finite);
   // A guess far outside the basin finds too few correspondences instead of a wrong answer.
   EXPECT_EQ(register_scans(good, good, SE2(20, 20, 0), GicpSettings{}).status,
             RegistrationStatus::too_few_correspondences);
@@ -119,7 +124,8 @@ TEST(Gicp, ManyTargetsInParallelMatchSingleRegistrations) {
     EXPECT_EQ(serial[i].T_target_source.theta(), threaded[i].T_target_source.theta());
     const auto single = register_scans(targets[i], source, guesses[i], GicpSettings{});
     EXPECT_EQ(single.T_target_source.y(), serial[i].T_target_source.y());
-    expect_pose_near(serial[i].T_target_source, poses[i].between(SE2(0.3, 0.2, 0.1)), 4e-3, 0.2 * kDeg);
+    expect_pose_near(serial[i].T_target_source, poses[i].between(SE2(0.3, 0.2, 0.1)), 4e-3,
+                     0.2 * kDeg);
   }
   const Parallel two_threads(2);
   const auto split = register_scans(targets[0], source, guesses[0], GicpSettings{}, &two_threads);

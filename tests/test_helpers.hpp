@@ -34,6 +34,6 @@ inline std::filesystem::path shared_data(const std::string& relative) {
 }  // namespace a1slam::test
 
 /// Skips the test, visibly, when a file of ../shared/data is absent (as in a user's clone).
-#define A1SLAM_REQUIRE_SHARED(var, relative)                                  \
-  const auto var = ::a1slam::test::shared_data(relative);                     \
+#define A1SLAM_REQUIRE_SHARED(var, relative)              \
+  const auto var = ::a1slam::test::shared_data(relative); \
   if (var.empty()) GTEST_SKIP() << "shared data not found: " << (relative)

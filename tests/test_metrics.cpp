@@ -1,8 +1,8 @@
-#include "a1slam/eval/metrics.hpp"
-
 #include <gtest/gtest.h>
 
 #include <numbers>
+
+#include "a1slam/eval/metrics.hpp"
 
 namespace a1slam::eval {
 namespace {
@@ -96,9 +96,9 @@ TEST(Metrics, RelationsKnownError) {
   const RelationResult r = relations(rel, est);
   EXPECT_EQ(r.used, 2u);
   EXPECT_EQ(r.missing, 1u);
-  EXPECT_NEAR(r.translation_mean, 0.05, 1e-12);   // 0.1 and 0
+  EXPECT_NEAR(r.translation_mean, 0.05, 1e-12);  // 0.1 and 0
   EXPECT_NEAR(r.translation_sq_mean, 0.005, 1e-12);
-  EXPECT_NEAR(r.rotation_mean, 0.5, 1e-9);        // 0 and 1 deg
+  EXPECT_NEAR(r.rotation_mean, 0.5, 1e-9);  // 0 and 1 deg
   EXPECT_NEAR(r.rotation_std, 0.5, 1e-9);
 }
 

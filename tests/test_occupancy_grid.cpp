@@ -1,5 +1,3 @@
-#include "a1slam/occupancy_grid.hpp"
-
 #include <cairo.h>
 #include <gtest/gtest.h>
 
@@ -7,6 +5,7 @@
 
 #include "a1slam/io/atomic_file.hpp"
 #include "a1slam/io/map_files.hpp"
+#include "a1slam/occupancy_grid.hpp"
 #include "a1slam/pipeline.hpp"
 #include "a1slam/sim/simulator.hpp"
 #include "test_helpers.hpp"
@@ -39,7 +38,8 @@ TEST(OccupancyGrid, NoReturnBeamsClearFreeSpaceOnly) {
   ASSERT_TRUE(grid.cell_of({1.01, 3.01}, &ix, &iy));
   EXPECT_EQ(grid.state(ix, iy), OccupancyGrid::Cell::free);
   for (int y = 0; y < grid.height(); ++y) {
-    for (int x = 0; x < grid.width(); ++x) EXPECT_NE(grid.state(x, y), OccupancyGrid::Cell::occupied);
+    for (int x = 0; x < grid.width(); ++x)
+      EXPECT_NE(grid.state(x, y), OccupancyGrid::Cell::occupied);
   }
 }
 
@@ -59,7 +59,8 @@ TEST(OccupancyGrid, GrowingKeepsWhatWasThere) {
 TEST(MapBuilder, IncrementalAndRebuiltGridsMatchABatchBuild) {
   std::vector<MapKeyframe> keyframes;
   for (int i = 0; i < 10; ++i) {
-    keyframes.push_back({SE2(0.1 * i, 0, 0.05 * i), std::make_shared<const MapScan>(scan_of({{2.0f, 0.5f}, {1.5f, -1.0f}}))});
+    keyframes.push_back({SE2(0.1 * i, 0, 0.05 * i),
+                         std::make_shared<const MapScan>(scan_of({{2.0f, 0.5f}, {1.5f, -1.0f}}))});
   }
   MapBuilder builder(GridSettings{});
   builder.submit({keyframes.begin(), keyframes.begin() + 4});
@@ -110,7 +111,8 @@ TEST(OccupancyGrid, SimulatedRoomMapMatchesTheWorld) {
       const double d = s.world.cast_horizontal(pose.translation(), {std::cos(a), std::sin(a)});
       if (!std::isfinite(d) || d > s.lidar.range_max) continue;
       int ix = 0, iy = 0;
-      const Eigen::Vector2d hit = pose.translation() + d * Eigen::Vector2d(std::cos(a), std::sin(a));
+      const Eigen::Vector2d hit =
+          pose.translation() + d * Eigen::Vector2d(std::cos(a), std::sin(a));
       if (grid.cell_of(T_world_map.inverse() * hit, &ix, &iy)) seen.insert({ix, iy});
     }
   }
@@ -120,7 +122,8 @@ TEST(OccupancyGrid, SimulatedRoomMapMatchesTheWorld) {
     for (int dy = -1; dy <= 1 && !any; ++dy) {
       for (int dx = -1; dx <= 1 && !any; ++dx) {
         const int x = ix + dx, y = iy + dy;
-        any = x >= 0 && y >= 0 && x < grid.width() && y < grid.height() && grid.state(x, y) == OccupancyGrid::Cell::occupied;
+        any = x >= 0 && y >= 0 && x < grid.width() && y < grid.height() &&
+              grid.state(x, y) == OccupancyGrid::Cell::occupied;
       }
     }
     found += any ? 1 : 0;
@@ -136,7 +139,8 @@ TEST(OccupancyGrid, SimulatedRoomMapMatchesTheWorld) {
 
 TEST(MapFiles, MapServerFilesParseBackAndPngDecodes) {
   OccupancyGrid grid;
-  for (int i = 0; i < 5; ++i) grid.insert(SE2(0.3, -0.2, 0.1), scan_of({{2.0f, 0.0f}, {0.0f, 1.5f}, {-1.0f, -1.0f}}));
+  for (int i = 0; i < 5; ++i)
+    grid.insert(SE2(0.3, -0.2, 0.1), scan_of({{2.0f, 0.0f}, {0.0f, 1.5f}, {-1.0f, -1.0f}}));
   test::TempDir dir;
   io::write_map_server(dir / "map", grid);
   const io::MapServerMap map = io::read_map_server(dir / "map.yaml");

@@ -1,13 +1,12 @@
 // End-to-end accuracy of the SLAM pipeline on the simulator's A1 presets, with the bounds of
 // the pipeline issue: trajectories within a stated error of ground truth.
-#include "a1slam/pipeline.hpp"
-
 #include <gtest/gtest.h>
 
 #include <algorithm>
 
 #include "a1slam/eval/metrics.hpp"
 #include "a1slam/io/log_reader.hpp"
+#include "a1slam/pipeline.hpp"
 #include "a1slam/sim/simulator.hpp"
 #include "test_helpers.hpp"
 
@@ -24,7 +23,9 @@ Outcome run(const sim::SimulatedRun& sim, SlamConfig config) {
   Pipeline pipeline(config);
   std::size_t next_imu = 0;
   for (const Scan& scan : sim.scans) {
-    for (; next_imu < sim.imu.size() && sim.imu[next_imu].time <= scan.timestamp + scan.sweep_duration(); ++next_imu) {
+    for (; next_imu < sim.imu.size() &&
+           sim.imu[next_imu].time <= scan.timestamp + scan.sweep_duration();
+         ++next_imu) {
       pipeline.add_imu(sim.imu[next_imu].time, sim.imu[next_imu].yaw_rate);
     }
     pipeline.add_scan(scan);
@@ -91,7 +92,8 @@ TEST_P(AggressiveFiveHertz, FromScansAloneWithinFiveCentimetresOnEverySeed) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(A1, AggressiveFiveHertz, ::testing::Values("a1_1", "a1_2", "a1_3", "a1_4"));
+INSTANTIATE_TEST_SUITE_P(A1, AggressiveFiveHertz,
+                         ::testing::Values("a1_1", "a1_2", "a1_3", "a1_4"));
 
 // A rotating 360° scanner whose log gives no beam timing: deskewed over the median scan period,
 // as accurate as with the sweep time given (the A1 presets: 20-130 % worse without deskewing).
@@ -110,7 +112,8 @@ TEST(Pipeline, SweepTimeOfUntimedFullTurnsIsInferred) {
     off.preprocess.infer_sweep_time = false;
     const double simultaneous = run(untimed, off).final_ape;
     EXPECT_LE(inferred, 1.05 * given) << preset;
-    EXPECT_GT(simultaneous, 1.15 * given) << preset << ": the test would not notice a missing inference";
+    EXPECT_GT(simultaneous, 1.15 * given)
+        << preset << ": the test would not notice a missing inference";
   }
 }
 
@@ -163,7 +166,8 @@ TEST(Pipeline, RejectsBadScansWithReasonsAndKeepsGoing) {
   Scan nan_time = sim.scans[3];
   nan_time.timestamp = std::nan("");
   EXPECT_FALSE(pipeline.add_scan(nan_time).accepted);
-  for (std::size_t k = 3; k < sim.scans.size(); ++k) EXPECT_TRUE(pipeline.add_scan(sim.scans[k]).accepted) << k;
+  for (std::size_t k = 3; k < sim.scans.size(); ++k)
+    EXPECT_TRUE(pipeline.add_scan(sim.scans[k]).accepted) << k;
   EXPECT_EQ(pipeline.stats().rejected.size(), 3u);
   EXPECT_LE(eval::ape(sim.ground_truth, pipeline.trajectory()).translation.rmse, 0.01);
 }
@@ -195,7 +199,8 @@ TEST(Pipeline, OdometryFactorsHoldTheGraphInAFeaturelessCorridor) {
   SlamConfig config;
   config.motion.use_odometry = true;
   Pipeline pipeline(config);
-  for (std::size_t k = 0; k < sim.scans.size(); ++k) pipeline.add_scan(sim.scans[k], sim.odometry[k].pose);
+  for (std::size_t k = 0; k < sim.scans.size(); ++k)
+    pipeline.add_scan(sim.scans[k], sim.odometry[k].pose);
   EXPECT_GT(pipeline.stats().registrations.degenerate, pipeline.stats().registrations.total / 2);
   pipeline.optimize_all();
   // The odometry's own scale error (2 %) over 4 m of travel, not worse.
@@ -214,7 +219,8 @@ TEST(PipelineShared, RealLogCompletesWithoutJumps) {
   const Trajectory t = pipeline.trajectory();
   // Consecutive scans of this thinned log are at most 1.15 m apart; allow twice that.
   for (std::size_t i = 1; i < t.size(); ++i) {
-    EXPECT_LE((t[i].pose.translation() - t[i - 1].pose.translation()).norm(), 2.3) << "jump at pose " << i;
+    EXPECT_LE((t[i].pose.translation() - t[i - 1].pose.translation()).norm(), 2.3)
+        << "jump at pose " << i;
   }
 }
 

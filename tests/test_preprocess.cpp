@@ -1,7 +1,6 @@
-#include "a1slam/preprocess.hpp"
-
 #include <gtest/gtest.h>
 
+#include "a1slam/preprocess.hpp"
 #include "a1slam/sim/simulator.hpp"
 #include "scan_factory.hpp"
 
@@ -47,7 +46,8 @@ TEST(Preprocess, EmptyAndAllInvalidScansGiveEmptyResults) {
   ScanMetadata m;
   m.angle_increment = 0.01;
   m.range_max = 10.0;
-  const PreparedScan p = preprocess(Scan::uniform(0, m, std::vector<double>(100, std::nan(""))), PreprocessSettings{});
+  const PreparedScan p =
+      preprocess(Scan::uniform(0, m, std::vector<double>(100, std::nan(""))), PreprocessSettings{});
   EXPECT_EQ(p.size(), 0u);
   EXPECT_FALSE(p.nearest({0, 0}, 1.0));
 }
@@ -78,7 +78,8 @@ TEST(Preprocess, RedeskewMovesPointsAsPreprocessingWithTheNewMotionWould) {
   s.path.duration = 2.0;
   const sim::SimulatedRun run = sim::simulate(s);
   const Scan& scan = run.scans.back();
-  const SweepMotion before{Eigen::Vector3d(0.3, 0.0, 0.2), {}}, after{Eigen::Vector3d(0.5, 0.1, 1.5), {}};
+  const SweepMotion before{Eigen::Vector3d(0.3, 0.0, 0.2), {}},
+      after{Eigen::Vector3d(0.5, 0.1, 1.5), {}};
   PreprocessSettings settings;
   settings.voxel_size = 0.0;  // one point per beam, so both results line up point by point
   const PreparedScan first = preprocess(scan, settings, before);
@@ -89,10 +90,11 @@ TEST(Preprocess, RedeskewMovesPointsAsPreprocessingWithTheNewMotionWould) {
   double worst_point = 0.0, covariance_change = 0.0, old_offset = 0.0;
   for (std::size_t i = 0; i < moved.size(); ++i) {
     worst_point = std::max(worst_point, (direct.points[i] - moved.points[i]).norm());
-    covariance_change += (direct.covariances[i] - moved.covariances[i]).norm() / static_cast<double>(moved.size());
+    covariance_change +=
+        (direct.covariances[i] - moved.covariances[i]).norm() / static_cast<double>(moved.size());
     old_offset = std::max(old_offset, (direct.points[i] - first.points[i]).norm());
   }
-  EXPECT_GT(old_offset, 0.01);  // the two motions deskew visibly differently ...
+  EXPECT_GT(old_offset, 0.01);   // the two motions deskew visibly differently ...
   EXPECT_LT(worst_point, 1e-6);  // ... and the moved points are where the new one puts them
   // Lines turned with the points; neighbours seen at other times move a little differently
   // (1 rad/s more turn here: a fraction of a degree for most lines).

@@ -1,10 +1,10 @@
-#include "a1slam/scan.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <limits>
 #include <numbers>
+
+#include "a1slam/scan.hpp"
 
 namespace a1slam {
 namespace {

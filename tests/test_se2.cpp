@@ -1,10 +1,10 @@
-#include "a1slam/se2.hpp"
-
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numbers>
 #include <random>
+
+#include "a1slam/se2.hpp"
 
 namespace a1slam {
 namespace {
@@ -101,8 +101,10 @@ TEST(SE2, ComposeJacobiansMatchNumeric) {
     const SE2 a = random_pose(rng), b = random_pose(rng);
     Eigen::Matrix3d d_a, d_b;
     SE2::compose_jacobians(a, b, &d_a, &d_b);
-    const auto num_a = numeric_jacobian([&](const Eigen::Vector3d& v) { return (SE2(v) * b).vector(); }, a.vector());
-    const auto num_b = numeric_jacobian([&](const Eigen::Vector3d& v) { return (a * SE2(v)).vector(); }, b.vector());
+    const auto num_a = numeric_jacobian(
+        [&](const Eigen::Vector3d& v) { return (SE2(v) * b).vector(); }, a.vector());
+    const auto num_b = numeric_jacobian(
+        [&](const Eigen::Vector3d& v) { return (a * SE2(v)).vector(); }, b.vector());
     EXPECT_TRUE(d_a.isApprox(num_a, 1e-6)) << d_a << "\n" << num_a;
     EXPECT_TRUE(d_b.isApprox(num_b, 1e-6)) << d_b << "\n" << num_b;
   }
@@ -114,8 +116,10 @@ TEST(SE2, BetweenJacobiansMatchNumeric) {
     const SE2 a = random_pose(rng), b = random_pose(rng);
     Eigen::Matrix3d d_a, d_b;
     SE2::between_jacobians(a, b, &d_a, &d_b);
-    const auto num_a = numeric_jacobian([&](const Eigen::Vector3d& v) { return SE2(v).between(b).vector(); }, a.vector());
-    const auto num_b = numeric_jacobian([&](const Eigen::Vector3d& v) { return a.between(SE2(v)).vector(); }, b.vector());
+    const auto num_a = numeric_jacobian(
+        [&](const Eigen::Vector3d& v) { return SE2(v).between(b).vector(); }, a.vector());
+    const auto num_b = numeric_jacobian(
+        [&](const Eigen::Vector3d& v) { return a.between(SE2(v)).vector(); }, b.vector());
     EXPECT_TRUE(d_a.isApprox(num_a, 1e-6)) << d_a << "\n" << num_a;
     EXPECT_TRUE(d_b.isApprox(num_b, 1e-6)) << d_b << "\n" << num_b;
   }

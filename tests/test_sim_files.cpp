@@ -1,8 +1,7 @@
-#include "a1slam/io/sim_files.hpp"
-
 #include <gtest/gtest.h>
 
 #include "a1slam/io/atomic_file.hpp"
+#include "a1slam/io/sim_files.hpp"
 #include "test_helpers.hpp"
 
 namespace a1slam {
@@ -21,10 +20,8 @@ TEST(WorldFile, RoundTripsAndRejectsBadInput) {
   EXPECT_EQ(io::read_world(dir / "box.yaml").segments.size(), 4u);
 
   const std::pair<const char*, const char*> bad[] = {
-      {"typo.yaml", "segmens: [[0, 0, 1, 1]]\n"},
-      {"short.yaml", "segments: [[0, 0, 1]]\n"},
-      {"text.yaml", "circles: [[0, 0, big]]\n"},
-      {"syntax.yaml", "segments: [[0, 0\n"},
+      {"typo.yaml", "segmens: [[0, 0, 1, 1]]\n"}, {"short.yaml", "segments: [[0, 0, 1]]\n"},
+      {"text.yaml", "circles: [[0, 0, big]]\n"},  {"syntax.yaml", "segments: [[0, 0\n"},
       {"empty.yaml", "name: nothing\n"},
   };
   for (const auto& [name, text] : bad) {
@@ -50,7 +47,8 @@ TEST(ImuCsv, RoundTripAndErrors) {
 
 TEST(Relations, ParsesBenchmarkFormat) {
   test::TempDir dir;
-  io::write_file_atomic(dir / "r.relations", "# t1 t2 x y z roll pitch yaw\n1.5 2.5 0.5 -0.1 0 0 0 0.2\n");
+  io::write_file_atomic(dir / "r.relations",
+                        "# t1 t2 x y z roll pitch yaw\n1.5 2.5 0.5 -0.1 0 0 0 0.2\n");
   const auto r = io::read_relations(dir / "r.relations");
   ASSERT_EQ(r.size(), 1u);
   EXPECT_DOUBLE_EQ(r[0].t2, 2.5);

@@ -16,7 +16,8 @@ TEST(World, RayCastingHitsKnownSurfaces) {
   square.circles.push_back({{1.0, 0.0}, 0.25});
   EXPECT_NEAR(square.cast_horizontal({0, 0}, {1, 0}), 0.75, 1e-12);
   EXPECT_NEAR(square.cast_horizontal({0, 0}, {0, 1}), 2.0, 1e-12);
-  EXPECT_NEAR(square.cast_horizontal({0, 0}, {-std::sqrt(0.5), -std::sqrt(0.5)}), 2.0 * std::sqrt(2.0), 1e-9);
+  EXPECT_NEAR(square.cast_horizontal({0, 0}, {-std::sqrt(0.5), -std::sqrt(0.5)}),
+              2.0 * std::sqrt(2.0), 1e-9);
   EXPECT_NEAR(square.clearance({0, 0}), 0.75, 1e-12);
 }
 
@@ -73,7 +74,8 @@ TEST(Simulator, MotionDistortionMovesBeamsWithTheBody) {
   double worst_static = 0.0;
   for (std::size_t i = 0; i < pts.points.size(); ++i) {
     if (!pts.valid[i]) continue;
-    worst_static = std::max(worst_static, s.world.clearance(run.ground_truth.poses().back().pose * pts.points[i]));
+    worst_static = std::max(
+        worst_static, s.world.clearance(run.ground_truth.poses().back().pose * pts.points[i]));
   }
   // At 0.34 m/s the sweep start pose is wrong by up to 3.4 cm for the last beams.
   EXPECT_GT(worst_static, 0.01);
@@ -113,7 +115,8 @@ TEST(Simulator, AggressiveMotionHasStopsAndFastTurns) {
   double max_rate = 0.0, stopped = 0.0;
   for (double t = 0.0; t < motion.duration(); t += 0.01) {
     max_rate = std::max(max_rate, std::abs(motion.yaw_rate(t)));
-    if ((motion.nominal(t + 0.01).translation() - motion.nominal(t).translation()).norm() < 1e-5) stopped += 0.01;
+    if ((motion.nominal(t + 0.01).translation() - motion.nominal(t).translation()).norm() < 1e-5)
+      stopped += 0.01;
   }
   EXPECT_GT(max_rate, 1.8);
   EXPECT_GT(stopped, 2.0);
@@ -147,7 +150,8 @@ TEST(Simulator, ImuMeasuresTheYawRate) {
   ASSERT_EQ(run.imu.size(), 500u);
   double integrated = 0.0;
   for (const auto& sample : run.imu) integrated += sample.yaw_rate * 0.01;
-  const double truth = normalize_angle(run.ground_truth.poses().back().pose.theta() - run.ground_truth[0].pose.theta());
+  const double truth = normalize_angle(run.ground_truth.poses().back().pose.theta() -
+                                       run.ground_truth[0].pose.theta());
   EXPECT_NEAR(normalize_angle(integrated - truth), 0.0, 0.05);
 }
 

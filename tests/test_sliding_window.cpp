@@ -1,6 +1,6 @@
-#include "a1slam/sliding_window.hpp"
-
 #include <gtest/gtest.h>
+
+#include "a1slam/sliding_window.hpp"
 
 namespace a1slam {
 namespace {

@@ -1,8 +1,8 @@
-#include "a1slam/solver.hpp"
-
 #include <gtest/gtest.h>
 
 #include <random>
+
+#include "a1slam/solver.hpp"
 
 namespace a1slam {
 namespace {
@@ -16,13 +16,15 @@ PoseGraph noisy_loop(std::size_t n, unsigned seed, std::vector<SE2>* truth) {
   for (std::size_t i = 0; i < n; ++i) {
     const double a = 2.0 * 3.14159265358979 * static_cast<double>(i) / static_cast<double>(n);
     truth->emplace_back(3 * std::cos(a), 3 * std::sin(a), a + 1.5707963);
-    g.add_pose(static_cast<double>(i), (*truth)[i] * SE2(noise(rng) * 10, noise(rng) * 10, noise(rng) * 5), true);
+    g.add_pose(static_cast<double>(i),
+               (*truth)[i] * SE2(noise(rng) * 10, noise(rng) * 10, noise(rng) * 5), true);
   }
   g.add_factor({FactorKind::prior, 0, 0, (*truth)[0], information_from_sigmas(1e-3, 1e-3, 1e-3)});
   for (std::size_t i = 0; i < n; ++i) {
     for (std::size_t d = 1; d <= 2; ++d) {
       const std::size_t j = (i + d) % n;
-      const SE2 z = (*truth)[i].between((*truth)[j]) * SE2(noise(rng), noise(rng), noise(rng) * 0.1);
+      const SE2 z =
+          (*truth)[i].between((*truth)[j]) * SE2(noise(rng), noise(rng), noise(rng) * 0.1);
       g.add_factor({FactorKind::skip, i, j, z, information_from_sigmas(0.01, 0.01, 0.001)});
     }
   }
@@ -31,7 +33,8 @@ PoseGraph noisy_loop(std::size_t n, unsigned seed, std::vector<SE2>* truth) {
 
 double worst_error(const PoseGraph& g, const std::vector<SE2>& truth) {
   double worst = 0.0;
-  for (std::size_t i = 0; i < g.size(); ++i) worst = std::max(worst, (g.pose(i).translation() - truth[i].translation()).norm());
+  for (std::size_t i = 0; i < g.size(); ++i)
+    worst = std::max(worst, (g.pose(i).translation() - truth[i].translation()).norm());
   return worst;
 }
 
@@ -69,8 +72,13 @@ TEST(Solver, WindowSolveMovesOnlyFreePosesAndUsesKeyframeAnchors) {
 TEST(Solver, RobustKernelResistsAWrongFactor) {
   std::vector<SE2> truth;
   PoseGraph g = noisy_loop(24, 3, &truth);
-  Factor wrong{FactorKind::loop, 0, 12, truth[0].between(truth[12]) * SE2(2.0, -1.5, 0.8),
-               information_from_sigmas(0.01, 0.01, 0.001), RobustKernel::cauchy, 1.0};
+  Factor wrong{FactorKind::loop,
+               0,
+               12,
+               truth[0].between(truth[12]) * SE2(2.0, -1.5, 0.8),
+               information_from_sigmas(0.01, 0.01, 0.001),
+               RobustKernel::cauchy,
+               1.0};
   g.add_factor(wrong);
   SparseSolver().solve(g, all_poses(g), 50, 1e-9);
   EXPECT_LT(worst_error(g, truth), 0.1);

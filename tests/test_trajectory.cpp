@@ -1,8 +1,8 @@
-#include "a1slam/trajectory.hpp"
-
 #include <gtest/gtest.h>
 
 #include <numbers>
+
+#include "a1slam/trajectory.hpp"
 
 namespace a1slam {
 namespace {

@@ -1,8 +1,7 @@
-#include "a1slam/io/tum.hpp"
-
 #include <gtest/gtest.h>
 
 #include "a1slam/io/atomic_file.hpp"
+#include "a1slam/io/tum.hpp"
 #include "test_helpers.hpp"
 
 namespace a1slam {
@@ -26,7 +25,8 @@ TEST(Tum, WriteReadRoundTrip) {
 
 TEST(Tum, ReadsEvoStyleQuaternionYaw) {
   // 90° about z: q = (0, 0, sin 45°, cos 45°).
-  const auto t = io::parse_tum("# comment\n\n1.0 2 3 0 0 0 0.7071067811865476 0.7071067811865476\n", "x");
+  const auto t =
+      io::parse_tum("# comment\n\n1.0 2 3 0 0 0 0.7071067811865476 0.7071067811865476\n", "x");
   ASSERT_EQ(t.size(), 1u);
   EXPECT_NEAR(t[0].pose.theta(), std::numbers::pi / 2, 1e-12);
 }

@@ -49,33 +49,46 @@ void visit_fields(Config& c, Visitor&& v) {
   v("preprocess.range_min", p.range_min, "m; shorter beams are dropped");
   v("preprocess.range_max", p.range_max, "m; longer beams are dropped");
   v("preprocess.voxel_size", p.voxel_size, "m; points sharing a voxel are merged (0 = off)");
-  v("preprocess.covariance_neighbors", p.covariance_neighbors, "points around each point, in sweep order, for its covariance");
+  v("preprocess.covariance_neighbors", p.covariance_neighbors,
+    "points around each point, in sweep order, for its covariance");
   v("preprocess.neighbor_radius", p.neighbor_radius, "m; farther neighbours are not used");
-  v("preprocess.covariance_epsilon", p.covariance_epsilon, "GICP regularisation: eigenvalues become (1, epsilon)");
+  v("preprocess.covariance_epsilon", p.covariance_epsilon,
+    "GICP regularisation: eigenvalues become (1, epsilon)");
   v("preprocess.deskew", p.deskew, "undo motion during the sweep with the predicted velocity");
-  v("preprocess.infer_sweep_time", p.infer_sweep_time, "360-degree scans without beam timing: spread their beams over the median scan period (a rotating scanner)");
+  v("preprocess.infer_sweep_time", p.infer_sweep_time,
+    "360-degree scans without beam timing: spread their beams over the median scan period (a "
+    "rotating scanner)");
   auto& g = c.gicp;
-  v("gicp.max_correspondence_distance", g.max_correspondence_distance, "m, search radius for correspondences");
-  v("gicp.coarse_correspondence_distance", g.coarse_correspondence_distance, "m, radius of a first coarse stage (0 = none)");
+  v("gicp.max_correspondence_distance", g.max_correspondence_distance,
+    "m, search radius for correspondences");
+  v("gicp.coarse_correspondence_distance", g.coarse_correspondence_distance,
+    "m, radius of a first coarse stage (0 = none)");
   v("gicp.max_iterations", g.max_iterations, "Gauss-Newton iterations per stage");
-  v("gicp.translation_tolerance", g.translation_tolerance, "m; converged when an update is below both tolerances");
+  v("gicp.translation_tolerance", g.translation_tolerance,
+    "m; converged when an update is below both tolerances");
   v("gicp.rotation_tolerance", g.rotation_tolerance, "rad");
   v("gicp.kernel", g.kernel, "robust kernel on correspondences: none, huber, cauchy");
   v("gicp.kernel_width", g.kernel_width, "of that kernel, in Mahalanobis units");
   v("gicp.min_points", g.min_points, "fewer points in either scan: the registration fails");
-  v("gicp.min_inlier_ratio", g.min_inlier_ratio, "fewer source points with a correspondence: the registration fails");
+  v("gicp.min_inlier_ratio", g.min_inlier_ratio,
+    "fewer source points with a correspondence: the registration fails");
   auto& w = c.window;
   v("window.size", w.size, "keyframes each new scan is registered against");
-  v("window.keyframe_distance", w.keyframe_distance, "m moved since the last keyframe to make a new one (0 with keyframe_angle 0: every scan)");
-  v("window.keyframe_angle", w.keyframe_angle, "rad turned since the last keyframe to make a new one");
+  v("window.keyframe_distance", w.keyframe_distance,
+    "m moved since the last keyframe to make a new one (0 with keyframe_angle 0: every scan)");
+  v("window.keyframe_angle", w.keyframe_angle,
+    "rad turned since the last keyframe to make a new one");
   auto& f = c.factors;
-  v("factors.information", f.information, "fixed (the sigmas below) or gicp (registration information x gicp_scale)");
+  v("factors.information", f.information,
+    "fixed (the sigmas below) or gicp (registration information x gicp_scale)");
   v("factors.sigma_x", f.sigma_x, "m, fixed sigma along x");
   v("factors.sigma_y", f.sigma_y, "m, fixed sigma along y");
   v("factors.sigma_theta_deg", f.sigma_theta_deg, "deg, fixed sigma of the rotation");
   v("factors.gicp_scale", f.gicp_scale, "scale from GICP information to 1/m^2");
-  v("factors.min_degeneracy", f.min_degeneracy, "registrations less constrained than this add no factor (0..1)");
-  v("factors.max_fitness", f.max_fitness, "m, mean correspondence distance above which a registration adds no factor");
+  v("factors.min_degeneracy", f.min_degeneracy,
+    "registrations less constrained than this add no factor (0..1)");
+  v("factors.max_fitness", f.max_fitness,
+    "m, mean correspondence distance above which a registration adds no factor");
   v("factors.kernel", f.kernel, "robust kernel on skip factors: none, huber, cauchy");
   v("factors.kernel_width", f.kernel_width, "of that kernel, in sigmas");
   auto& pr = c.prior;
@@ -87,47 +100,81 @@ void visit_fields(Config& c, Visitor&& v) {
   auto& m = c.motion;
   v("motion.use_odometry", m.use_odometry, "predict from odometry and add odometry factors");
   v("motion.odometry_sigma_xy", m.odometry_sigma_xy, "m per m travelled, odometry factors");
-  v("motion.odometry_sigma_theta_deg", m.odometry_sigma_theta_deg, "deg per rad turned (plus 0.5 deg), odometry factors");
+  v("motion.odometry_sigma_theta_deg", m.odometry_sigma_theta_deg,
+    "deg per rad turned (plus 0.5 deg), odometry factors");
   v("motion.use_imu", m.use_imu, "predict the rotation from gyro yaw rates");
   v("motion.max_gap", m.max_gap, "s; after a longer gap between scans, predict no motion ...");
-  v("motion.max_gap_periods", m.max_gap_periods, "... unless it is also no longer than this many recent scan intervals (median of ten): keyframe logs seconds apart keep their motion");
-  v("motion.velocity_span", m.velocity_span, "s of past poses the constant-velocity model (and deskewing) averages over");
-  v("motion.redeskew_threshold", m.redeskew_threshold, "m and rad: deskew and register again when the registered motion moves the end of the sweep this much from the prediction");
-  v("motion.recovery_yaw_step_deg", m.recovery_yaw_step_deg, "deg, yaw offsets tried when registration against the newest keyframe fails");
-  v("motion.recovery_yaw_steps", m.recovery_yaw_steps, "offsets tried on each side (0 = no recovery search)");
-  v("motion.turn_rate_step", m.turn_rate_step, "rad/s; when most of the window fails to register (a turn burst bent the sweep), the scan is tried again as if the robot had turned this much faster or slower since the last scan, deskewed and predicted so");
-  v("motion.turn_rate_steps", m.turn_rate_steps, "such hypotheses on each side (0: none); the one most of the window agrees with is kept");
-  v("motion.fallback_sigma_xy", m.fallback_sigma_xy, "m, motion-model factor when no registration succeeded");
+  v("motion.max_gap_periods", m.max_gap_periods,
+    "... unless it is also no longer than this many recent scan intervals (median of ten): "
+    "keyframe logs seconds apart keep their motion");
+  v("motion.velocity_span", m.velocity_span,
+    "s of past poses the constant-velocity model (and deskewing) averages over");
+  v("motion.redeskew_threshold", m.redeskew_threshold,
+    "m and rad: deskew and register again when the registered motion moves the end of the sweep "
+    "this much from the prediction");
+  v("motion.recovery_yaw_step_deg", m.recovery_yaw_step_deg,
+    "deg, yaw offsets tried when registration against the newest keyframe fails");
+  v("motion.recovery_yaw_steps", m.recovery_yaw_steps,
+    "offsets tried on each side (0 = no recovery search)");
+  v("motion.turn_rate_step", m.turn_rate_step,
+    "rad/s; when most of the window fails to register (a turn burst bent the sweep), the scan is "
+    "tried again as if the robot had turned this much faster or slower since the last scan, "
+    "deskewed and predicted so");
+  v("motion.turn_rate_steps", m.turn_rate_steps,
+    "such hypotheses on each side (0: none); the one most of the window agrees with is kept");
+  v("motion.fallback_sigma_xy", m.fallback_sigma_xy,
+    "m, motion-model factor when no registration succeeded");
   v("motion.fallback_sigma_theta_deg", m.fallback_sigma_theta_deg, "deg, of that factor");
   auto& s = c.solver;
   auto& fe = c.frontend;
-  v("frontend.correlative", fe.correlative, "use the correlative matcher where GICP alone does not hold (failed, or moved further than trusted)");
-  v("frontend.trusted_correction", fe.trusted_correction, "m; an anchor registration moving the prediction further is checked by the correlative matcher");
+  v("frontend.correlative", fe.correlative,
+    "use the correlative matcher where GICP alone does not hold (failed, or moved further than "
+    "trusted)");
+  v("frontend.trusted_correction", fe.trusted_correction,
+    "m; an anchor registration moving the prediction further is checked by the correlative "
+    "matcher");
   v("frontend.trusted_correction_deg", fe.trusted_correction_deg, "deg, the same for rotation");
-  v("frontend.max_ambiguity", fe.max_ambiguity, "a correlative match whose clearly different rival scores above this share of its score is not used (0..1)");
-  v("frontend.submap_keyframes", fe.submap_keyframes, "newest window keyframes rasterised into the correlative matcher's target");
+  v("frontend.max_ambiguity", fe.max_ambiguity,
+    "a correlative match whose clearly different rival scores above this share of its score is not "
+    "used (0..1)");
+  v("frontend.submap_keyframes", fe.submap_keyframes,
+    "newest window keyframes rasterised into the correlative matcher's target");
   auto& cm = c.correlative;
-  v("correlative.resolution", cm.resolution, "m, finest cell of the correlative matcher's likelihood grid");
+  v("correlative.resolution", cm.resolution,
+    "m, finest cell of the correlative matcher's likelihood grid");
   v("correlative.sigma", cm.sigma, "m, spread of the likelihood around each target point");
-  v("correlative.linear_window", cm.linear_window, "m, searched +-this in x and y around the prediction");
-  v("correlative.angular_window_deg", cm.angular_window_deg, "deg, searched +-this around the prediction (180: every turn)");
-  v("correlative.min_angular_step_deg", cm.min_angular_step_deg, "deg; the angular step moves the scan's far points (90th percentile range) by one cell, within these bounds");
+  v("correlative.linear_window", cm.linear_window,
+    "m, searched +-this in x and y around the prediction");
+  v("correlative.angular_window_deg", cm.angular_window_deg,
+    "deg, searched +-this around the prediction (180: every turn)");
+  v("correlative.min_angular_step_deg", cm.min_angular_step_deg,
+    "deg; the angular step moves the scan's far points (90th percentile range) by one cell, within "
+    "these bounds");
   v("correlative.max_angular_step_deg", cm.max_angular_step_deg, "deg");
-  v("correlative.depth", cm.depth, "max-pooled grids for branch and bound: the coarsest cell is 2^(depth-1) fine cells");
-  v("correlative.min_score", cm.min_score, "0..1, mean likelihood of the scan's points below which nothing matches");
-  v("correlative.distinct_distance", cm.distinct_distance, "m; a pose this far from the best (or distinct_angle_deg turned) is a rival for the ambiguity test");
+  v("correlative.depth", cm.depth,
+    "max-pooled grids for branch and bound: the coarsest cell is 2^(depth-1) fine cells");
+  v("correlative.min_score", cm.min_score,
+    "0..1, mean likelihood of the scan's points below which nothing matches");
+  v("correlative.distinct_distance", cm.distinct_distance,
+    "m; a pose this far from the best (or distinct_angle_deg turned) is a rival for the ambiguity "
+    "test");
   v("correlative.distinct_angle_deg", cm.distinct_angle_deg, "deg");
-  v("solver.window_iterations", s.window_iterations, "Gauss-Newton iterations per scan in the fixed-lag window");
-  v("solver.batch_iterations", s.batch_iterations, "Gauss-Newton iterations of the final whole-graph solve");
+  v("solver.window_iterations", s.window_iterations,
+    "Gauss-Newton iterations per scan in the fixed-lag window");
+  v("solver.batch_iterations", s.batch_iterations,
+    "Gauss-Newton iterations of the final whole-graph solve");
   v("solver.tolerance", s.tolerance, "m and rad; stop when every update is below this");
   auto& g2 = c.map;
   v("map.resolution", g2.resolution, "m per cell of the occupancy grid");
   v("map.hit_probability", g2.hit_probability, "P(occupied) a beam's end adds to its cell");
   v("map.miss_probability", g2.miss_probability, "P(occupied) a beam adds to the cells it passes");
   v("map.clamp", g2.clamp, "largest |log odds| of a cell, so the map can change its mind");
-  v("map.no_return_range", g2.no_return_range, "m of free space traced along beams with no return (0 = none)");
-  v("map.max_range", g2.max_range, "m; longer returns are traced as free up to here, without a hit");
-  v("map.occupied_threshold", g2.occupied_threshold, "P above which a cell is occupied (map_server)");
+  v("map.no_return_range", g2.no_return_range,
+    "m of free space traced along beams with no return (0 = none)");
+  v("map.max_range", g2.max_range,
+    "m; longer returns are traced as free up to here, without a hit");
+  v("map.occupied_threshold", g2.occupied_threshold,
+    "P above which a cell is occupied (map_server)");
   v("map.free_threshold", g2.free_threshold, "P below which a cell is free (map_server)");
 }
 

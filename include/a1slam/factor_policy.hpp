@@ -20,14 +20,15 @@ enum class SkipInformation : std::uint8_t {
 /// How registrations become skip factors.
 struct FactorSettings {
   SkipInformation information = SkipInformation::fixed;
-  double sigma_x = 0.01;        ///< m, fixed sigma along x of the target keyframe
-  double sigma_y = 0.01;        ///< m, fixed sigma along y
+  double sigma_x = 0.01;         ///< m, fixed sigma along x of the target keyframe
+  double sigma_y = 0.01;         ///< m, fixed sigma along y
   double sigma_theta_deg = 1.0;  ///< deg, fixed sigma of the rotation
-  double gicp_scale = 1e-4;     ///< scale from GICP information (regularised covariances) to 1/m²
+  double gicp_scale = 1e-4;      ///< scale from GICP information (regularised covariances) to 1/m²
   double min_degeneracy = 0.01;  ///< registrations less constrained than this add no factor
-  double max_fitness = 0.05;     ///< m, mean correspondence distance above which a registration adds no factor
+  double max_fitness =
+      0.05;  ///< m, mean correspondence distance above which a registration adds no factor
   RobustKernel kernel = RobustKernel::none;  ///< on skip factors in the graph
-  double kernel_width = 3.0;     ///< of that kernel, in sigmas
+  double kernel_width = 3.0;                 ///< of that kernel, in sigmas
 };
 
 /// What became of one registration.

@@ -54,7 +54,7 @@ const char* to_string(CorrelativeOutcome outcome);
 
 struct FrontEndResult {
   Prediction prediction;  ///< the pose (and twist) the window was registered from
-  std::shared_ptr<const PreparedScan> scan;  ///< as finally deskewed
+  std::shared_ptr<const PreparedScan> scan;       ///< as finally deskewed
   std::vector<RegistrationResult> registrations;  ///< one per window keyframe, oldest first
   Anchor anchor = Anchor::none;
   CorrelativeOutcome correlative = CorrelativeOutcome::not_run;
@@ -66,8 +66,9 @@ class FrontEnd {
  public:
   /// Keeps references to the pipeline's graph, window, motion model, factor rules and
   /// threads: they must outlive it.
-  FrontEnd(const PreprocessSettings& preprocess, const GicpSettings& gicp, const MotionSettings& motion,
-           const FrontEndSettings& settings, const CorrelativeSettings& correlative, const PoseGraph& graph,
+  FrontEnd(const PreprocessSettings& preprocess, const GicpSettings& gicp,
+           const MotionSettings& motion, const FrontEndSettings& settings,
+           const CorrelativeSettings& correlative, const PoseGraph& graph,
            const SlidingWindow& window, const MotionModel& motion_model, const FactorPolicy& policy,
            const Parallel& parallel);
 
@@ -79,8 +80,8 @@ class FrontEnd {
 
  private:
   /// The anchor chain from `predicted`, then the window.
-  FrontEndResult attempt(const Scan& raw, std::shared_ptr<const PreparedScan> scan, const Prediction& predicted,
-                         bool allow_correlative) const;
+  FrontEndResult attempt(const Scan& raw, std::shared_ptr<const PreparedScan> scan,
+                         const Prediction& predicted, bool allow_correlative) const;
   /// GICP against the newest keyframe from the pose `from`: fine stage, then coarse to fine.
   RegistrationResult register_newest(const PreparedScan& scan, const SE2& from) const;
   /// Moves the anchored result to `registered` and deskews again if the measured motion
@@ -90,8 +91,10 @@ class FrontEnd {
   /// confident match, with the outcome.
   std::pair<std::optional<SE2>, CorrelativeOutcome> correlative_pose(const PreparedScan& scan,
                                                                      const SE2& predicted) const;
-  std::optional<RegistrationResult> yaw_search(const PreparedScan& scan, const SE2& predicted) const;
-  std::vector<RegistrationResult> register_window(const PreparedScan& scan, const SE2& from, bool anchored) const;
+  std::optional<RegistrationResult> yaw_search(const PreparedScan& scan,
+                                               const SE2& predicted) const;
+  std::vector<RegistrationResult> register_window(const PreparedScan& scan, const SE2& from,
+                                                  bool anchored) const;
   /// Under turn-rate hypotheses about the time since the last scan: the best, if better.
   void try_turn_rates(const Scan& raw, const Prediction& predicted, FrontEndResult* best) const;
   bool trusted(const SE2& registered, const SE2& predicted) const;

@@ -15,18 +15,24 @@
 namespace a1slam {
 
 struct GicpSettings {
-  double max_correspondence_distance = 0.2;  ///< m, final search radius for correspondences
+  double max_correspondence_distance = 0.2;     ///< m, final search radius for correspondences
   double coarse_correspondence_distance = 0.6;  ///< m, radius of a first coarse stage; 0 = none
-  int max_iterations = 30;          ///< per stage
-  double translation_tolerance = 1e-3;  ///< m; converged when an update is below both ...
-  double rotation_tolerance = 1e-3;     ///< rad; ... tolerances (or the pose cycles within them)
+  int max_iterations = 30;                      ///< per stage
+  double translation_tolerance = 1e-3;          ///< m; converged when an update is below both ...
+  double rotation_tolerance = 1e-3;  ///< rad; ... tolerances (or the pose cycles within them)
   RobustKernel kernel = RobustKernel::cauchy;
   double kernel_width = 1.0;  ///< in Mahalanobis units (√(rᵀ W r)) of the regularised covariances
-  std::size_t min_points = 20;   ///< fewer points in either scan: too_few_points
+  std::size_t min_points = 20;    ///< fewer points in either scan: too_few_points
   double min_inlier_ratio = 0.3;  ///< fewer source points with a correspondence: failure
 };
 
-enum class RegistrationStatus { ok, too_few_points, too_few_correspondences, not_converged, non_finite };
+enum class RegistrationStatus {
+  ok,
+  too_few_points,
+  too_few_correspondences,
+  not_converged,
+  non_finite
+};
 std::string to_string(RegistrationStatus status);
 
 struct RegistrationResult {
@@ -34,8 +40,8 @@ struct RegistrationResult {
   RegistrationStatus status = RegistrationStatus::too_few_points;
   bool converged = false;
   int iterations = 0;
-  std::size_t inliers = 0;     ///< source points with a correspondence at the solution
-  double inlier_ratio = 0.0;   ///< inliers / source points
+  std::size_t inliers = 0;    ///< source points with a correspondence at the solution
+  double inlier_ratio = 0.0;  ///< inliers / source points
   double fitness = 0.0;  ///< m, mean distance of inlier source points to their target point's line
   /// Information (GICP Hessian at the solution) over (x, y, θ) of T_target_source, with x, y
   /// perturbed additively in the target frame; in the regularised covariances' units.
@@ -61,6 +67,7 @@ RegistrationResult register_scans(const PreparedScan& target, const PreparedScan
 std::vector<RegistrationResult> register_many(const std::vector<const PreparedScan*>& targets,
                                               const PreparedScan& source,
                                               const std::vector<SE2>& guesses,
-                                              const GicpSettings& settings, const Parallel& parallel);
+                                              const GicpSettings& settings,
+                                              const Parallel& parallel);
 
 }  // namespace a1slam

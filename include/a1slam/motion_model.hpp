@@ -17,36 +17,39 @@ namespace a1slam {
 
 /// The first pose and how firmly it is held.
 struct PriorSettings {
-  double x = 0.0;          ///< m
-  double y = 0.0;          ///< m
-  double theta_deg = 0.0;  ///< deg
-  double sigma_xy = 1e-3;  ///< m
+  double x = 0.0;                 ///< m
+  double y = 0.0;                 ///< m
+  double theta_deg = 0.0;         ///< deg
+  double sigma_xy = 1e-3;         ///< m
   double sigma_theta_deg = 0.01;  ///< deg
 };
 
 /// Motion prediction between scans and the factors that hold the graph together without it.
 struct MotionSettings {
-  bool use_odometry = false;  ///< predict from odometry and add odometry factors
-  double odometry_sigma_xy = 0.05;  ///< m per m travelled (odometry factors)
+  bool use_odometry = false;              ///< predict from odometry and add odometry factors
+  double odometry_sigma_xy = 0.05;        ///< m per m travelled (odometry factors)
   double odometry_sigma_theta_deg = 2.0;  ///< deg per rad turned, plus 0.5 deg
-  bool use_imu = false;       ///< predict the rotation from gyro yaw rates
-  double max_gap = 1.0;       ///< s; after a longer gap between scans, predict no motion ...
+  bool use_imu = false;                   ///< predict the rotation from gyro yaw rates
+  double max_gap = 1.0;  ///< s; after a longer gap between scans, predict no motion ...
   /// ... unless it is also no longer than this many of the recent scan intervals (median of
   /// the last ten): a log thinned to keyframes seconds apart is a steady stream, not a gap
   double max_gap_periods = 3.0;
-  double velocity_span = 0.3;  ///< s of past poses the constant-velocity model averages over
-  double redeskew_threshold = 0.005;  ///< m (and rad): deskew again when the registered motion moves the sweep's end this much
-  double recovery_yaw_step_deg = 12.0;  ///< yaw offsets tried when registration against the newest keyframe fails
+  double velocity_span = 0.3;         ///< s of past poses the constant-velocity model averages over
+  double redeskew_threshold = 0.005;  ///< m (and rad): deskew again when the registered motion
+                                      ///< moves the sweep's end this much
+  double recovery_yaw_step_deg =
+      12.0;  ///< yaw offsets tried when registration against the newest keyframe fails
   int recovery_yaw_steps = 3;  ///< offsets tried on each side (0: no recovery search)
-  double turn_rate_step = 1.0;  ///< rad/s; turn-rate hypotheses tried when most of the window fails to register
-  int turn_rate_steps = 3;      ///< hypotheses on each side (0: none)
+  double turn_rate_step =
+      1.0;  ///< rad/s; turn-rate hypotheses tried when most of the window fails to register
+  int turn_rate_steps = 3;         ///< hypotheses on each side (0: none)
   double fallback_sigma_xy = 0.2;  ///< m, motion-model factor when no registration succeeded
   double fallback_sigma_theta_deg = 15.0;  ///< deg, of that factor
 };
 
 /// The predicted pose of a new scan and the body velocity for deskewing it.
 struct Prediction {
-  SE2 pose;  ///< T_world_scan at the scan's timestamp
+  SE2 pose;                                         ///< T_world_scan at the scan's timestamp
   Eigen::Vector3d twist = Eigen::Vector3d::Zero();  ///< body frame (m/s, m/s, rad/s)
 };
 
@@ -56,7 +59,8 @@ class MotionModel {
 
   /// The prediction at `timestamp` after the graph's last pose (the prior's pose for the
   /// first scan). `odometry`: the odometry pose at that time, when odometry is used.
-  Prediction predict(const PoseGraph& graph, double timestamp, const std::optional<SE2>& odometry) const;
+  Prediction predict(const PoseGraph& graph, double timestamp,
+                     const std::optional<SE2>& odometry) const;
   /// How the sensor moved during `scan`'s sweep: the constant `twist`, with the gyro's yaw
   /// when there is a gyro.
   SweepMotion sweep_motion(const Eigen::Vector3d& twist, const Scan& scan) const;

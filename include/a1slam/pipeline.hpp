@@ -47,10 +47,10 @@ const char* to_string(ScanRejection rejection);
 /// What became of one scan's registrations against the window.
 struct RegistrationCounts {
   std::size_t total = 0;
-  std::size_t factors = 0;      ///< skip factors made
-  std::size_t degenerate = 0;   ///< dropped as degenerate
-  std::size_t poor_fit = 0;     ///< dropped for fitness above factors.max_fitness
-  std::size_t iterations = 0;   ///< GICP iterations, all of them
+  std::size_t factors = 0;     ///< skip factors made
+  std::size_t degenerate = 0;  ///< dropped as degenerate
+  std::size_t poor_fit = 0;    ///< dropped for fitness above factors.max_fitness
+  std::size_t iterations = 0;  ///< GICP iterations, all of them
   std::map<RegistrationStatus, std::size_t> failed;  ///< by status
 };
 
@@ -58,9 +58,9 @@ struct ScanResult {
   bool accepted = false;  ///< false: the scan was not used, see `rejection`
   ScanRejection rejection = ScanRejection::none;
   std::string rejection_detail;  ///< the reason with its numbers, for messages
-  std::size_t pose = 0;    ///< pose id in the graph
-  double timestamp = 0.0;  ///< s, start of the sweep
-  SE2 T_world_scan;        ///< estimate right after this scan (the online pose)
+  std::size_t pose = 0;          ///< pose id in the graph
+  double timestamp = 0.0;        ///< s, start of the sweep
+  SE2 T_world_scan;              ///< estimate right after this scan (the online pose)
   /// Covariance of that pose over (x, y, θ), world frame, with the window held fixed (a lower
   /// bound); zero if the pose is not constrained in every direction.
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
@@ -69,9 +69,10 @@ struct ScanResult {
   RegistrationCounts registrations;  ///< against the window's keyframes
   Anchor anchor = Anchor::none;      ///< how the scan was placed before the window registered it
   CorrelativeOutcome correlative = CorrelativeOutcome::not_run;
-  bool redeskewed = false;       ///< deskewed again with the motion the anchor registration measured
-  bool turn_hypothesis = false;  ///< registered under a turn-rate hypothesis (most of the window failed otherwise)
-  bool motion_only = false;      ///< no registration made a factor: held by the motion model alone
+  bool redeskewed = false;  ///< deskewed again with the motion the anchor registration measured
+  bool turn_hypothesis =
+      false;  ///< registered under a turn-rate hypothesis (most of the window failed otherwise)
+  bool motion_only = false;  ///< no registration made a factor: held by the motion model alone
   /// s; the sweep time given to a 360° scan without beam timing (0: none was needed)
   double inferred_sweep_time = 0.0;
   ScanTimings timings;
@@ -82,7 +83,7 @@ struct PipelineStats {
   std::size_t scans = 0;     ///< given to add_scan
   std::size_t accepted = 0;  ///< used
   std::size_t keyframes = 0;
-  RegistrationCounts registrations;  ///< all window registrations
+  RegistrationCounts registrations;               ///< all window registrations
   std::map<ScanRejection, std::size_t> rejected;  ///< scans by reason
   std::map<Anchor, std::size_t> anchors;          ///< accepted scans by how they were placed
   std::map<CorrelativeOutcome, std::size_t> correlative;  ///< correlative matcher runs by outcome
@@ -134,10 +135,11 @@ class Pipeline {
   /// Why the scan's timestamp cannot be used (none when it can), with the numbers in `detail`.
   ScanRejection check_timestamp(const Scan& scan, std::string* detail) const;
   /// Adds the scan's pose, its skip factors and the odometry or motion-model factor.
-  std::size_t add_pose_and_factors(const FrontEndResult& registered, const std::optional<SE2>& odometry,
-                                   ScanResult* out);
+  std::size_t add_pose_and_factors(const FrontEndResult& registered,
+                                   const std::optional<SE2>& odometry, ScanResult* out);
   void solve_window(std::size_t pose);
-  void update_window(std::size_t pose, std::shared_ptr<const PreparedScan> scan, const Scan& raw, ScanResult* out);
+  void update_window(std::size_t pose, std::shared_ptr<const PreparedScan> scan, const Scan& raw,
+                     ScanResult* out);
   /// Conditional covariance of a pose (zero when some direction is unconstrained).
   Eigen::Matrix3d pose_covariance(std::size_t pose) const;
   /// The scan with its beams spread over the median scan period when it needs a sweep time

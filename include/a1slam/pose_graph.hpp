@@ -4,7 +4,8 @@
 // A relative factor i → j measures T_i_j = T_i⁻¹ T_j. Its error is
 //   e = [R_iᵀ (t_j − t_i) − t_ij,  wrap(θ_j − θ_i − θ_ij)]
 // (translation in frame i, then angle), the parameterisation of the GICP information, so a
-// registration's information can be used as it is. A prior on pose i has e = [t_i − t, wrap(θ_i − θ)].
+// registration's information can be used as it is. A prior on pose i has e = [t_i − t, wrap(θ_i −
+// θ)].
 #pragma once
 
 #include <Eigen/Core>

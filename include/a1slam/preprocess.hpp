@@ -15,13 +15,13 @@
 namespace a1slam {
 
 struct PreprocessSettings {
-  double range_min = 0.1;   ///< m; shorter beams are dropped (robot body, dust)
-  double range_max = 30.0;  ///< m; longer beams are dropped (on top of the scan's own limit)
-  double voxel_size = 0.04;  ///< m; points in one voxel are merged into their mean; 0 = off
+  double range_min = 0.1;         ///< m; shorter beams are dropped (robot body, dust)
+  double range_max = 30.0;        ///< m; longer beams are dropped (on top of the scan's own limit)
+  double voxel_size = 0.04;       ///< m; points in one voxel are merged into their mean; 0 = off
   int covariance_neighbors = 15;  ///< k points around each point in sweep order give its covariance
   double neighbor_radius = 0.5;   ///< m; neighbours farther than this are not used
   double covariance_epsilon = 1e-3;  ///< GICP regularisation: eigenvalues become (1, ε)
-  bool deskew = true;  ///< undo motion during the sweep with the predicted velocity
+  bool deskew = true;                ///< undo motion during the sweep with the predicted velocity
   /// 360° scans without beam timing (Scan::needs_sweep_time) come from a rotating scanner
   /// whose sweep lasts one scan period: spread their beams over the median scan period
   bool infer_sweep_time = true;
@@ -31,7 +31,8 @@ struct PreprocessSettings {
 /// optionally the yaw measured by a gyro, which then replaces the velocity's rotation.
 struct SweepMotion {
   Eigen::Vector3d twist = Eigen::Vector3d::Zero();  ///< (v_x, v_y, ω) in m/s and rad/s
-  std::vector<std::pair<double, double>> yaw;  ///< (τ s, yaw rad since the sweep start), τ increasing
+  std::vector<std::pair<double, double>>
+      yaw;  ///< (τ s, yaw rad since the sweep start), τ increasing
   bool moving() const { return twist.squaredNorm() > 0.0 || !yaw.empty(); }
   /// Pose at τ seconds after the sweep start, relative to the start.
   SE2 at(double tau) const;
@@ -45,7 +46,8 @@ struct PreparedScan {
   double timestamp = 0.0;
   std::vector<Eigen::Vector2d> points;       ///< m
   std::vector<Eigen::Matrix2d> covariances;  ///< regularised, unitless (tangent 1, normal ε)
-  std::vector<double> times;  ///< s after the sweep start at which each point was seen (mean of merged beams)
+  std::vector<double>
+      times;  ///< s after the sweep start at which each point was seen (mean of merged beams)
   std::shared_ptr<const NeighborIndex> index;
   /// Bearing (from the sensor) → index of a point seen near that bearing, in 512 bins over
   /// the circle: where a projective correspondence search starts.
@@ -70,7 +72,8 @@ PreparedScan preprocess(const Scan& scan, const PreprocessSettings& settings,
 /// The same scan as deskewed with `after` instead of `before` (the motions it was prepared
 /// with): each point moved by after(τ)·before(τ)⁻¹ at its time τ, its covariance turned with
 /// it. Much cheaper than preprocessing again: gating, voxels and neighbourhoods are kept.
-PreparedScan redeskew(const PreparedScan& prepared, const SweepMotion& before, const SweepMotion& after);
+PreparedScan redeskew(const PreparedScan& prepared, const SweepMotion& before,
+                      const SweepMotion& after);
 
 /// Points of a scan in the sensor frame at its start, each beam moved by the motion the
 /// sensor made by the beam's time. Invalid beams are left out.

@@ -11,9 +11,10 @@
 namespace a1slam {
 
 struct WindowSettings {
-  int size = 12;                  ///< keyframes every new scan is registered against
-  double keyframe_distance = 0.0;  ///< m moved since the last keyframe to make a new one; 0 = every scan
-  double keyframe_angle = 0.0;     ///< rad turned since the last keyframe to make a new one
+  int size = 12;  ///< keyframes every new scan is registered against
+  double keyframe_distance =
+      0.0;  ///< m moved since the last keyframe to make a new one; 0 = every scan
+  double keyframe_angle = 0.0;  ///< rad turned since the last keyframe to make a new one
 };
 
 struct Keyframe {

@@ -10,9 +10,9 @@
 namespace a1slam {
 
 struct SolverSettings {
-  int window_iterations = 5;   ///< Gauss-Newton iterations per scan in the window
-  int batch_iterations = 30;   ///< Gauss-Newton iterations of a whole-graph solve
-  double tolerance = 1e-6;     ///< stop when every update is below this (m, rad)
+  int window_iterations = 5;  ///< Gauss-Newton iterations per scan in the window
+  int batch_iterations = 30;  ///< Gauss-Newton iterations of a whole-graph solve
+  double tolerance = 1e-6;    ///< stop when every update is below this (m, rad)
 };
 
 struct SolveReport {
@@ -37,14 +37,14 @@ class Solver {
 
 class DenseSolver final : public Solver {
  public:
-  SolveReport solve(PoseGraph& graph, const std::vector<std::size_t>& free_poses, int max_iterations,
-                    double tolerance) const override;
+  SolveReport solve(PoseGraph& graph, const std::vector<std::size_t>& free_poses,
+                    int max_iterations, double tolerance) const override;
 };
 
 class SparseSolver final : public Solver {
  public:
-  SolveReport solve(PoseGraph& graph, const std::vector<std::size_t>& free_poses, int max_iterations,
-                    double tolerance) const override;
+  SolveReport solve(PoseGraph& graph, const std::vector<std::size_t>& free_poses,
+                    int max_iterations, double tolerance) const override;
 };
 
 /// 0, 1, …, graph.size() − 1.

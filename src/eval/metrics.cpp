@@ -130,14 +130,15 @@ ApeResult ape(const Trajectory& reference, const Trajectory& estimate, double ma
   return result;
 }
 
-RpeResult rpe(const Trajectory& reference, const Trajectory& estimate, double delta,
-              DeltaUnit unit, double max_dt) {
+RpeResult rpe(const Trajectory& reference, const Trajectory& estimate, double delta, DeltaUnit unit,
+              double max_dt) {
   if (!(delta > 0.0)) throw std::invalid_argument("rpe: delta must be positive");
   const auto pairs = associate(reference, estimate, max_dt);
   std::vector<double> distance(pairs.size(), 0.0);
   for (std::size_t k = 1; k < pairs.size(); ++k) {
     distance[k] = distance[k - 1] + (reference[pairs[k].first].pose.translation() -
-                                     reference[pairs[k - 1].first].pose.translation()).norm();
+                                     reference[pairs[k - 1].first].pose.translation())
+                                        .norm();
   }
   std::vector<double> translation, rotation;
   for (std::size_t a = 0; a < pairs.size(); ++a) {
@@ -146,8 +147,9 @@ RpeResult rpe(const Trajectory& reference, const Trajectory& estimate, double de
       b = a + static_cast<std::size_t>(std::llround(delta));
     } else {
       // evo: the first pose at least `delta` metres further along the reference path.
-      b = static_cast<std::size_t>(std::lower_bound(distance.begin() + a, distance.end(),
-                                                     distance[a] + delta) - distance.begin());
+      b = static_cast<std::size_t>(
+          std::lower_bound(distance.begin() + a, distance.end(), distance[a] + delta) -
+          distance.begin());
     }
     if (b >= pairs.size() || b == a) continue;
     const SE2 ref_motion = reference[pairs[a].first].pose.between(reference[pairs[b].first].pose);
@@ -179,8 +181,8 @@ TrackingResult tracking(const Trajectory& reference, const Trajectory& estimate,
     const SE2 error = ref_motion.between(est_motion);
     TrackingPair pair{estimate[ei].time, estimate[ej].time, error.translation().norm(),
                       std::abs(error.theta()) * kDeg, false};
-    const double excess = std::max(pair.translation_error / max_translation,
-                                   pair.rotation_error / max_rotation_deg);
+    const double excess =
+        std::max(pair.translation_error / max_translation, pair.rotation_error / max_rotation_deg);
     pair.bad = excess > 1.0;
     result.bad += pair.bad ? 1 : 0;
     if (excess > worst_excess) {
@@ -191,8 +193,9 @@ TrackingResult tracking(const Trajectory& reference, const Trajectory& estimate,
   }
   result.pairs = result.list.size();
   if (result.pairs == 0) {
-    throw std::invalid_argument("tracking: no consecutive estimate poses associate with the reference within " +
-                                std::to_string(max_dt) + " s");
+    throw std::invalid_argument(
+        "tracking: no consecutive estimate poses associate with the reference within " +
+        std::to_string(max_dt) + " s");
   }
   result.bad_share = static_cast<double>(result.bad) / static_cast<double>(result.pairs);
   return result;

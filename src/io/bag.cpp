@@ -27,13 +27,14 @@ using ros_geometry::yaw_of;
 ros::Time stamp(double t) { return ros::Time(std::max(t, 0.0)); }
 
 // Picks the topic of `type`: the requested one (checked), else the only one of that type.
-std::string choose(const std::map<std::string, std::string>& types, const std::string& wanted, const char* type,
-                   bool required, const std::string& bag) {
+std::string choose(const std::map<std::string, std::string>& types, const std::string& wanted,
+                   const char* type, bool required, const std::string& bag) {
   if (!wanted.empty()) {
     const auto it = types.find(wanted);
     if (it == types.end()) throw InputError(bag + ": no topic '" + wanted + "' in the bag");
     if (it->second != type) {
-      throw InputError(bag + ": topic '" + wanted + "' has type " + it->second + ", expected " + type);
+      throw InputError(bag + ": topic '" + wanted + "' has type " + it->second + ", expected " +
+                       type);
     }
     return wanted;
   }
@@ -67,7 +68,8 @@ struct BagReader::Impl {
   std::optional<SE2> odometry;
 };
 
-BagReader::BagReader(const std::filesystem::path& path, const BagTopics& topics) : impl_(std::make_unique<Impl>()) {
+BagReader::BagReader(const std::filesystem::path& path, const BagTopics& topics)
+    : impl_(std::make_unique<Impl>()) {
   Impl& b = *impl_;
   b.name = path.string();
   try {
@@ -103,13 +105,17 @@ std::optional<BagRecord> BagReader::next() {
       ++b.index;
       if (m.getTopic() == b.topics.odometry) {
         if (const auto odom = m.instantiate<nav_msgs::Odometry>()) {
-          b.odometry = SE2(odom->pose.pose.position.x, odom->pose.pose.position.y, yaw_of(odom->pose.pose.orientation));
+          b.odometry = SE2(odom->pose.pose.position.x, odom->pose.pose.position.y,
+                           yaw_of(odom->pose.pose.orientation));
         }
       } else if (m.getTopic() == b.topics.imu) {
-        if (const auto imu = m.instantiate<sensor_msgs::Imu>()) return BagImu{imu->header.stamp.toSec(), imu->angular_velocity.z};
+        if (const auto imu = m.instantiate<sensor_msgs::Imu>())
+          return BagImu{imu->header.stamp.toSec(), imu->angular_velocity.z};
       } else if (m.getTopic() == b.topics.scan) {
         const auto msg = m.instantiate<sensor_msgs::LaserScan>();
-        if (!msg) throw InputError(b.name + ": message " + std::to_string(b.index) + " on " + b.topics.scan + " is not a LaserScan");
+        if (!msg)
+          throw InputError(b.name + ": message " + std::to_string(b.index) + " on " +
+                           b.topics.scan + " is not a LaserScan");
         ScanMetadata meta;
         meta.angle_min = msg->angle_min;
         meta.angle_increment = msg->angle_increment;
@@ -118,7 +124,8 @@ std::optional<BagRecord> BagReader::next() {
         meta.scan_time = msg->scan_time;
         meta.time_increment = msg->time_increment;
         std::vector<double> ranges(msg->ranges.begin(), msg->ranges.end());
-        BagScan out{Scan::uniform(msg->header.stamp.toSec(), meta, std::move(ranges)), b.odometry, b.index};
+        BagScan out{Scan::uniform(msg->header.stamp.toSec(), meta, std::move(ranges)), b.odometry,
+                    b.index};
         if (msg->intensities.size() == msg->ranges.size()) {
           out.scan.intensities.assign(msg->intensities.begin(), msg->intensities.end());
         }
@@ -126,14 +133,16 @@ std::optional<BagRecord> BagReader::next() {
       }
     }
   } catch (const rosbag::BagException& e) {
-    throw InputError(b.name + ": bag read failed at message " + std::to_string(b.index) + ": " + e.what());
+    throw InputError(b.name + ": bag read failed at message " + std::to_string(b.index) + ": " +
+                     e.what());
   } catch (const ros::Exception& e) {
     throw InputError(b.name + ": bad message " + std::to_string(b.index) + ": " + e.what());
   }
   return std::nullopt;
 }
 
-void write_simulation_bag(const std::filesystem::path& path, const sim::SimulatedRun& run, const BagWriteTopics& topics) {
+void write_simulation_bag(const std::filesystem::path& path, const sim::SimulatedRun& run,
+                          const BagWriteTopics& topics) {
   if (path.has_parent_path()) std::filesystem::create_directories(path.parent_path());
   const std::filesystem::path temp = path.string() + ".tmp";
   {
@@ -151,7 +160,8 @@ void write_simulation_bag(const std::filesystem::path& path, const sim::Simulate
       msg.header.frame_id = topics.frame;
       msg.angle_min = static_cast<float>(s.metadata.angle_min);
       msg.angle_increment = static_cast<float>(s.metadata.angle_increment);
-      msg.angle_max = static_cast<float>(s.metadata.angle_min + s.metadata.angle_increment * static_cast<double>(s.size() - 1));
+      msg.angle_max = static_cast<float>(
+          s.metadata.angle_min + s.metadata.angle_increment * static_cast<double>(s.size() - 1));
       msg.time_increment = static_cast<float>(s.metadata.time_increment);
       msg.scan_time = static_cast<float>(s.metadata.scan_time);
       msg.range_min = static_cast<float>(s.metadata.range_min);
@@ -159,8 +169,8 @@ void write_simulation_bag(const std::filesystem::path& path, const sim::Simulate
       for (const double r : s.ranges) {
         // A driver reports no return as +inf (REP 117), a dropout as NaN.
         msg.ranges.push_back(r >= s.metadata.range_max ? std::numeric_limits<float>::infinity()
-                             : r <= 0.0               ? std::numeric_limits<float>::quiet_NaN()
-                                                      : static_cast<float>(r));
+                             : r <= 0.0                ? std::numeric_limits<float>::quiet_NaN()
+                                                       : static_cast<float>(r));
       }
       bag.write(topics.scan, stamp(s.timestamp + s.metadata.scan_time), msg);
       geometry_msgs::PoseStamped truth;

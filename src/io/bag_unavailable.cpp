@@ -6,7 +6,9 @@ namespace a1slam::io {
 
 namespace {
 [[noreturn]] void unavailable(const std::filesystem::path& path) {
-  throw InputError(path.string() + ": ROS bags need a build with ROS (cmake -DA1SLAM_WITH_ROS=ON and Debian's ROS1 packages)");
+  throw InputError(
+      path.string() +
+      ": ROS bags need a build with ROS (cmake -DA1SLAM_WITH_ROS=ON and Debian's ROS1 packages)");
 }
 }  // namespace
 
@@ -20,7 +22,8 @@ std::optional<BagRecord> BagReader::next() { return std::nullopt; }
 BagTopics BagReader::topics() const { return {}; }
 std::size_t BagReader::scan_count() const { return 0; }
 
-void write_simulation_bag(const std::filesystem::path& path, const sim::SimulatedRun&, const BagWriteTopics&) {
+void write_simulation_bag(const std::filesystem::path& path, const sim::SimulatedRun&,
+                          const BagWriteTopics&) {
   unavailable(path);
 }
 

@@ -98,8 +98,8 @@ bool CarmenReader::read_line(std::string* line) {
       int code = Z_OK;
       gzerror(file_, &code);
       if (code == Z_BUF_ERROR) {
-        throw InputError(fmt::format("{}:{}: compressed file is truncated", path_.string(),
-                                     counts_.lines + 1));
+        throw InputError(
+            fmt::format("{}:{}: compressed file is truncated", path_.string(), counts_.lines + 1));
       }
       return !line->empty();  // a last line without a newline still counts
     }
@@ -119,8 +119,8 @@ std::optional<CarmenMessage> CarmenReader::next() {
     ++counts_.lines;
     for (const char c : line) {
       if (static_cast<unsigned char>(c) < 0x20 && c != '\t' && c != '\r') {
-        throw InputError(fmt::format("{}:{}: not a text CARMEN log (binary data)",
-                                     path_.string(), counts_.lines));
+        throw InputError(fmt::format("{}:{}: not a text CARMEN log (binary data)", path_.string(),
+                                     counts_.lines));
       }
     }
     try {
@@ -198,9 +198,9 @@ std::optional<CarmenMessage> CarmenReader::parse(const std::string& line) {
       for (int i = 0; i < 5; ++i) f.number();  // tv, rv, safety distances, turn axis
     }
     const double timestamp = read_timestamp(f);
-    laser.scan = Scan::uniform(
-        timestamp, spread_beams(start, resolution, max_range, sweep_time(), beams),
-        std::move(ranges));
+    laser.scan =
+        Scan::uniform(timestamp, spread_beams(start, resolution, max_range, sweep_time(), beams),
+                      std::move(ranges));
     if (remissions == beams) laser.scan.intensities = std::move(intensities);
   } else {
     ++counts_.skipped[type];
@@ -214,8 +214,7 @@ CarmenWriter::CarmenWriter(double sweep_time) {
   text_ =
       "# CARMEN log written by a1slam\n"
       "# message formats defined: PARAM ODOM ROBOTLASER1\n";
-  fmt::format_to(std::back_inserter(text_), "PARAM laser_sweep_time {:.6f} a1slam 0\n",
-                 sweep_time);
+  fmt::format_to(std::back_inserter(text_), "PARAM laser_sweep_time {:.6f} a1slam 0\n", sweep_time);
 }
 
 void CarmenWriter::add_laser(const Scan& scan, const SE2& laser_pose, const SE2& odometry_pose) {
@@ -234,8 +233,9 @@ void CarmenWriter::add_laser(const Scan& scan, const SE2& laser_pose, const SE2&
 }
 
 void CarmenWriter::add_odometry(double timestamp, const SE2& pose, double tv, double rv) {
-  fmt::format_to(std::back_inserter(text_), "ODOM {:.6f} {:.6f} {:.6f} {:.6f} {:.6f} 0 {:.6f} a1slam {:.6f}\n",
-                 pose.x(), pose.y(), pose.theta(), tv, rv, timestamp, timestamp);
+  fmt::format_to(std::back_inserter(text_),
+                 "ODOM {:.6f} {:.6f} {:.6f} {:.6f} {:.6f} 0 {:.6f} a1slam {:.6f}\n", pose.x(),
+                 pose.y(), pose.theta(), tv, rv, timestamp, timestamp);
 }
 
 }  // namespace a1slam::io

@@ -33,17 +33,23 @@ void parse_into(const std::string& text, T* field) {
 
 template <class T>
 std::string format_value(const T& value) {
-  if constexpr (std::is_enum_v<T>) return to_string(value);
-  else if constexpr (std::is_same_v<T, bool>) return value ? "true" : "false";
-  else if constexpr (std::is_same_v<T, std::string>) return value;
-  else if constexpr (std::is_same_v<T, double>) return fmt::format("{}", value);
-  else return std::to_string(value);
+  if constexpr (std::is_enum_v<T>)
+    return to_string(value);
+  else if constexpr (std::is_same_v<T, bool>)
+    return value ? "true" : "false";
+  else if constexpr (std::is_same_v<T, std::string>)
+    return value;
+  else if constexpr (std::is_same_v<T, double>)
+    return fmt::format("{}", value);
+  else
+    return std::to_string(value);
 }
 
 std::vector<std::string> field_names() {
   SlamConfig config;
   std::vector<std::string> names;
-  visit_fields(config, [&](std::string_view name, auto&, std::string_view) { names.emplace_back(name); });
+  visit_fields(config,
+               [&](std::string_view name, auto&, std::string_view) { names.emplace_back(name); });
   return names;
 }
 
@@ -69,10 +75,12 @@ std::string unknown_key_message(const std::string& key) {
   for (const auto& name : field_names()) {
     if (name.rfind(section + ".", 0) == 0) hint += (hint.empty() ? "" : ", ") + name;
   }
-  return "unknown key '" + key + "'" + (hint.empty() ? "" : " (known in '" + section + "': " + hint + ")");
+  return "unknown key '" + key + "'" +
+         (hint.empty() ? "" : " (known in '" + section + "': " + hint + ")");
 }
 
-void apply_node(const YAML::Node& node, const std::string& prefix, const std::string& name, SlamConfig* config) {
+void apply_node(const YAML::Node& node, const std::string& prefix, const std::string& name,
+                SlamConfig* config) {
   for (const auto& kv : node) {
     const std::string key = prefix + kv.first.as<std::string>();
     const std::string where = fmt::format("{}:{}: ", name, kv.first.Mark().line + 1);
@@ -82,7 +90,8 @@ void apply_node(const YAML::Node& node, const std::string& prefix, const std::st
     }
     if (!kv.second.IsScalar()) throw InputError(where + "'" + key + "' must be a single value");
     try {
-      if (!assign(config, key, kv.second.Scalar())) throw InputError(where + unknown_key_message(key));
+      if (!assign(config, key, kv.second.Scalar()))
+        throw InputError(where + unknown_key_message(key));
     } catch (const std::invalid_argument& e) {
       throw InputError(where + key + ": " + e.what());
     }
@@ -114,10 +123,12 @@ void load_config(const std::filesystem::path& path, SlamConfig* config) {
 
 void set_config_value(const std::string& assignment, SlamConfig* config) {
   const auto eq = assignment.find('=');
-  if (eq == std::string::npos || eq == 0) throw InputError("--set " + assignment + ": expected section.key=value");
+  if (eq == std::string::npos || eq == 0)
+    throw InputError("--set " + assignment + ": expected section.key=value");
   const std::string key = assignment.substr(0, eq);
   try {
-    if (!assign(config, key, assignment.substr(eq + 1))) throw InputError("--set: " + unknown_key_message(key));
+    if (!assign(config, key, assignment.substr(eq + 1)))
+      throw InputError("--set: " + unknown_key_message(key));
   } catch (const std::invalid_argument& e) {
     throw InputError("--set " + key + ": " + e.what());
   }
@@ -125,17 +136,21 @@ void set_config_value(const std::string& assignment, SlamConfig* config) {
 
 std::string dump_config(const SlamConfig& config) {
   SlamConfig copy = config;
-  std::string out = "# a1slam configuration: every setting with its value; a file needs only the ones it changes.\n";
+  std::string out =
+      "# a1slam configuration: every setting with its value; a file needs only the ones it "
+      "changes.\n";
   std::string section;
   visit_fields(copy, [&](std::string_view name, auto& field, std::string_view doc) {
     const auto dot = name.find('.');
-    const std::string this_section = dot == std::string_view::npos ? "" : std::string(name.substr(0, dot));
+    const std::string this_section =
+        dot == std::string_view::npos ? "" : std::string(name.substr(0, dot));
     const std::string key(dot == std::string_view::npos ? name : name.substr(dot + 1));
     if (this_section != section) {
       section = this_section;
       out += "\n" + section + ":\n";
     }
-    out += fmt::format("{}{}: {}  # {}\n", section.empty() ? "" : "  ", key, format_value(field), doc);
+    out +=
+        fmt::format("{}{}: {}  # {}\n", section.empty() ? "" : "  ", key, format_value(field), doc);
   });
   return out;
 }

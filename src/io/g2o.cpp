@@ -35,9 +35,10 @@ std::string format_g2o(const PoseGraph& graph) {
     }
     const Eigen::Matrix3d b = frame_change(f.measurement);
     const Eigen::Matrix3d info = b.transpose() * f.information * b;
-    fmt::format_to(it, "EDGE_SE2 {} {} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g}\n", f.from,
-                   f.to, f.measurement.x(), f.measurement.y(), f.measurement.theta(), info(0, 0), info(0, 1),
-                   info(0, 2), info(1, 1), info(1, 2), info(2, 2));
+    fmt::format_to(
+        it, "EDGE_SE2 {} {} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g}\n",
+        f.from, f.to, f.measurement.x(), f.measurement.y(), f.measurement.theta(), info(0, 0),
+        info(0, 1), info(0, 2), info(1, 1), info(1, 2), info(2, 2));
   }
   return out;
 }
@@ -54,7 +55,8 @@ PoseGraph read_g2o(const std::filesystem::path& path) {
     const std::string tag(f.word());
     if (tag == "VERTEX_SE2") {
       const std::size_t id = f.count(100000000);
-      if (id != graph.size()) throw std::invalid_argument("vertex ids must be 0, 1, 2, ... in order");
+      if (id != graph.size())
+        throw std::invalid_argument("vertex ids must be 0, 1, 2, ... in order");
       const double x = f.number(), y = f.number(), theta = f.number();
       graph.add_pose(static_cast<double>(id), SE2(x, y, theta), true);
     } else if (tag == "EDGE_SE2") {
@@ -73,7 +75,8 @@ PoseGraph read_g2o(const std::filesystem::path& path) {
     } else if (tag == "FIX") {
       fixed.push_back(f.count(100000000));
     } else {
-      throw std::invalid_argument("unsupported line type '" + tag + "' (VERTEX_SE2, EDGE_SE2, FIX)");
+      throw std::invalid_argument("unsupported line type '" + tag +
+                                  "' (VERTEX_SE2, EDGE_SE2, FIX)");
     }
     if (!f.done()) throw std::invalid_argument("unexpected extra fields");
   });
@@ -82,7 +85,8 @@ PoseGraph read_g2o(const std::filesystem::path& path) {
       Factor prior;
       prior.kind = FactorKind::prior;
       prior.from = prior.to = id;
-      if (id >= graph.size()) throw std::invalid_argument("FIX of unknown vertex " + std::to_string(id));
+      if (id >= graph.size())
+        throw std::invalid_argument("FIX of unknown vertex " + std::to_string(id));
       prior.measurement = graph.pose(id);
       prior.information = information_from_sigmas(1e-6, 1e-6, 1e-6);
       graph.add_factor(prior);

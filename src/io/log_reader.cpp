@@ -24,11 +24,13 @@ std::optional<LogRecord> LogReader::next() {
     if (!record) return std::nullopt;
     if (auto* imu = std::get_if<BagImu>(&*record)) return LogImu{imu->time, imu->yaw_rate};
     auto& scan = std::get<BagScan>(*record);
-    return LogScan{std::move(scan.scan), scan.odometry, fmt::format("{}:message {}", path_.string(), scan.index)};
+    return LogScan{std::move(scan.scan), scan.odometry,
+                   fmt::format("{}:message {}", path_.string(), scan.index)};
   }
   while (auto message = carmen_->next()) {
     if (auto* laser = std::get_if<CarmenLaser>(&*message)) {
-      return LogScan{std::move(laser->scan), laser->odometry, fmt::format("{}:{}", path_.string(), laser->line)};
+      return LogScan{std::move(laser->scan), laser->odometry,
+                     fmt::format("{}:{}", path_.string(), laser->line)};
     }
   }
   return std::nullopt;
@@ -52,14 +54,14 @@ std::size_t LogReader::count_scans() const {
 std::string LogReader::summary() const {
   if (bag_) {
     const BagTopics t = bag_->topics();
-    return fmt::format("bag: scans on {}, gyro on {}, odometry on {}", t.scan, t.imu.empty() ? "-" : t.imu,
-                       t.odometry.empty() ? "-" : t.odometry);
+    return fmt::format("bag: scans on {}, gyro on {}, odometry on {}", t.scan,
+                       t.imu.empty() ? "-" : t.imu, t.odometry.empty() ? "-" : t.odometry);
   }
   const auto& c = carmen_->counts();
   std::size_t skipped = 0;
   for (const auto& [name, n] : c.skipped) skipped += n;
-  return fmt::format("{} lines, {} scans, {} odometry, {} other, {} malformed", c.lines, c.lasers, c.odometry,
-                     skipped, c.malformed);
+  return fmt::format("{} lines, {} scans, {} odometry, {} other, {} malformed", c.lines, c.lasers,
+                     c.odometry, skipped, c.malformed);
 }
 
 }  // namespace a1slam::io

@@ -17,9 +17,12 @@ namespace {
 
 std::uint8_t map_server_value(OccupancyGrid::Cell c) {
   switch (c) {
-    case OccupancyGrid::Cell::occupied: return 0;
-    case OccupancyGrid::Cell::free: return 254;
-    case OccupancyGrid::Cell::unknown: break;
+    case OccupancyGrid::Cell::occupied:
+      return 0;
+    case OccupancyGrid::Cell::free:
+      return 254;
+    case OccupancyGrid::Cell::unknown:
+      break;
   }
   return 205;
 }
@@ -28,7 +31,8 @@ std::uint8_t map_server_value(OccupancyGrid::Cell c) {
 class Canvas {
  public:
   Canvas(int width, int height)
-      : surface_(cairo_image_surface_create(CAIRO_FORMAT_RGB24, width, height)), cr_(cairo_create(surface_)) {
+      : surface_(cairo_image_surface_create(CAIRO_FORMAT_RGB24, width, height)),
+        cr_(cairo_create(surface_)) {
     cairo_set_source_rgb(cr_, 1, 1, 1);
     cairo_paint(cr_);
   }
@@ -50,7 +54,8 @@ class Canvas {
           return CAIRO_STATUS_SUCCESS;
         },
         &bytes);
-    if (status != CAIRO_STATUS_SUCCESS) throw std::runtime_error(path.string() + ": PNG encoding failed");
+    if (status != CAIRO_STATUS_SUCCESS)
+      throw std::runtime_error(path.string() + ": PNG encoding failed");
     write_file_atomic(path, bytes);
   }
 
@@ -87,8 +92,10 @@ void draw_curves(cairo_t* cr, const View& view, const std::vector<Curve>& curves
     cairo_set_line_width(cr, width * c.width);
     for (std::size_t i = 0; i < c.trajectory.size(); ++i) {
       const Eigen::Vector2d p = view.pixel(c.trajectory[i].pose.translation());
-      if (i == 0) cairo_move_to(cr, p.x(), p.y());
-      else cairo_line_to(cr, p.x(), p.y());
+      if (i == 0)
+        cairo_move_to(cr, p.x(), p.y());
+      else
+        cairo_line_to(cr, p.x(), p.y());
     }
     cairo_stroke(cr);
   }
@@ -127,8 +134,9 @@ double tick_step(double span) {
   return 10.0 * p;
 }
 
-void draw_axes(cairo_t* cr, const View& v, const Eigen::Vector2d& lo, const Eigen::Vector2d& hi, double width,
-               const std::string& x_label, const std::string& y_label, double y_scale) {
+void draw_axes(cairo_t* cr, const View& v, const Eigen::Vector2d& lo, const Eigen::Vector2d& hi,
+               double width, const std::string& x_label, const std::string& y_label,
+               double y_scale) {
   cairo_set_source_rgb(cr, 0.3, 0.3, 0.3);
   cairo_set_line_width(cr, 1.0);
   cairo_rectangle(cr, v.left, v.top, width, v.height);
@@ -148,7 +156,8 @@ void draw_axes(cairo_t* cr, const View& v, const Eigen::Vector2d& lo, const Eige
 }
 
 std::string base64(const std::string& in) {
-  static constexpr char table[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  static constexpr char table[] =
+      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
   std::string out;
   out.reserve((in.size() + 2) / 3 * 4);
   for (std::size_t i = 0; i < in.size(); i += 3) {
@@ -167,11 +176,20 @@ std::string html_escape(const std::string& s) {
   std::string out;
   for (char c : s) {
     switch (c) {
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '&': out += "&amp;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '&':
+        out += "&amp;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -180,21 +198,23 @@ std::string html_escape(const std::string& s) {
 }  // namespace
 
 void write_map_server(const std::filesystem::path& stem, const OccupancyGrid& grid) {
-  std::string pgm = fmt::format("P5\n# a1slam occupancy grid, {} m per cell\n{} {}\n255\n", grid.settings().resolution,
-                                grid.width(), grid.height());
+  std::string pgm = fmt::format("P5\n# a1slam occupancy grid, {} m per cell\n{} {}\n255\n",
+                                grid.settings().resolution, grid.width(), grid.height());
   for (int y = grid.height() - 1; y >= 0; --y) {
-    for (int x = 0; x < grid.width(); ++x) pgm += static_cast<char>(map_server_value(grid.state(x, y)));
+    for (int x = 0; x < grid.width(); ++x)
+      pgm += static_cast<char>(map_server_value(grid.state(x, y)));
   }
   std::filesystem::path image = stem;
   image += ".pgm";
   std::filesystem::path yaml = stem;
   yaml += ".yaml";
   write_file_atomic(image, pgm);
-  write_file_atomic(yaml, fmt::format("image: {}\nresolution: {}\norigin: [{}, {}, 0.0]\nnegate: 0\n"
-                                      "occupied_thresh: {}\nfree_thresh: {}\nmode: trinary\n",
-                                      image.filename().string(), grid.settings().resolution, grid.origin().x(),
-                                      grid.origin().y(), grid.settings().occupied_threshold,
-                                      grid.settings().free_threshold));
+  write_file_atomic(
+      yaml, fmt::format("image: {}\nresolution: {}\norigin: [{}, {}, 0.0]\nnegate: 0\n"
+                        "occupied_thresh: {}\nfree_thresh: {}\nmode: trinary\n",
+                        image.filename().string(), grid.settings().resolution, grid.origin().x(),
+                        grid.origin().y(), grid.settings().occupied_threshold,
+                        grid.settings().free_threshold));
 }
 
 MapServerMap read_map_server(const std::filesystem::path& yaml_path) {
@@ -203,7 +223,8 @@ MapServerMap read_map_server(const std::filesystem::path& yaml_path) {
     const YAML::Node y = YAML::Load(read_file(yaml_path));
     map.image = y["image"].as<std::string>();
     map.resolution = y["resolution"].as<double>();
-    for (int i = 0; i < 3; ++i) map.origin[static_cast<std::size_t>(i)] = y["origin"][i].as<double>();
+    for (int i = 0; i < 3; ++i)
+      map.origin[static_cast<std::size_t>(i)] = y["origin"][i].as<double>();
     map.occupied_thresh = y["occupied_thresh"].as<double>();
     map.free_thresh = y["free_thresh"].as<double>();
   } catch (const YAML::Exception& e) {
@@ -226,15 +247,18 @@ MapServerMap read_map_server(const std::filesystem::path& yaml_path) {
   map.height = next_int();
   max_value = next_int();
   in.get();
-  if (map.width <= 0 || map.height <= 0 || max_value != 255) throw InputError(image.string() + ": bad PGM header");
+  if (map.width <= 0 || map.height <= 0 || max_value != 255)
+    throw InputError(image.string() + ": bad PGM header");
   map.pixels.resize(static_cast<std::size_t>(map.width) * map.height);
-  in.read(reinterpret_cast<char*>(map.pixels.data()), static_cast<std::streamsize>(map.pixels.size()));
-  if (in.gcount() != static_cast<std::streamsize>(map.pixels.size())) throw InputError(image.string() + ": truncated PGM");
+  in.read(reinterpret_cast<char*>(map.pixels.data()),
+          static_cast<std::streamsize>(map.pixels.size()));
+  if (in.gcount() != static_cast<std::streamsize>(map.pixels.size()))
+    throw InputError(image.string() + ": truncated PGM");
   return map;
 }
 
-void write_map_png(const std::filesystem::path& path, const OccupancyGrid& grid, const std::vector<Curve>& curves,
-                   int size) {
+void write_map_png(const std::filesystem::path& path, const OccupancyGrid& grid,
+                   const std::vector<Curve>& curves, int size) {
   if (grid.empty()) throw std::invalid_argument("write_map_png: the map is empty");
   // Crop to the observed part of the grid.
   Bounds seen;
@@ -250,25 +274,31 @@ void write_map_png(const std::filesystem::path& path, const OccupancyGrid& grid,
   const double margin = 0.5;
   const Eigen::Vector2d lo = seen.lo.array() - margin, hi = seen.hi.array() + margin;
   const double scale = size / std::max(hi.x() - lo.x(), hi.y() - lo.y());
-  const int w = static_cast<int>(std::ceil((hi.x() - lo.x()) * scale)), h = static_cast<int>(std::ceil((hi.y() - lo.y()) * scale));
+  const int w = static_cast<int>(std::ceil((hi.x() - lo.x()) * scale)),
+            h = static_cast<int>(std::ceil((hi.y() - lo.y()) * scale));
   Canvas canvas(w, h);
   const View view{lo, scale, 0.0, 0.0, static_cast<double>(h)};
   cairo_t* cr = canvas.cr();
   cairo_set_source_rgb(cr, 0.8, 0.8, 0.8);
   cairo_paint(cr);
   // The grid as an image of one pixel per cell, scaled up without smoothing.
-  cairo_surface_t* cells = cairo_image_surface_create(CAIRO_FORMAT_RGB24, grid.width(), grid.height());
+  cairo_surface_t* cells =
+      cairo_image_surface_create(CAIRO_FORMAT_RGB24, grid.width(), grid.height());
   const int stride = cairo_image_surface_get_stride(cells);
   unsigned char* data = cairo_image_surface_get_data(cells);
   for (int y = 0; y < grid.height(); ++y) {
-    auto* row = reinterpret_cast<std::uint32_t*>(data + static_cast<std::ptrdiff_t>(grid.height() - 1 - y) * stride);
+    auto* row = reinterpret_cast<std::uint32_t*>(
+        data + static_cast<std::ptrdiff_t>(grid.height() - 1 - y) * stride);
     for (int x = 0; x < grid.width(); ++x) {
       const auto state = grid.state(x, y);
-      row[x] = state == OccupancyGrid::Cell::free ? 0xffffff : state == OccupancyGrid::Cell::occupied ? 0x000000 : 0xcccccc;
+      row[x] = state == OccupancyGrid::Cell::free       ? 0xffffff
+               : state == OccupancyGrid::Cell::occupied ? 0x000000
+                                                        : 0xcccccc;
     }
   }
   cairo_surface_mark_dirty(cells);
-  const Eigen::Vector2d top_left = view.pixel(grid.origin() + grid.settings().resolution * Eigen::Vector2d(0, grid.height()));
+  const Eigen::Vector2d top_left =
+      view.pixel(grid.origin() + grid.settings().resolution * Eigen::Vector2d(0, grid.height()));
   const double cell = grid.settings().resolution * scale;
   cairo_save(cr);
   cairo_translate(cr, top_left.x(), top_left.y());
@@ -291,7 +321,8 @@ void write_map_png(const std::filesystem::path& path, const OccupancyGrid& grid,
   canvas.save(path);
 }
 
-void write_trajectory_plot(const std::filesystem::path& path, const std::vector<Curve>& curves, const std::string& title) {
+void write_trajectory_plot(const std::filesystem::path& path, const std::vector<Curve>& curves,
+                           const std::string& title) {
   Bounds b;
   for (const auto& c : curves) {
     for (const auto& p : c.trajectory.poses()) b.add(p.pose.translation());
@@ -312,8 +343,10 @@ void write_trajectory_plot(const std::filesystem::path& path, const std::vector<
 
 void write_error_plot(const std::filesystem::path& path, const std::vector<double>& times,
                       const std::vector<double>& errors, const std::string& title) {
-  if (times.empty() || times.size() != errors.size()) throw std::invalid_argument("write_error_plot: no data");
-  const double t0 = *std::min_element(times.begin(), times.end()), t1 = *std::max_element(times.begin(), times.end());
+  if (times.empty() || times.size() != errors.size())
+    throw std::invalid_argument("write_error_plot: no data");
+  const double t0 = *std::min_element(times.begin(), times.end()),
+               t1 = *std::max_element(times.begin(), times.end());
   const double e1 = std::max(*std::max_element(errors.begin(), errors.end()), 1e-6);
   const Eigen::Vector2d lo(t0, 0.0), hi(std::max(t1, t0 + 1e-6), e1 * 1.1);
   const int width = 800, height = 300, left = 60, top = 40;
@@ -324,9 +357,12 @@ void write_error_plot(const std::filesystem::path& path, const std::vector<doubl
   cairo_set_source_rgb(cr, 0.85, 0.2, 0.1);
   cairo_set_line_width(cr, 1.5);
   for (std::size_t i = 0; i < times.size(); ++i) {
-    const double x = left + (times[i] - lo.x()) * view.scale, y = top + height - errors[i] * y_scale;
-    if (i == 0) cairo_move_to(cr, x, y);
-    else cairo_line_to(cr, x, y);
+    const double x = left + (times[i] - lo.x()) * view.scale,
+                 y = top + height - errors[i] * y_scale;
+    if (i == 0)
+      cairo_move_to(cr, x, y);
+    else
+      cairo_line_to(cr, x, y);
   }
   cairo_stroke(cr);
   draw_axes(cr, view, lo, hi, width, "time (s)", "error (m)", y_scale);
@@ -339,17 +375,21 @@ void write_report(const std::filesystem::path& path, const std::string& title,
                   const std::vector<ReportImage>& images, const std::string& stats_json) {
   std::string html = fmt::format(
       "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{0}</title>\n<style>"
-      "body{{font-family:sans-serif;margin:2em;max-width:1100px;color:#222}}table{{border-collapse:collapse}}"
-      "td,th{{border:1px solid #ccc;padding:4px 10px;text-align:left}}img{{max-width:100%;border:1px solid #ddd}}"
-      "pre{{background:#f6f6f6;padding:1em;overflow:auto;font-size:12px}}</style></head><body>\n<h1>{0}</h1>\n<table>\n",
+      "body{{font-family:sans-serif;margin:2em;max-width:1100px;color:#222}}table{{border-collapse:"
+      "collapse}}"
+      "td,th{{border:1px solid #ccc;padding:4px "
+      "10px;text-align:left}}img{{max-width:100%;border:1px solid #ddd}}"
+      "pre{{background:#f6f6f6;padding:1em;overflow:auto;font-size:12px}}</style></"
+      "head><body>\n<h1>{0}</h1>\n<table>\n",
       html_escape(title));
   for (const auto& [name, value] : figures) {
     html += fmt::format("<tr><th>{}</th><td>{}</td></tr>\n", html_escape(name), html_escape(value));
   }
   html += "</table>\n";
   for (const auto& image : images) {
-    html += fmt::format("<h2>{}</h2>\n<img alt=\"{}\" src=\"data:image/png;base64,{}\">\n", html_escape(image.caption),
-                        html_escape(image.caption), base64(read_file(image.png)));
+    html += fmt::format("<h2>{}</h2>\n<img alt=\"{}\" src=\"data:image/png;base64,{}\">\n",
+                        html_escape(image.caption), html_escape(image.caption),
+                        base64(read_file(image.png)));
   }
   html += "<h2>Run statistics</h2>\n<pre>" + html_escape(stats_json) + "</pre>\n</body></html>\n";
   write_file_atomic(path, html);

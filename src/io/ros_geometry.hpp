@@ -8,7 +8,9 @@
 
 namespace a1slam::ros_geometry {
 
-inline double yaw_of(const geometry_msgs::Quaternion& q) { return yaw_from_quaternion({q.x, q.y, q.z, q.w}); }
+inline double yaw_of(const geometry_msgs::Quaternion& q) {
+  return yaw_from_quaternion({q.x, q.y, q.z, q.w});
+}
 
 inline geometry_msgs::Quaternion quaternion_of(double yaw) {
   const Quaternion q = quaternion_from_yaw(yaw);

@@ -1,14 +1,12 @@
 #include "a1slam/io/run_outputs.hpp"
 
+#include <fmt/format.h>
 #include <sys/resource.h>
 
 #include <algorithm>
-#include <fmt/format.h>
-
 #include <nlohmann/json.hpp>
 
 #include "a1slam/eval/metrics.hpp"
-
 #include "a1slam/io/atomic_file.hpp"
 #include "a1slam/io/config_yaml.hpp"
 #include "a1slam/io/g2o.hpp"
@@ -21,10 +19,16 @@ namespace {
 nlohmann::json percentiles(std::vector<double> v) {
   if (v.empty()) return nlohmann::json::object();
   std::sort(v.begin(), v.end());
-  const auto at = [&](double q) { return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))]; };
+  const auto at = [&](double q) {
+    return v[std::min(v.size() - 1, static_cast<std::size_t>(q * static_cast<double>(v.size())))];
+  };
   double sum = 0.0;
   for (double x : v) sum += x;
-  return {{"p50", at(0.5)}, {"p90", at(0.9)}, {"p99", at(0.99)}, {"max", v.back()}, {"mean", sum / static_cast<double>(v.size())}};
+  return {{"p50", at(0.5)},
+          {"p90", at(0.9)},
+          {"p99", at(0.99)},
+          {"max", v.back()},
+          {"mean", sum / static_cast<double>(v.size())}};
 }
 
 // Counts keyed by an enum, as a JSON object keyed by the enum's name.
@@ -56,19 +60,29 @@ std::string format_stats_json(const Pipeline& pipeline, const RunInfo& info) {
   j["input"] = info.input;
   j["reader"] = info.reader_summary;
   const RegistrationCounts& r = s.registrations;
-  j["scans"] = {{"read", s.scans}, {"used", s.accepted}, {"keyframes", s.keyframes}, {"rejected", by_name(s.rejected)}};
-  j["registrations"] = {{"total", r.total}, {"gicp_iterations", r.iterations}, {"skip_factors", r.factors},
-                        {"failed", by_name(r.failed)}, {"degenerate", r.degenerate}, {"poor_fit", r.poor_fit}};
+  j["scans"] = {{"read", s.scans},
+                {"used", s.accepted},
+                {"keyframes", s.keyframes},
+                {"rejected", by_name(s.rejected)}};
+  j["registrations"] = {{"total", r.total},           {"gicp_iterations", r.iterations},
+                        {"skip_factors", r.factors},  {"failed", by_name(r.failed)},
+                        {"degenerate", r.degenerate}, {"poor_fit", r.poor_fit}};
   j["front_end"] = {{"anchors", by_name(s.anchors)}, {"correlative", by_name(s.correlative)}};
-  j["motion"] = {{"redeskews", s.redeskews}, {"motion_only_scans", s.motion_only}, {"turn_hypotheses", s.turn_hypotheses}};
+  j["motion"] = {{"redeskews", s.redeskews},
+                 {"motion_only_scans", s.motion_only},
+                 {"turn_hypotheses", s.turn_hypotheses}};
   j["sweep"] = {{"inferred_scans", s.inferred_sweeps}, {"inferred_time_s", s.inferred_sweep_time}};
   j["graph"] = {{"poses", pipeline.graph().size()}, {"factors", pipeline.graph().factors().size()}};
   j["window_solve"] = {{"iterations", s.window_iterations}};
-  j["batch_solve"] = {{"iterations", info.batch.iterations}, {"converged", info.batch.converged},
-                      {"initial_cost", info.batch.initial_cost}, {"final_cost", info.batch.final_cost},
+  j["batch_solve"] = {{"iterations", info.batch.iterations},
+                      {"converged", info.batch.converged},
+                      {"initial_cost", info.batch.initial_cost},
+                      {"final_cost", info.batch.final_cost},
                       {"seconds", info.batch_seconds}};
-  j["timing_us"] = {{"preprocess", percentiles(pre)}, {"registration", percentiles(reg)},
-                    {"solve", percentiles(solve)}, {"total", percentiles(total)}};
+  j["timing_us"] = {{"preprocess", percentiles(pre)},
+                    {"registration", percentiles(reg)},
+                    {"solve", percentiles(solve)},
+                    {"total", percentiles(total)}};
   j["log_duration_s"] = info.log_duration;
   j["wall_time_s"] = info.wall_time;
   j["real_time_factor"] = info.wall_time > 0.0 ? info.log_duration / info.wall_time : 0.0;
@@ -78,13 +92,14 @@ std::string format_stats_json(const Pipeline& pipeline, const RunInfo& info) {
   return j.dump(2) + "\n";
 }
 
-void write_map_outputs(const std::filesystem::path& dir, const OccupancyGrid& grid, const std::vector<Curve>& curves) {
+void write_map_outputs(const std::filesystem::path& dir, const OccupancyGrid& grid,
+                       const std::vector<Curve>& curves) {
   write_map_server(dir / "map", grid);
   write_map_png(dir / "map.png", grid, curves);
 }
 
-void write_run_outputs(const std::filesystem::path& dir, const Pipeline& pipeline, const RunInfo& info,
-                       const OccupancyGrid& grid) {
+void write_run_outputs(const std::filesystem::path& dir, const Pipeline& pipeline,
+                       const RunInfo& info, const OccupancyGrid& grid) {
   const Trajectory trajectory = pipeline.trajectory();
   write_tum(dir / "trajectory.tum", trajectory);
   write_tum(dir / "online.tum", pipeline.online_trajectory());
@@ -96,8 +111,11 @@ void write_run_outputs(const std::filesystem::path& dir, const Pipeline& pipelin
       {"input", info.input},
       {"scans used", fmt::format("{} of {}", pipeline.stats().accepted, pipeline.stats().scans)},
       {"keyframes", std::to_string(pipeline.stats().keyframes)},
-      {"speed", fmt::format("{:.0f}x real time, {:.2f} ms per scan", info.wall_time > 0 ? info.log_duration / info.wall_time : 0.0,
-                            1000.0 * info.wall_time / static_cast<double>(std::max<std::size_t>(pipeline.stats().accepted, 1)))},
+      {"speed",
+       fmt::format("{:.0f}x real time, {:.2f} ms per scan",
+                   info.wall_time > 0 ? info.log_duration / info.wall_time : 0.0,
+                   1000.0 * info.wall_time /
+                       static_cast<double>(std::max<std::size_t>(pipeline.stats().accepted, 1)))},
       {"peak memory", fmt::format("{:.0f} MiB", peak_memory_mib())}};
   std::vector<ReportImage> images;
   if (info.ground_truth) {
@@ -105,11 +123,16 @@ void write_run_outputs(const std::filesystem::path& dir, const Pipeline& pipelin
     const eval::ApeResult ape = eval::ape(*info.ground_truth, trajectory, 0.05);
     Trajectory reference_in_map;
     const SE2 to_map = ape.alignment.inverse();
-    for (const auto& p : info.ground_truth->poses()) reference_in_map.push_back(p.time, to_map * p.pose);
-    curves.insert(curves.begin(), Curve{reference_in_map, {0.95, 0.55, 0.1}, "ground truth", 3.0});  // drawn first, below
-    figures.emplace_back("APE (final)", fmt::format("rmse {:.4f} m, max {:.4f} m over {} poses", ape.translation.rmse,
-                                                    ape.translation.max, ape.translation.count));
-    write_error_plot(dir / "ape_over_time.png", ape.times, ape.translation_errors, "APE of the final trajectory (m)");
+    for (const auto& p : info.ground_truth->poses())
+      reference_in_map.push_back(p.time, to_map * p.pose);
+    curves.insert(
+        curves.begin(),
+        Curve{reference_in_map, {0.95, 0.55, 0.1}, "ground truth", 3.0});  // drawn first, below
+    figures.emplace_back("APE (final)", fmt::format("rmse {:.4f} m, max {:.4f} m over {} poses",
+                                                    ape.translation.rmse, ape.translation.max,
+                                                    ape.translation.count));
+    write_error_plot(dir / "ape_over_time.png", ape.times, ape.translation_errors,
+                     "APE of the final trajectory (m)");
     images.push_back({dir / "ape_over_time.png", "Error over time"});
   }
   if (!grid.empty()) {

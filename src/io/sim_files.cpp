@@ -58,8 +58,10 @@ sim::World read_world(const std::filesystem::path& path) {
   if (!root.IsMap()) throw InputError(file + ": a world file is a YAML map");
   for (const auto& kv : root) {
     const auto key = kv.first.as<std::string>();
-    if (key != "name" && key != "wall_height" && key != "segments" && key != "boxes" && key != "circles") {
-      throw InputError(file + ": unknown key '" + key + "' (name, wall_height, segments, boxes, circles)");
+    if (key != "name" && key != "wall_height" && key != "segments" && key != "boxes" &&
+        key != "circles") {
+      throw InputError(file + ": unknown key '" + key +
+                       "' (name, wall_height, segments, boxes, circles)");
     }
   }
   sim::World world;
@@ -71,7 +73,8 @@ sim::World read_world(const std::filesystem::path& path) {
   });
   for_each_entry(root, "boxes", file, [&](const YAML::Node& n, const std::string& where) {
     const auto v = numbers(n, 4, where);
-    world.add_box({std::min(v[0], v[2]), std::min(v[1], v[3])}, {std::max(v[0], v[2]), std::max(v[1], v[3])});
+    world.add_box({std::min(v[0], v[2]), std::min(v[1], v[3])},
+                  {std::max(v[0], v[2]), std::max(v[1], v[3])});
   });
   for_each_entry(root, "circles", file, [&](const YAML::Node& n, const std::string& where) {
     const auto v = numbers(n, 3, where);
@@ -86,20 +89,24 @@ sim::World read_world(const std::filesystem::path& path) {
 }
 
 std::string format_world(const sim::World& world) {
-  std::string out = fmt::format("name: {}\nwall_height: {}\nsegments:\n", world.name, world.wall_height);
+  std::string out =
+      fmt::format("name: {}\nwall_height: {}\nsegments:\n", world.name, world.wall_height);
   for (const auto& s : world.segments) {
-    fmt::format_to(std::back_inserter(out), "  - [{}, {}, {}, {}]\n", s.a.x(), s.a.y(), s.b.x(), s.b.y());
+    fmt::format_to(std::back_inserter(out), "  - [{}, {}, {}, {}]\n", s.a.x(), s.a.y(), s.b.x(),
+                   s.b.y());
   }
   out += world.circles.empty() ? "circles: []\n" : "circles:\n";
   for (const auto& c : world.circles) {
-    fmt::format_to(std::back_inserter(out), "  - [{}, {}, {}]\n", c.center.x(), c.center.y(), c.radius);
+    fmt::format_to(std::back_inserter(out), "  - [{}, {}, {}]\n", c.center.x(), c.center.y(),
+                   c.radius);
   }
   return out;
 }
 
 void write_imu_csv(const std::filesystem::path& path, const std::vector<sim::ImuSample>& imu) {
   std::string out = "time,yaw_rate\n";
-  for (const auto& s : imu) fmt::format_to(std::back_inserter(out), "{:.6f},{:.9g}\n", s.time, s.yaw_rate);
+  for (const auto& s : imu)
+    fmt::format_to(std::back_inserter(out), "{:.6f},{:.9g}\n", s.time, s.yaw_rate);
   write_file_atomic(path, out);
 }
 
@@ -117,8 +124,10 @@ std::vector<sim::ImuSample> read_imu_csv(const std::filesystem::path& path) {
     try {
       const double t = f.number(), rate = f.number();
       if (!f.done()) throw std::invalid_argument("expected 2 fields: time,yaw_rate");
-      if (!std::isfinite(t) || !std::isfinite(rate)) throw std::invalid_argument("non-finite value");
-      if (!imu.empty() && !(t > imu.back().time)) throw std::invalid_argument("time does not advance");
+      if (!std::isfinite(t) || !std::isfinite(rate))
+        throw std::invalid_argument("non-finite value");
+      if (!imu.empty() && !(t > imu.back().time))
+        throw std::invalid_argument("time does not advance");
       imu.push_back({t, rate});
     } catch (const std::invalid_argument& e) {
       throw InputError(fmt::format("{}:{}: {}", path.string(), number, e.what()));

@@ -1,7 +1,8 @@
 #include "a1slam/io/tum.hpp"
 
-#include <cmath>
 #include <fmt/format.h>
+
+#include <cmath>
 #include <vector>
 
 #include "a1slam/io/atomic_file.hpp"
@@ -29,13 +30,15 @@ Trajectory parse_tum(const std::string& text, const std::string& name) {
     std::vector<double> v;
     while (!fields.done()) v.push_back(fields.number());
     if (v.size() != 8) {
-      throw std::invalid_argument("expected 8 numbers (t x y z qx qy qz qw), found " + std::to_string(v.size()));
+      throw std::invalid_argument("expected 8 numbers (t x y z qx qy qz qw), found " +
+                                  std::to_string(v.size()));
     }
     for (double x : v) {
       if (!std::isfinite(x)) throw std::invalid_argument("non-finite value");
     }
     if (!trajectory.empty() && !(v[0] > trajectory.end_time())) {
-      throw std::invalid_argument(fmt::format("time {} is not after the previous {}", v[0], trajectory.end_time()));
+      throw std::invalid_argument(
+          fmt::format("time {} is not after the previous {}", v[0], trajectory.end_time()));
     }
     trajectory.push_back(v[0], SE2(v[1], v[2], yaw_from_quaternion({v[4], v[5], v[6], v[7]})));
   });

@@ -15,18 +15,18 @@ Scan simulate_sweep(const World& world, const BodyMotion& motion, const LidarSet
   m.range_max = lidar.range_max;
   m.scan_time = 1.0 / lidar.rate;
   m.time_increment = m.scan_time / lidar.beams;
-  Scan scan = Scan::uniform(start_time, m, std::vector<double>(static_cast<std::size_t>(lidar.beams)));
+  Scan scan =
+      Scan::uniform(start_time, m, std::vector<double>(static_cast<std::size_t>(lidar.beams)));
   std::normal_distribution<double> unit(0.0, 1.0);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (std::size_t i = 0; i < scan.size(); ++i) {
     const double t = lidar.motion_distortion ? start_time + scan.relative_times[i] : start_time;
     const BodyState body = motion.at(t);
     // Beam direction: in the scan plane of the body, tilted by roll and pitch, then yawed.
-    const Eigen::Matrix3d tilt =
-        (Eigen::AngleAxisd(body.pose.theta(), Eigen::Vector3d::UnitZ()) *
-         Eigen::AngleAxisd(body.pitch, Eigen::Vector3d::UnitY()) *
-         Eigen::AngleAxisd(body.roll, Eigen::Vector3d::UnitX()))
-            .toRotationMatrix();
+    const Eigen::Matrix3d tilt = (Eigen::AngleAxisd(body.pose.theta(), Eigen::Vector3d::UnitZ()) *
+                                  Eigen::AngleAxisd(body.pitch, Eigen::Vector3d::UnitY()) *
+                                  Eigen::AngleAxisd(body.roll, Eigen::Vector3d::UnitX()))
+                                     .toRotationMatrix();
     const Eigen::Vector3d direction =
         tilt * Eigen::Vector3d(std::cos(scan.angles[i]), std::sin(scan.angles[i]), 0.0);
     const Eigen::Vector3d origin(body.pose.x(), body.pose.y(), lidar.height);

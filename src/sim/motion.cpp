@@ -63,7 +63,8 @@ Polyline rounded_rectangle(const Eigen::Vector2d& c, double w, double h) {
 Polyline random_walk(const World& world, const PathSettings& s, std::mt19937_64& rng) {
   // Waypoints in free space, then a Catmull-Rom spline through them.
   std::uniform_real_distribution<double> ux(s.center.x() - s.width / 2, s.center.x() + s.width / 2);
-  std::uniform_real_distribution<double> uy(s.center.y() - s.height / 2, s.center.y() + s.height / 2);
+  std::uniform_real_distribution<double> uy(s.center.y() - s.height / 2,
+                                            s.center.y() + s.height / 2);
   std::vector<Eigen::Vector2d> waypoints;
   const double needed = s.speed * s.duration + 2.0;
   double length = 0.0;
@@ -87,7 +88,8 @@ Polyline random_walk(const World& world, const PathSettings& s, std::mt19937_64&
       // The straight leg must stay clear too.
       bool clear = true;
       for (int i = 1; i < 10 && clear; ++i) {
-        clear = world.clearance(waypoints.back() + (p - waypoints.back()) * (i / 10.0)) >= 0.7 * s.clearance;
+        clear = world.clearance(waypoints.back() + (p - waypoints.back()) * (i / 10.0)) >=
+                0.7 * s.clearance;
       }
       if (!clear) continue;
       length += step;
@@ -125,8 +127,9 @@ Polyline make_path(const World& world, const PathSettings& s, std::mt19937_64& r
   } else if (s.shape == "figure8") {
     for (int i = 0; i < 1440; ++i) {
       const double a = 2 * kPi * i / 1440.0;
-      p.points.push_back(s.center + Eigen::Vector2d(0.5 * s.width * std::sin(a),
-                                                    0.5 * s.height * std::sin(a) * std::cos(a) * 2.0));
+      p.points.push_back(s.center +
+                         Eigen::Vector2d(0.5 * s.width * std::sin(a),
+                                         0.5 * s.height * std::sin(a) * std::cos(a) * 2.0));
     }
   } else if (s.shape == "random_walk") {
     p = random_walk(world, s, rng);
@@ -185,15 +188,17 @@ Teleop teleop_profile(const PathSettings& s, std::size_t n, double dt, std::mt19
 
 BodyMotion::BodyMotion(const World& world, const PathSettings& path, const GaitSettings& gait,
                        std::uint64_t seed) {
-  if (!(path.duration > 0.0) || !(path.speed >= 0.0) || !(path.width > 0.0) || !(path.height > 0.0)) {
+  if (!(path.duration > 0.0) || !(path.speed >= 0.0) || !(path.width > 0.0) ||
+      !(path.height > 0.0)) {
     throw std::invalid_argument("motion: duration, width and height must be positive, speed >= 0");
   }
   std::mt19937_64 rng(seed);
   const Polyline line = make_path(world, path, rng);
   duration_ = path.duration;
   const std::size_t n = static_cast<std::size_t>(std::ceil(duration_ / dt_)) + 2;
-  const Teleop teleop = path.aggressive ? teleop_profile(path, n, dt_, rng)
-                                        : Teleop{std::vector<double>(n, 1.0), std::vector<double>(n, 0.0)};
+  const Teleop teleop = path.aggressive
+                            ? teleop_profile(path, n, dt_, rng)
+                            : Teleop{std::vector<double>(n, 1.0), std::vector<double>(n, 0.0)};
   std::uniform_real_distribution<double> phase(0.0, 2 * kPi);
   std::normal_distribution<double> kick(0.0, gait.jerk);
   const double roll_phase = phase(rng), pitch_phase = phase(rng);
@@ -210,8 +215,10 @@ BodyMotion::BodyMotion(const World& world, const PathSettings& path, const GaitS
     // smoothly; the rate wanted is the one that still stops in time (v² = 2 a θ).
     const double turn = normalize_angle(line.heading(s) - heading);
     const double stopping = std::sqrt(2.0 * path.heading_accel * std::abs(turn));
-    const double wanted = std::copysign(std::min({path.heading_rate, stopping, std::abs(turn) / dt_}), turn);
-    heading_rate += std::clamp(wanted - heading_rate, -path.heading_accel * dt_, path.heading_accel * dt_);
+    const double wanted =
+        std::copysign(std::min({path.heading_rate, stopping, std::abs(turn) / dt_}), turn);
+    heading_rate +=
+        std::clamp(wanted - heading_rate, -path.heading_accel * dt_, path.heading_accel * dt_);
     heading += heading_rate * dt_;
     const SE2 nominal(p.x(), p.y(), heading + teleop.yaw_offset[i]);
     Sample& out = table_[i];

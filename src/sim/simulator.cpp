@@ -39,7 +39,8 @@ SimulatedRun simulate(const SimulationSettings& settings) {
   settings.world.validate();
   if (settings.lidar.beams < 8 || !(settings.lidar.rate > 0.0) ||
       !(settings.lidar.range_max > settings.lidar.range_min)) {
-    throw std::invalid_argument("simulate: lidar needs >= 8 beams, rate > 0, range_max > range_min");
+    throw std::invalid_argument(
+        "simulate: lidar needs >= 8 beams, rate > 0, range_max > range_min");
   }
   const BodyMotion motion(settings.world, settings.path, settings.gait, settings.seed);
   std::mt19937_64 rng(settings.seed * 7919 + 17);
@@ -87,7 +88,8 @@ SimulationSettings preset(const std::string& name, bool hard, bool aggressive) {
     p.shape = "square", p.width = 18.0, p.height = 10.0, p.speed = 0.8, p.duration = 75.0;
     s.lidar.range_max = 25.0;
   } else {
-    throw std::invalid_argument("unknown preset '" + name + "' (a1_1, a1_2, a1_3, a1_4, office_loop)");
+    throw std::invalid_argument("unknown preset '" + name +
+                                "' (a1_1, a1_2, a1_3, a1_4, office_loop)");
   }
   s.seed = 1 + static_cast<std::uint64_t>(name.back());
   if (hard) {

@@ -76,7 +76,8 @@ double World::cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& directi
 double World::clearance(const Eigen::Vector2d& point) const {
   double best = kInf;
   for (const auto& s : segments) best = std::min(best, point_segment(point, s));
-  for (const auto& c : circles) best = std::min(best, std::abs((point - c.center).norm() - c.radius));
+  for (const auto& c : circles)
+    best = std::min(best, std::abs((point - c.center).norm() - c.radius));
   return best;
 }
 
@@ -100,9 +101,9 @@ World mocap_room() {
   World w;
   w.name = "mocap_room";
   w.add_box({-2.5, -2.5}, {2.5, 2.5});
-  w.add_box({1.6, 1.5}, {2.2, 2.1});       // cabinet
-  w.add_box({-2.2, -2.3}, {-1.5, -1.9});   // table
-  w.add_box({-0.15, 1.8}, {0.25, 2.5});    // pillar on the north wall
+  w.add_box({1.6, 1.5}, {2.2, 2.1});         // cabinet
+  w.add_box({-2.2, -2.3}, {-1.5, -1.9});     // table
+  w.add_box({-0.15, 1.8}, {0.25, 2.5});      // pillar on the north wall
   w.circles.push_back({{1.9, -1.9}, 0.15});  // post
   w.circles.push_back({{-1.9, 1.9}, 0.2});   // bin
   return w;
@@ -126,7 +127,8 @@ World office() {
   w.add_box({-6.5, -2.0}, {-5.0, -1.0});
   w.add_box({5.0, 1.0}, {6.5, 2.5});
   w.add_box({-1.0, 0.5}, {1.0, 1.5});
-  for (double x : {-6.0, -2.0, 2.0, 6.0}) w.circles.push_back({{x, 5.6}, 0.15});  // beside the corridor's middle
+  for (double x : {-6.0, -2.0, 2.0, 6.0})
+    w.circles.push_back({{x, 5.6}, 0.15});  // beside the corridor's middle
   for (double x : {-5.0, 0.0, 5.0}) w.add_box({x - 0.3, -6.0}, {x + 0.3, -5.6});
   w.add_box({-10.0, -1.0}, {-9.6, 1.0});
   return w;
@@ -144,7 +146,8 @@ World builtin_world(const std::string& name) {
   if (name == "mocap_room") return mocap_room();
   if (name == "office") return office();
   if (name == "corridor") return corridor();
-  throw std::invalid_argument("unknown world '" + name + "' (built-ins: mocap_room, office, corridor)");
+  throw std::invalid_argument("unknown world '" + name +
+                              "' (built-ins: mocap_room, office, corridor)");
 }
 
 }  // namespace a1slam::sim

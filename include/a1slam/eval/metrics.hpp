@@ -31,9 +31,9 @@ SE2 align_points(const std::vector<Eigen::Vector2d>& from, const std::vector<Eig
 enum class Alignment { none, se2 };
 
 struct ApeResult {
-  ErrorStats translation;  ///< m
-  ErrorStats rotation;     ///< deg
-  SE2 alignment;           ///< T_reference_estimate applied to the estimate
+  ErrorStats translation;                  ///< m
+  ErrorStats rotation;                     ///< deg
+  SE2 alignment;                           ///< T_reference_estimate applied to the estimate
   std::vector<double> times;               ///< of the associated estimate poses
   std::vector<double> translation_errors;  ///< m, per associated pose
 };
@@ -51,8 +51,8 @@ struct RpeResult {
 
 /// Relative pose error over pose pairs `delta` apart (frames, or metres of reference path),
 /// evo's definition: E = (ref_i⁻¹ ref_j)⁻¹ (est_i⁻¹ est_j).
-RpeResult rpe(const Trajectory& reference, const Trajectory& estimate, double delta,
-              DeltaUnit unit, double max_dt = 0.01);
+RpeResult rpe(const Trajectory& reference, const Trajectory& estimate, double delta, DeltaUnit unit,
+              double max_dt = 0.01);
 
 /// One pair of consecutive estimate poses, scored against the reference's motion between them.
 struct TrackingPair {
@@ -63,10 +63,10 @@ struct TrackingPair {
 };
 
 struct TrackingResult {
-  std::size_t pairs = 0;  ///< consecutive pose pairs with reference poses for both
-  std::size_t bad = 0;    ///< of them beyond either bound
-  double bad_share = 0.0;  ///< bad / pairs
-  TrackingPair worst;     ///< the pair furthest beyond its bounds (largest error / bound)
+  std::size_t pairs = 0;           ///< consecutive pose pairs with reference poses for both
+  std::size_t bad = 0;             ///< of them beyond either bound
+  double bad_share = 0.0;          ///< bad / pairs
+  TrackingPair worst;              ///< the pair furthest beyond its bounds (largest error / bound)
   std::vector<TrackingPair> list;  ///< every pair, in time order
 };
 
@@ -87,10 +87,10 @@ struct Relation {
 
 struct RelationResult {
   std::size_t used = 0, missing = 0;  ///< relations evaluated / without estimate poses
-  double translation_mean = 0.0, translation_std = 0.0;      ///< m
+  double translation_mean = 0.0, translation_std = 0.0;        ///< m
   double translation_sq_mean = 0.0, translation_sq_std = 0.0;  ///< m²
-  double rotation_mean = 0.0, rotation_std = 0.0;            ///< deg
-  double rotation_sq_mean = 0.0, rotation_sq_std = 0.0;      ///< deg²
+  double rotation_mean = 0.0, rotation_std = 0.0;              ///< deg
+  double rotation_sq_mean = 0.0, rotation_sq_std = 0.0;        ///< deg²
 };
 
 /// Kümmerle et al.'s metric: for each relation, the estimate's motion between the poses at

@@ -25,16 +25,16 @@
 namespace a1slam::io {
 
 struct CarmenOptions {
-  bool strict = false;            ///< a malformed line is an InputError instead of a warning
-  double max_range = 80.0;        ///< FLASER/RLASER ranges at or above this are "no return" (m)
-  double sweep_time = 0.0;        ///< s; overrides the log's PARAM laser_sweep_time when > 0
+  bool strict = false;      ///< a malformed line is an InputError instead of a warning
+  double max_range = 80.0;  ///< FLASER/RLASER ranges at or above this are "no return" (m)
+  double sweep_time = 0.0;  ///< s; overrides the log's PARAM laser_sweep_time when > 0
   std::function<void(const std::string&)> on_warning;  ///< gets "file:line: what is wrong"
 };
 
 struct CarmenLaser {
-  std::string type;          ///< FLASER, RLASER, ROBOTLASER1, RAWLASER1..4
+  std::string type;  ///< FLASER, RLASER, ROBOTLASER1, RAWLASER1..4
   Scan scan;
-  std::optional<SE2> pose;   ///< the laser pose field (FLASER x y θ; ROBOTLASER1 laser pose)
+  std::optional<SE2> pose;      ///< the laser pose field (FLASER x y θ; ROBOTLASER1 laser pose)
   std::optional<SE2> odometry;  ///< the robot odometry pose field (FLASER odom_x ...)
   std::size_t line = 0;
 };

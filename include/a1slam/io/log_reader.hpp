@@ -16,7 +16,8 @@ namespace a1slam::io {
 
 struct LogOptions {
   bool strict = false;      ///< a malformed record is an error instead of a skipped warning
-  double sweep_time = 0.0;  ///< s; CARMEN logs record none: beams spread over this (0: the log's PARAM, else simultaneous)
+  double sweep_time = 0.0;  ///< s; CARMEN logs record none: beams spread over this (0: the log's
+                            ///< PARAM, else simultaneous)
   std::function<void(const std::string&)> on_warning;
   BagTopics topics;  ///< bags: which topics to read (empty: detected)
 };

@@ -38,10 +38,11 @@ struct Curve {
 
 /// PNG of the grid (free white, occupied black, unknown grey) scaled to about `size` pixels
 /// on its long side, with the curves drawn over it.
-void write_map_png(const std::filesystem::path& path, const OccupancyGrid& grid, const std::vector<Curve>& curves,
-                   int size = 1000);
+void write_map_png(const std::filesystem::path& path, const OccupancyGrid& grid,
+                   const std::vector<Curve>& curves, int size = 1000);
 /// PNG plot of trajectories in the plane, equal axes, with a legend.
-void write_trajectory_plot(const std::filesystem::path& path, const std::vector<Curve>& curves, const std::string& title);
+void write_trajectory_plot(const std::filesystem::path& path, const std::vector<Curve>& curves,
+                           const std::string& title);
 /// PNG plot of an error (y, m) over time (x, s).
 void write_error_plot(const std::filesystem::path& path, const std::vector<double>& times,
                       const std::vector<double>& errors, const std::string& title);

@@ -15,11 +15,11 @@
 namespace a1slam::sim {
 
 struct OdometrySettings {
-  double scale_bias = 0.02;   ///< fraction, systematic distance scale error
-  double noise = 0.03;        ///< fraction of each step's length, random (forward and lateral)
-  double yaw_bias = 0.01;     ///< fraction, systematic turn scale error
-  double yaw_noise = 0.02;    ///< fraction of each step's turn, random
-  double yaw_drift = 0.005;   ///< rad per metre travelled, random walk
+  double scale_bias = 0.02;  ///< fraction, systematic distance scale error
+  double noise = 0.03;       ///< fraction of each step's length, random (forward and lateral)
+  double yaw_bias = 0.01;    ///< fraction, systematic turn scale error
+  double yaw_noise = 0.02;   ///< fraction of each step's turn, random
+  double yaw_drift = 0.005;  ///< rad per metre travelled, random walk
 };
 
 struct ImuSettings {
@@ -36,7 +36,8 @@ struct SimulationSettings {
   OdometrySettings odometry;
   ImuSettings imu;
   std::uint64_t seed = 1;
-  double start_time = 1.0;  ///< s, time of the first sweep in every output (ROS reads time 0 as "unset")
+  double start_time =
+      1.0;  ///< s, time of the first sweep in every output (ROS reads time 0 as "unset")
 };
 
 struct ImuSample {
@@ -46,8 +47,8 @@ struct ImuSample {
 
 struct SimulatedRun {
   std::vector<Scan> scans;
-  Trajectory ground_truth;       ///< body pose at each scan's timestamp (start of its sweep)
-  Trajectory odometry;           ///< drifting wheel/leg odometry at each scan's timestamp
+  Trajectory ground_truth;  ///< body pose at each scan's timestamp (start of its sweep)
+  Trajectory odometry;      ///< drifting wheel/leg odometry at each scan's timestamp
   std::vector<ImuSample> imu;
 };
 
