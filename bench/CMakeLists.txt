@@ -27,6 +27,10 @@ if(PCL_FOUND)
   message(STATUS "bench_gicp: comparing against PCL (${PCL_INCLUDE_DIRS})")
 endif()
 
+add_executable(bench_correlative bench_correlative.cpp)
+target_link_libraries(bench_correlative PRIVATE a1slam_core benchmark::benchmark a1slam_warnings)
+target_include_directories(bench_correlative PRIVATE ${PROJECT_SOURCE_DIR}/tests)
+
 add_executable(bench_pipeline bench_pipeline.cpp)
 target_link_libraries(bench_pipeline PRIVATE a1slam_io nlohmann_json::nlohmann_json a1slam_warnings)
 

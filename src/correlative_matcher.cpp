@@ -1,11 +1,14 @@
 #include "a1slam/correlative_matcher.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <optional>
+#include <span>
 #include <stdexcept>
 #include <string>
+#include <unordered_set>
 
 namespace a1slam {
 
@@ -83,9 +86,14 @@ class Search {
 
   std::uint32_t score(int level, int angle, int x, int y) {
     ++evaluated_;
+    const std::uint8_t* grid = target_.level(level);
+    const auto width = static_cast<unsigned>(target_.width());
+    const auto height = static_cast<unsigned>(target_.height());
     std::uint32_t sum = 0;
-    for (const auto& c : scans_[static_cast<std::size_t>(angle)].cells)
-      sum += target_.value(level, c.x() + x, c.y() + y);
+    for (const auto& c : scans_[static_cast<std::size_t>(angle)].cells) {
+      const auto cx = static_cast<unsigned>(c.x() + x), cy = static_cast<unsigned>(c.y() + y);
+      if (cx < width && cy < height) sum += grid[cy * width + cx];  // negative wraps: outside
+    }
     return sum;
   }
 
@@ -180,7 +188,7 @@ class Search {
 
  private:
   template <class Allowed>
-  void descend(std::vector<Candidate>& nodes, int level, std::uint32_t floor,
+  void descend(std::span<const Candidate> nodes, int level, std::uint32_t floor,
                const Allowed& allowed, std::optional<Candidate>* best) {
     for (const Candidate& node : nodes) {
       const std::uint32_t bar = *best ? (*best)->score : floor;
@@ -190,17 +198,17 @@ class Search {
         continue;
       }
       const int half = 1 << (level - 1);
-      std::vector<Candidate> children;
-      children.reserve(4);
+      std::array<Candidate, 4> children;
+      std::size_t count = 0;
       for (const int dx : {0, half}) {
         for (const int dy : {0, half}) {
           const int x = node.x + dx, y = node.y + dy;
           if (x > window_ || y > window_ || allowed.covers_none(node.angle, x, y, half)) continue;
-          children.push_back({node.angle, x, y, score(level - 1, node.angle, x, y)});
+          children[count++] = {node.angle, x, y, score(level - 1, node.angle, x, y)};
         }
       }
-      std::sort(children.begin(), children.end(), by_score);
-      descend(children, level - 1, floor, allowed, best);
+      std::sort(children.begin(), children.begin() + static_cast<std::ptrdiff_t>(count), by_score);
+      descend(std::span<const Candidate>(children.data(), count), level - 1, floor, allowed, best);
     }
   }
 
@@ -244,26 +252,46 @@ struct DistinctFrom {
   }
 };
 
+// One point per square of two cells (the first seen): finer points only repeat what the
+// grid can tell apart, and each costs a lookup per candidate.
+std::vector<Eigen::Vector2d> thinned(const std::vector<Eigen::Vector2d>& points, double cell) {
+  std::unordered_set<std::uint64_t> seen;
+  seen.reserve(points.size());
+  std::vector<Eigen::Vector2d> out;
+  out.reserve(points.size());
+  for (const auto& p : points) {
+    if (!p.allFinite() || !(p.cwiseAbs().maxCoeff() < 1e6)) continue;
+    const auto ix = static_cast<std::int64_t>(std::floor(p.x() / cell));
+    const auto iy = static_cast<std::int64_t>(std::floor(p.y() / cell));
+    const std::uint64_t key =
+        (static_cast<std::uint64_t>(ix) << 32) ^ static_cast<std::uint32_t>(iy);
+    if (seen.insert(key).second) out.push_back(p);
+  }
+  return out;
+}
+
 template <class Find>
 CorrelativeMatch run(const CorrelativeTarget& target, const std::vector<Eigen::Vector2d>& source,
                      const SE2& prior, const Find& find) {
   const CorrelativeSettings& s = target.settings();
   CorrelativeMatch result;
   result.T_target_source = prior;
-  if (source.empty()) return result;
-  Search search(target, source, prior);
+  const std::vector<Eigen::Vector2d> points = thinned(source, 2.0 * s.resolution);
+  if (points.empty()) return result;
+  Search search(target, points, prior);
   result.angles = search.angles();
   const auto floor = static_cast<std::uint32_t>(
-      std::max(0.0, std::ceil(s.min_score * 255.0 * source.size()) - 1.0));
+      std::max(0.0, std::ceil(s.min_score * 255.0 * static_cast<double>(points.size())) - 1.0));
   const std::optional<Candidate> best = find(search, floor, AnyPose{});
   if (best) {
     result.found = true;
     result.T_target_source = search.pose(*best);
     result.score = search.to_unit(best->score);
+    // Rivals below half the best score cannot make the match ambiguous: not searched for.
     const DistinctFrom distinct{*best, s.distinct_distance / s.resolution,
                                 s.distinct_angle_deg * kRadPerDeg / search.step(),
                                 static_cast<int>(search.angles()), s.angular_window_deg >= 180.0};
-    if (const auto other = find(search, floor, distinct))
+    if (const auto other = find(search, std::max(floor, best->score / 2), distinct))
       result.distinct_score = search.to_unit(other->score);
     result.covariance = search.covariance(*best);
   }
@@ -310,7 +338,7 @@ CorrelativeTarget::CorrelativeTarget(const std::vector<Eigen::Vector2d>& points,
     hi = any ? hi.cwiseMax(p) : p;
     any = true;
   }
-  levels_.resize(static_cast<std::size_t>(settings.depth));
+  levels_ = settings.depth;
   if (!any) return;
   origin_ = lo - Eigen::Vector2d::Constant((reach + 1 + pad) * res);
   const Eigen::Vector2d extent = (hi - lo) / res;
@@ -332,8 +360,10 @@ CorrelativeTarget::CorrelativeTarget(const std::vector<Eigen::Vector2d>& points,
     table[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(
         std::lround(255.0 * std::exp(-d2 / (2.0 * settings.sigma * settings.sigma))));
   }
-  std::vector<std::uint8_t>& fine = levels_[0];
-  fine.assign(width_ * height_, 0);
+  const std::size_t cells = width_ * height_;
+  cells_.reset(new std::uint8_t[cells * levels_]);  // every level is written in full below
+  std::uint8_t* fine = cells_.get();
+  std::fill(fine, fine + cells, std::uint8_t{0});
   for (const auto& p : points) {
     if (!p.allFinite()) continue;
     const Eigen::Vector2i c = cell(p);
@@ -348,28 +378,22 @@ CorrelativeTarget::CorrelativeTarget(const std::vector<Eigen::Vector2d>& points,
     }
   }
   // Level h holds the maximum of level h−1 over 2×2 of its own cells 2^(h−1) apart, so over
-  // 2^h × 2^h finest cells; taken along rows, then along columns.
-  std::vector<std::uint8_t> rows(width_ * height_);
-  for (std::size_t h = 1; h < levels_.size(); ++h) {
+  // 2^h × 2^h finest cells: along rows into level h, then along its columns in place (row y
+  // takes row y + s, which is not yet changed).
+  for (std::size_t h = 1; h < static_cast<std::size_t>(levels_); ++h) {
     const std::size_t s = std::size_t{1} << (h - 1);
-    const std::vector<std::uint8_t>& prev = levels_[h - 1];
+    const std::uint8_t* prev = cells_.get() + (h - 1) * cells;
+    std::uint8_t* level = cells_.get() + h * cells;
     for (std::size_t y = 0; y < height_; ++y) {
-      const std::uint8_t* in = &prev[y * width_];
-      std::uint8_t* out = &rows[y * width_];
+      const std::uint8_t* in = prev + y * width_;
+      std::uint8_t* out = level + y * width_;
       for (std::size_t x = 0; x + s < width_; ++x) out[x] = std::max(in[x], in[x + s]);
       for (std::size_t x = width_ > s ? width_ - s : 0; x < width_; ++x) out[x] = in[x];
     }
-    std::vector<std::uint8_t>& level = levels_[h];
-    level.resize(width_ * height_);
-    for (std::size_t y = 0; y < height_; ++y) {
-      const std::uint8_t* a = &rows[y * width_];
-      std::uint8_t* out = &level[y * width_];
-      if (y + s < height_) {
-        const std::uint8_t* b = &rows[(y + s) * width_];
-        for (std::size_t x = 0; x < width_; ++x) out[x] = std::max(a[x], b[x]);
-      } else {
-        std::copy(a, a + width_, out);
-      }
+    for (std::size_t y = 0; y + s < height_; ++y) {
+      std::uint8_t* out = level + y * width_;
+      const std::uint8_t* below = level + (y + s) * width_;
+      for (std::size_t x = 0; x < width_; ++x) out[x] = std::max(out[x], below[x]);
     }
   }
 }
@@ -381,12 +405,16 @@ Eigen::Vector2i CorrelativeTarget::cell(const Eigen::Vector2d& point) const {
   return c.cast<int>();
 }
 
+const std::uint8_t* CorrelativeTarget::level(int level) const {
+  return cells_.get() + static_cast<std::size_t>(level) * width_ * height_;
+}
+
 std::uint8_t CorrelativeTarget::value(int level, int x, int y) const {
   if (x < 0 || y < 0 || static_cast<std::size_t>(x) >= width_ ||
       static_cast<std::size_t>(y) >= height_)
     return 0;
-  return levels_[static_cast<std::size_t>(level)]
-                [static_cast<std::size_t>(y) * width_ + static_cast<std::size_t>(x)];
+  return cells_[static_cast<std::size_t>(level) * width_ * height_ +
+                static_cast<std::size_t>(y) * width_ + static_cast<std::size_t>(x)];
 }
 
 CorrelativeMatch match(const CorrelativeTarget& target, const std::vector<Eigen::Vector2d>& source,

@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 #include "a1slam/se2.hpp"
@@ -41,7 +42,7 @@ class CorrelativeTarget {
                     const CorrelativeSettings& settings);
 
   const CorrelativeSettings& settings() const { return settings_; }
-  int levels() const { return static_cast<int>(levels_.size()); }
+  int levels() const { return levels_; }
   std::size_t width() const { return width_; }    ///< cells, padding included
   std::size_t height() const { return height_; }  ///< cells, padding included
   /// Cell of a target-frame point, in padded grid coordinates (may lie outside the grid).
@@ -49,12 +50,15 @@ class CorrelativeTarget {
   /// Value at a cell of a level (0 = finest): the maximum of the finest grid over the
   /// 2^level × 2^level cells starting there; 0 outside the grid.
   std::uint8_t value(int level, int x, int y) const;
+  /// The cells of a level, row by row (width() per row); null for an empty target.
+  const std::uint8_t* level(int level) const;
 
  private:
   CorrelativeSettings settings_;
   Eigen::Vector2d origin_ = Eigen::Vector2d::Zero();  // target-frame position of cell (0, 0)
   std::size_t width_ = 0, height_ = 0;
-  std::vector<std::vector<std::uint8_t>> levels_;
+  int levels_ = 0;
+  std::unique_ptr<std::uint8_t[]> cells_;  // the levels one after another, row by row
 };
 
 struct CorrelativeMatch {
@@ -62,7 +66,8 @@ struct CorrelativeMatch {
   SE2 T_target_source;  ///< the best pose (the prior when nothing was found)
   double score = 0.0;   ///< 0..1: mean likelihood of the source points at the best pose
   /// Best score of a clearly different pose (see CorrelativeSettings::distinct_distance), or
-  /// 0 when none reaches min_score: near `score` means an ambiguous match (a corridor).
+  /// 0 when none reaches min_score or half the best score: near `score` means an ambiguous
+  /// match (a corridor).
   double distinct_score = 0.0;
   /// Spread of the score surface around the best pose over (x, y, θ), target frame.
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
