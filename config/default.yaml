@@ -34,7 +34,7 @@ factors:
   sigma_theta_deg: 1  # deg, fixed sigma of the rotation
   gicp_scale: 0.0001  # scale from GICP information to 1/m^2
   min_degeneracy: 0.01  # registrations less constrained than this add no factor (0..1)
-  max_fitness: 0.05  # m, mean correspondence distance above which a registration adds no factor
+  max_fitness: 0.05  # m, mean distance of the source points to their target lines above which a registration adds no factor
   kernel: none  # robust kernel on skip factors: none, huber, cauchy
   kernel_width: 3  # of that kernel, in sigmas
 
@@ -63,7 +63,7 @@ motion:
 
 frontend:
   correlative: true  # use the correlative matcher where GICP alone does not hold (failed, or moved further than trusted)
-  trusted_correction: 0.3  # m; an anchor registration moving the prediction further is checked by the correlative matcher
+  trusted_correction: 0.1  # m; an anchor registration moving the prediction further is checked by the correlative matcher
   trusted_correction_deg: 10  # deg, the same for rotation
   max_ambiguity: 1  # a correlative match whose clearly different rival scores above this share of its score is not used (0..1)
   submap_keyframes: 12  # newest window keyframes rasterised into the correlative matcher's target

@@ -88,7 +88,8 @@ void visit_fields(Config& c, Visitor&& v) {
   v("factors.min_degeneracy", f.min_degeneracy,
     "registrations less constrained than this add no factor (0..1)");
   v("factors.max_fitness", f.max_fitness,
-    "m, mean correspondence distance above which a registration adds no factor");
+    "m, mean distance of the source points to their target lines above which a registration adds "
+    "no factor");
   v("factors.kernel", f.kernel, "robust kernel on skip factors: none, huber, cauchy");
   v("factors.kernel_width", f.kernel_width, "of that kernel, in sigmas");
   auto& pr = c.prior;

@@ -25,8 +25,9 @@ struct FactorSettings {
   double sigma_theta_deg = 1.0;  ///< deg, fixed sigma of the rotation
   double gicp_scale = 1e-4;      ///< scale from GICP information (regularised covariances) to 1/m²
   double min_degeneracy = 0.01;  ///< registrations less constrained than this add no factor
-  double max_fitness =
-      0.05;  ///< m, mean correspondence distance above which a registration adds no factor
+  /// m, mean distance of the source points to their target lines above which a registration
+  /// adds no factor (real 180-beam logs: 0.01-0.04 m when right)
+  double max_fitness = 0.05;
   RobustKernel kernel = RobustKernel::none;  ///< on skip factors in the graph
   double kernel_width = 3.0;                 ///< of that kernel, in sigmas
 };

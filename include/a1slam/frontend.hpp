@@ -25,7 +25,7 @@ struct FrontEndSettings {
   bool correlative = true;  ///< use the correlative matcher where GICP alone does not hold
   /// m: an anchor registration that moves the prediction further than this is checked by the
   /// correlative matcher (GICP can slide into a wrong minimum when the guess is far off)
-  double trusted_correction = 0.3;
+  double trusted_correction = 0.1;
   double trusted_correction_deg = 10.0;  ///< deg, the same for rotation
   /// A correlative match whose clearly different rival scores above this share of its own
   /// score is ambiguous (a corridor) and not used.
