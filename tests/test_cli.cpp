@@ -81,6 +81,38 @@ TEST(Cli, SimulateRunEvalEndToEnd) {
   EXPECT_NE(info.output.find("720 per scan"), std::string::npos) << info.output;
 }
 
+TEST(Cli, TrackingAndSweepInferenceAreReported) {
+  test::TempDir dir;
+  const std::string sim = (dir / "sim").string(), out = (dir / "out").string();
+  ASSERT_EQ(cli("simulate --preset a1_1 --duration 5 -o " + sim).code, 0);
+  // The same log without its sweep time: a 360° scanner's sweep is inferred, and said so.
+  std::string log = io::read_file(sim + "/scans.log");
+  const auto param = log.find("PARAM laser_sweep_time");
+  ASSERT_NE(param, std::string::npos);
+  log.erase(param, log.find('\n', param) + 1 - param);
+  io::write_file_atomic(dir / "untimed.log", log);
+  const Result info = cli("info " + (dir / "untimed.log").string());
+  EXPECT_NE(info.output.find("cover 360 degrees (a rotating scanner)"), std::string::npos)
+      << info.output;
+  const Result run = cli("run " + (dir / "untimed.log").string() + " -o " + out);
+  ASSERT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("deskewed over the median scan period, 0.1000 s"), std::string::npos)
+      << run.output;
+  const auto stats = nlohmann::json::parse(io::read_file(out + "/stats.json"));
+  EXPECT_GT(stats["sweep"]["inferred_scans"].get<int>(), 40);
+  EXPECT_TRUE(stats["front_end"]["anchors"].contains("prediction"));
+  const Result tracking =
+      cli("eval tracking " + sim + "/ground_truth.tum " + out + "/trajectory.tum --json");
+  ASSERT_EQ(tracking.code, 0) << tracking.output;
+  const auto t = nlohmann::json::parse(tracking.output);
+  EXPECT_EQ(t["pairs"], 49);
+  EXPECT_EQ(t["bad"], 0);
+  EXPECT_EQ(t["list"].size(), 49u);
+  const Result tight = cli("eval tracking " + sim + "/ground_truth.tum " + out +
+                           "/trajectory.tum --max-translation 1e-6");
+  EXPECT_NE(tight.output.find("49 of 49 consecutive pairs bad"), std::string::npos) << tight.output;
+}
+
 TEST(Cli, GyroInputIsAccepted) {
   test::TempDir dir;
   const std::string sim = (dir / "sim").string(), out = (dir / "out").string();

@@ -85,6 +85,31 @@ TEST(Metrics, AssociationRespectsMaxDt) {
   EXPECT_THROW(ape(t, transformed(t, SE2(), 0.05)), std::invalid_argument);
 }
 
+TEST(Metrics, TrackingCountsThePairsWhoseMotionIsWrong) {
+  const Trajectory reference = wavy(50);
+  // The same path seen from another frame (tracking needs no alignment), with pose 20 jumping
+  // 0.3 m away and back: the two pairs around it are bad, and a 3° twist from pose 40 on
+  // makes one more.
+  const SE2 frame(5.0, -2.0, 1.0);
+  Trajectory estimate;
+  for (std::size_t i = 0; i < reference.size(); ++i) {
+    SE2 pose = frame * reference[i].pose;
+    if (i == 20) pose = pose * SE2(0.3, 0.0, 0.0);
+    if (i >= 40) pose = pose * SE2(0.0, 0.0, 3.0 * std::numbers::pi / 180);
+    estimate.push_back(reference[i].time, pose);
+  }
+  const TrackingResult r = tracking(reference, estimate);
+  EXPECT_EQ(r.pairs, 49u);
+  EXPECT_EQ(r.bad, 3u);
+  EXPECT_NEAR(r.bad_share, 3.0 / 49.0, 1e-12);
+  EXPECT_NEAR(r.worst.translation_error, 0.3, 1e-9);
+  EXPECT_TRUE(r.list[19].bad && r.list[20].bad && r.list[39].bad);
+  EXPECT_FALSE(r.list[21].bad);
+  EXPECT_EQ(tracking(reference, estimate, 0.5, 5.0).bad, 0u);
+  EXPECT_THROW(tracking(reference, estimate, 0.0, 2.0), std::invalid_argument);
+  EXPECT_THROW(tracking(reference, transformed(reference, SE2(), 100.0)), std::invalid_argument);
+}
+
 TEST(Metrics, RelationsKnownError) {
   Trajectory est;
   est.push_back(0.0, SE2(0, 0, 0));

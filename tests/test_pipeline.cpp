@@ -6,6 +6,7 @@
 
 #include "a1slam/eval/metrics.hpp"
 #include "a1slam/io/log_reader.hpp"
+#include "a1slam/io/sim_files.hpp"
 #include "a1slam/pipeline.hpp"
 #include "a1slam/sim/simulator.hpp"
 #include "test_helpers.hpp"
@@ -222,6 +223,20 @@ TEST(PipelineShared, RealLogCompletesWithoutJumps) {
     EXPECT_LE((t[i].pose.translation() - t[i - 1].pose.translation()).norm(), 2.3)
         << "jump at pose " << i;
   }
+}
+
+// A real log thinned to keyframes (GMapping's result log of freiburg-079), from the scans
+// alone: at most 3 % of consecutive pairs off the reference's motion by 0.1 m or 2°.
+TEST(PipelineShared, ThinnedRealLogTracksFromScansAlone) {
+  A1SLAM_REQUIRE_SHARED(path, "carmen/freiburg-079-corrected.log.gz");
+  Pipeline pipeline{SlamConfig{}};
+  io::LogReader reader(path, io::LogOptions{});
+  while (auto record = reader.next_scan()) pipeline.add_scan(record->scan);
+  pipeline.optimize_all();
+  const auto r = eval::tracking(io::read_trajectory(path), pipeline.trajectory());
+  EXPECT_GT(r.pairs, 4700u);
+  EXPECT_LE(r.bad_share, 0.03) << r.bad << " of " << r.pairs << " pairs bad";
+  RecordProperty("bad_share", std::to_string(r.bad_share));
 }
 
 }  // namespace
