@@ -201,7 +201,8 @@ Command add_run_command(CLI::App& parent) {
   sub->add_flag("--bag-imu", o->bag_imu, "Bags: use the bag's gyro for prediction and deskewing");
   sub->add_option("--threads", o->threads, "Registration threads (default: config threads)");
   sub->add_option("--sweep-time", o->sweep_time,
-                  "Seconds one sweep takes, when the log does not say (deskewing)");
+                  "Seconds one sweep takes, when the log does not say (deskewing; 360-degree scans "
+                  "without it: the median scan period)");
   sub->add_option("--initial-pose", o->initial_pose, "First pose as x,y,theta_deg");
   sub->add_option("--ground-truth", o->ground_truth,
                   "Reference trajectory (TUM or CARMEN log) to draw and score in the report");
