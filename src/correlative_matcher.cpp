@@ -14,7 +14,6 @@ namespace a1slam {
 
 namespace {
 
-constexpr double kRadPerDeg = std::numbers::pi / 180.0;
 // Grids above this many cells per level are refused: a caller must crop far points first.
 constexpr std::size_t kMaxCells = std::size_t{1} << 26;
 
@@ -207,7 +206,11 @@ class Search {
           children[count++] = {node.angle, x, y, score(level - 1, node.angle, x, y)};
         }
       }
-      std::sort(children.begin(), children.begin() + static_cast<std::ptrdiff_t>(count), by_score);
+      for (std::size_t k = 1; k < count; ++k) {  // insertion sort: at most four
+        for (std::size_t m = k; m > 0 && by_score(children[m], children[m - 1]); --m) {
+          std::swap(children[m], children[m - 1]);
+        }
+      }
       descend(std::span<const Candidate>(children.data(), count), level - 1, floor, allowed, best);
     }
   }

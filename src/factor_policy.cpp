@@ -8,10 +8,6 @@
 
 namespace a1slam {
 
-namespace {
-constexpr double kRadPerDeg = std::numbers::pi / 180.0;
-}  // namespace
-
 FactorPolicy::FactorPolicy(const SlamConfig& config)
     : factors_(config.factors),
       prior_(config.prior),

@@ -6,10 +6,6 @@
 
 namespace a1slam {
 
-namespace {
-constexpr double kRadPerDeg = std::numbers::pi / 180.0;
-}  // namespace
-
 const char* to_string(Anchor anchor) {
   switch (anchor) {
     case Anchor::prediction:
@@ -71,7 +67,10 @@ FrontEndResult FrontEnd::register_scan(const Scan& raw, std::shared_ptr<const Pr
   if (best.anchor != Anchor::none && !policy_.most_usable(best.registrations)) {
     // Most of the window disagrees with the anchor: it found a wrong minimum. Register the
     // window from the plain prediction instead, with the coarse stage.
-    FrontEndResult plain{predicted, scan, register_window(*scan, predicted.pose, false)};
+    FrontEndResult plain;
+    plain.prediction = predicted;
+    plain.scan = scan;
+    plain.registrations = register_window(*scan, predicted.pose, false);
     plain.correlative = best.correlative;
     if (policy_.usable(plain.registrations) > policy_.usable(best.registrations))
       best = std::move(plain);
@@ -82,7 +81,9 @@ FrontEndResult FrontEnd::register_scan(const Scan& raw, std::shared_ptr<const Pr
 
 FrontEndResult FrontEnd::attempt(const Scan& raw, std::shared_ptr<const PreparedScan> scan,
                                  const Prediction& predicted, bool allow_correlative) const {
-  FrontEndResult result{predicted, std::move(scan)};
+  FrontEndResult result;
+  result.prediction = predicted;
+  result.scan = std::move(scan);
   if (window_.empty()) return result;
   const SE2& keyframe_pose = graph_.pose(window_.keyframes().back().pose);
   const PreparedScan& prepared = *result.scan;

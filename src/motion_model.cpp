@@ -7,10 +7,6 @@
 
 namespace a1slam {
 
-namespace {
-constexpr double kRadPerDeg = std::numbers::pi / 180.0;
-}  // namespace
-
 MotionModel::MotionModel(const MotionSettings& motion, const PriorSettings& prior)
     : settings_(motion), first_pose_(prior.x, prior.y, prior.theta_deg * kRadPerDeg) {}
 

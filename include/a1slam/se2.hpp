@@ -10,6 +10,10 @@
 
 namespace a1slam {
 
+/// Radians in one degree: settings are in degrees, the core computes in radians. (A literal:
+/// the ROS units that include this header are C++17, without std::numbers.)
+inline constexpr double kRadPerDeg = 3.14159265358979323846 / 180.0;
+
 /// Wraps an angle (rad) into (-π, π].
 double normalize_angle(double angle);
 

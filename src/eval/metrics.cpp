@@ -13,8 +13,6 @@ namespace a1slam::eval {
 
 namespace {
 
-constexpr double kDeg = 180.0 / std::numbers::pi;
-
 void mean_std(const std::vector<double>& v, double* mean, double* std_dev) {
   *mean = *std_dev = 0.0;
   if (v.empty()) return;
@@ -123,7 +121,7 @@ ApeResult ape(const Trajectory& reference, const Trajectory& estimate, double ma
     const SE2 error = reference[i].pose.between(aligned);
     result.times.push_back(estimate[j].time);
     result.translation_errors.push_back(error.translation().norm());
-    rotation_errors.push_back(std::abs(error.theta()) * kDeg);
+    rotation_errors.push_back(std::abs(error.theta()) / kRadPerDeg);
   }
   result.translation = summarize(result.translation_errors);
   result.rotation = summarize(rotation_errors);
@@ -156,7 +154,7 @@ RpeResult rpe(const Trajectory& reference, const Trajectory& estimate, double de
     const SE2 est_motion = estimate[pairs[a].second].pose.between(estimate[pairs[b].second].pose);
     const SE2 error = ref_motion.between(est_motion);
     translation.push_back(error.translation().norm());
-    rotation.push_back(std::abs(error.theta()) * kDeg);
+    rotation.push_back(std::abs(error.theta()) / kRadPerDeg);
   }
   if (translation.empty()) {
     throw std::invalid_argument("rpe: no pose pairs " + std::to_string(delta) + " apart");
@@ -180,7 +178,7 @@ TrackingResult tracking(const Trajectory& reference, const Trajectory& estimate,
     const SE2 est_motion = estimate[ei].pose.between(estimate[ej].pose);
     const SE2 error = ref_motion.between(est_motion);
     TrackingPair pair{estimate[ei].time, estimate[ej].time, error.translation().norm(),
-                      std::abs(error.theta()) * kDeg, false};
+                      std::abs(error.theta()) / kRadPerDeg, false};
     const double excess =
         std::max(pair.translation_error / max_translation, pair.rotation_error / max_rotation_deg);
     pair.bad = excess > 1.0;
@@ -214,7 +212,7 @@ RelationResult relations(const std::vector<Relation>& relations, const Trajector
     }
     const SE2 error = relation.motion.between(estimate[*i].pose.between(estimate[*j].pose));
     const double et = error.translation().norm();
-    const double er = std::abs(error.theta()) * kDeg;
+    const double er = std::abs(error.theta()) / kRadPerDeg;
     t.push_back(et);
     t2.push_back(et * et);
     rot.push_back(er);
