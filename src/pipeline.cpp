@@ -81,63 +81,65 @@ ScanResult Pipeline::add_scan(const Scan& as_given, const std::optional<SE2>& od
   Stopwatch clock;
   ScanResult out;
   out.timestamp = as_given.timestamp;
-  std::string detail;
-  if (const ScanRejection why = check_timestamp(as_given, &detail); why != ScanRejection::none) {
-    return reject(std::move(out), why, detail);
-  }
-  const std::optional<Scan> timed = with_inferred_sweep(as_given);
+  if (rejected_timestamp(as_given, &out)) return out;
+  const std::optional<Scan> timed = with_inferred_sweep(as_given, &out);
   const Scan& scan = timed ? *timed : as_given;
-  out.inferred_sweep_time = timed ? scan.sweep_duration() + scan.metadata.time_increment : 0.0;
   const std::optional<SE2> odom = config_.motion.use_odometry ? odometry : std::nullopt;
   const Prediction predicted = motion_.predict(graph_, scan.timestamp, odom);
   auto prepared = front_end_.prepare(scan, predicted);
   out.timings.preprocess = clock.lap_us();
-  if (prepared->size() < config_.gicp.min_points) {
-    return reject(std::move(out), ScanRejection::too_few_points,
-                  std::to_string(prepared->size()) + " usable of " + std::to_string(scan.size()));
-  }
+  if (rejected_points(*prepared, scan, &out)) return out;
   const FrontEndResult registered = front_end_.register_scan(scan, std::move(prepared), predicted);
   out.timings.registration = clock.lap_us();
   out.pose = add_pose_and_factors(registered, odom, &out);
   solve_window(out.pose);
   out.timings.solve = clock.lap_us();
   update_window(out.pose, registered.scan, scan, &out);
+  out.timings.total =
+      out.timings.preprocess + out.timings.registration + out.timings.solve + clock.lap_us();
+  return accept(std::move(out));
+}
+
+ScanResult Pipeline::accept(ScanResult out) {
   out.accepted = true;
   out.T_world_scan = graph_.pose(out.pose);
   out.covariance = pose_covariance(out.pose);
-  out.scan = registered.scan;
-  online_.push_back(scan.timestamp, out.T_world_scan);
-  out.timings.total =
-      out.timings.preprocess + out.timings.registration + out.timings.solve + clock.lap_us();
+  online_.push_back(out.timestamp, out.T_world_scan);
   stats_.count(out);
   return out;
 }
 
-std::optional<Scan> Pipeline::with_inferred_sweep(const Scan& scan) const {
+bool Pipeline::rejected_timestamp(const Scan& scan, ScanResult* out) {
+  if (!std::isfinite(scan.timestamp))
+    return reject(ScanRejection::bad_timestamp, "not finite", out);
+  if (graph_.size() > 0 && !(scan.timestamp > graph_.time(graph_.size() - 1))) {
+    return reject(
+        ScanRejection::timestamp_not_increasing,
+        std::to_string(scan.timestamp) + " after " + std::to_string(graph_.time(graph_.size() - 1)),
+        out);
+  }
+  return false;
+}
+
+bool Pipeline::rejected_points(const PreparedScan& prepared, const Scan& scan, ScanResult* out) {
+  if (prepared.size() >= config_.gicp.min_points) return false;
+  return reject(ScanRejection::too_few_points,
+                std::to_string(prepared.size()) + " usable of " + std::to_string(scan.size()), out);
+}
+
+bool Pipeline::reject(ScanRejection why, const std::string& detail, ScanResult* out) {
+  out->rejection = why;
+  out->rejection_detail = std::string(to_string(why)) + ": " + detail;
+  stats_.count(*out);
+  return true;
+}
+
+std::optional<Scan> Pipeline::with_inferred_sweep(const Scan& scan, ScanResult* out) const {
   if (!config_.preprocess.infer_sweep_time || !scan.needs_sweep_time()) return std::nullopt;
   const std::optional<double> period = motion_.scan_period(graph_);
   if (!period || !(*period > 0.0)) return std::nullopt;
+  out->inferred_sweep_time = *period;
   return scan.with_sweep_time(*period);
-}
-
-ScanResult Pipeline::reject(ScanResult out, ScanRejection why, std::string detail) {
-  out.rejection = why;
-  out.rejection_detail = std::string(to_string(why)) + ": " + detail;
-  stats_.count(out);
-  return out;
-}
-
-ScanRejection Pipeline::check_timestamp(const Scan& scan, std::string* detail) const {
-  if (!std::isfinite(scan.timestamp)) {
-    *detail = "not finite";
-    return ScanRejection::bad_timestamp;
-  }
-  if (graph_.size() > 0 && !(scan.timestamp > graph_.time(graph_.size() - 1))) {
-    *detail =
-        std::to_string(scan.timestamp) + " after " + std::to_string(graph_.time(graph_.size() - 1));
-    return ScanRejection::timestamp_not_increasing;
-  }
-  return ScanRejection::none;
 }
 
 Eigen::Matrix3d Pipeline::pose_covariance(std::size_t pose) const {
@@ -191,6 +193,7 @@ std::size_t Pipeline::add_pose_and_factors(const FrontEndResult& registered,
     graph_.add_factor(
         policy_.motion(pose - 1, pose, graph_.pose(pose - 1).between(registered.prediction.pose)));
   }
+  out->scan = registered.scan;
   out->anchor = registered.anchor;
   out->correlative = registered.correlative;
   out->redeskewed = registered.redeskewed;

@@ -132,8 +132,15 @@ class Pipeline {
   std::vector<MapKeyframe> map_keyframes() const;
 
  private:
-  /// Why the scan's timestamp cannot be used (none when it can), with the numbers in `detail`.
-  ScanRejection check_timestamp(const Scan& scan, std::string* detail) const;
+  /// Whether the scan's timestamp cannot be used (not finite, not after the last); if so the
+  /// scan is counted as rejected in `out`.
+  bool rejected_timestamp(const Scan& scan, ScanResult* out);
+  /// Whether too few points survived preprocessing; if so, counted as rejected.
+  bool rejected_points(const PreparedScan& prepared, const Scan& scan, ScanResult* out);
+  /// Counts a scan that is not used; always true.
+  bool reject(ScanRejection why, const std::string& detail, ScanResult* out);
+  /// Completes and counts a used scan's result.
+  ScanResult accept(ScanResult out);
   /// Adds the scan's pose, its skip factors and the odometry or motion-model factor.
   std::size_t add_pose_and_factors(const FrontEndResult& registered,
                                    const std::optional<SE2>& odometry, ScanResult* out);
@@ -143,10 +150,8 @@ class Pipeline {
   /// Conditional covariance of a pose (zero when some direction is unconstrained).
   Eigen::Matrix3d pose_covariance(std::size_t pose) const;
   /// The scan with its beams spread over the median scan period when it needs a sweep time
-  /// (Scan::needs_sweep_time) and one is known; otherwise nothing.
-  std::optional<Scan> with_inferred_sweep(const Scan& scan) const;
-  /// Counts a scan that is not used and returns its result.
-  ScanResult reject(ScanResult out, ScanRejection why, std::string detail);
+  /// (Scan::needs_sweep_time) and one is known, the period noted in `out`; otherwise nothing.
+  std::optional<Scan> with_inferred_sweep(const Scan& scan, ScanResult* out) const;
 
   SlamConfig config_;
   Parallel parallel_;
