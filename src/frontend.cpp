@@ -87,16 +87,11 @@ FrontEndResult FrontEnd::attempt(const Scan& raw, std::shared_ptr<const Prepared
   if (window_.empty()) return result;
   const SE2& keyframe_pose = graph_.pose(window_.keyframes().back().pose);
   const PreparedScan& prepared = *result.scan;
-  // An anchor must fix every direction: along a corridor the prediction stays.
-  const auto fixes_all = [this](const RegistrationResult& r) {
-    const RegistrationOutcome outcome = policy_.judge(r);
-    return outcome != RegistrationOutcome::failed;
-  };
   const RegistrationResult direct = register_newest(prepared, predicted.pose);
-  // After a gap longer than motion.max_gap the model predicts no motion: nothing bounds how
-  // far the robot went, so GICP's answer is always checked.
+  // After a gap longer than motion.max_gap the model predicts no turn: nothing bounds how far
+  // the robot went, so GICP's answer is always checked.
   const bool predicted_motion = raw.timestamp - graph_.time(graph_.size() - 1) <= motion_.max_gap;
-  const bool direct_trusted = fixes_all(direct) && predicted_motion &&
+  const bool direct_trusted = direct.ok() && predicted_motion &&
                               trusted(keyframe_pose * direct.T_target_source, predicted.pose);
   std::optional<RegistrationResult> anchored;
   if (direct_trusted) {
@@ -107,14 +102,14 @@ FrontEndResult FrontEnd::attempt(const Scan& raw, std::shared_ptr<const Prepared
     result.correlative = outcome;
     if (pose) {
       const RegistrationResult refined = register_newest(prepared, *pose);
-      if (fixes_all(refined)) {
+      if (refined.ok()) {
         anchored = refined, result.anchor = Anchor::correlative;
       } else {
         result.correlative = CorrelativeOutcome::refused;
       }
     }
   }
-  if (!anchored && fixes_all(direct)) anchored = direct, result.anchor = Anchor::prediction;
+  if (!anchored && direct.ok()) anchored = direct, result.anchor = Anchor::prediction;
   if (!anchored && !direct.ok()) {
     if ((anchored = yaw_search(prepared, predicted.pose))) result.anchor = Anchor::yaw_search;
   }
