@@ -63,7 +63,14 @@ std::shared_ptr<const PreparedScan> FrontEnd::prepare(const Scan& raw,
 
 FrontEndResult FrontEnd::register_scan(const Scan& raw, std::shared_ptr<const PreparedScan> scan,
                                        const Prediction& predicted) const {
-  FrontEndResult best = attempt(raw, scan, predicted, true);
+  FrontEndResult best = attempt(raw, scan, predicted, Correlative::when_untrusted);
+  if (best.anchor == Anchor::prediction && best.correlative == CorrelativeOutcome::not_run &&
+      settings_.correlative && !policy_.most_usable(best.registrations)) {
+    // Most of the window disagrees with an anchor GICP trusted: the wide search decides.
+    FrontEndResult searched = attempt(raw, scan, predicted, Correlative::always);
+    if (policy_.usable(searched.registrations) > policy_.usable(best.registrations))
+      best = std::move(searched);
+  }
   if (best.anchor != Anchor::none && !policy_.most_usable(best.registrations)) {
     // Most of the window disagrees with the anchor: it found a wrong minimum. Register the
     // window from the plain prediction instead, with the coarse stage.
@@ -80,7 +87,7 @@ FrontEndResult FrontEnd::register_scan(const Scan& raw, std::shared_ptr<const Pr
 }
 
 FrontEndResult FrontEnd::attempt(const Scan& raw, std::shared_ptr<const PreparedScan> scan,
-                                 const Prediction& predicted, bool allow_correlative) const {
+                                 const Prediction& predicted, Correlative correlative) const {
   FrontEndResult result;
   result.prediction = predicted;
   result.scan = std::move(scan);
@@ -92,11 +99,12 @@ FrontEndResult FrontEnd::attempt(const Scan& raw, std::shared_ptr<const Prepared
   // the robot went, so GICP's answer is always checked.
   const bool predicted_motion = raw.timestamp - graph_.time(graph_.size() - 1) <= motion_.max_gap;
   const bool direct_trusted = direct.ok() && predicted_motion &&
+                              correlative != Correlative::always &&
                               trusted(keyframe_pose * direct.T_target_source, predicted.pose);
   std::optional<RegistrationResult> anchored;
   if (direct_trusted) {
     anchored = direct, result.anchor = Anchor::prediction;
-  } else if (allow_correlative && settings_.correlative) {
+  } else if (correlative != Correlative::never && settings_.correlative) {
     // GICP failed, or moved further than the prediction is trusted: the wide search decides.
     const auto [pose, outcome] = correlative_pose(prepared, predicted.pose);
     result.correlative = outcome;
@@ -253,7 +261,7 @@ void FrontEnd::try_turn_rates(const Scan& raw, const Prediction& predicted,
       Prediction trial = predicted;
       trial.twist.z() += offset;
       trial.pose = predicted.pose * SE2(0.0, 0.0, offset * dt);
-      FrontEndResult candidate = attempt(raw, prepare(raw, trial), trial, false);
+      FrontEndResult candidate = attempt(raw, prepare(raw, trial), trial, Correlative::never);
       const std::size_t usable = policy_.usable(candidate.registrations);
       if (usable <= most) continue;
       most = usable;

@@ -79,9 +79,11 @@ class FrontEnd {
                                const Prediction& predicted) const;
 
  private:
+  /// When the anchor chain may ask the correlative matcher.
+  enum class Correlative : std::uint8_t { never, when_untrusted, always };
   /// The anchor chain from `predicted`, then the window.
   FrontEndResult attempt(const Scan& raw, std::shared_ptr<const PreparedScan> scan,
-                         const Prediction& predicted, bool allow_correlative) const;
+                         const Prediction& predicted, Correlative correlative) const;
   /// GICP against the newest keyframe from the pose `from`: fine stage, then coarse to fine.
   RegistrationResult register_newest(const PreparedScan& scan, const SE2& from) const;
   /// Moves the anchored result to `registered` and deskews again if the measured motion
