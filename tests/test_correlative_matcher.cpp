@@ -50,6 +50,32 @@ TEST(CorrelativeMatcher, RecoversOffsetsUpToTheWindowsEdge) {
   }
 }
 
+TEST(CorrelativeMatcher, EachLevelIsTheMaximumOfTheFinestOverItsSquare) {
+  const SE2 pose(0.2, 0.1, 0.3);
+  const CorrelativeTarget target(scan_points(sim::mocap_room(), pose, 180), CorrelativeSettings{});
+  ASSERT_EQ(target.levels(), 7);
+  // On the east wall (x = 2.5 m), seen by the scan: likely; a metre inside the room: not.
+  const Eigen::Vector2i wall = target.cell(pose.inverse() * Eigen::Vector2d(2.5, 0.0));
+  const Eigen::Vector2i inside = target.cell(pose.inverse() * Eigen::Vector2d(1.5, 0.0));
+  EXPECT_GT(target.value(0, wall.x(), wall.y()), 150);
+  EXPECT_EQ(target.value(0, inside.x(), inside.y()), 0);
+  for (int level = 1; level < target.levels(); ++level) {
+    const int size = 1 << level;
+    for (int y = 0; y < static_cast<int>(target.height()); y += 7) {
+      for (int x = 0; x < static_cast<int>(target.width()); x += 5) {
+        int finest = 0;
+        for (int j = 0; j < size; ++j) {
+          for (int i = 0; i < size; ++i)
+            finest = std::max<int>(finest, target.value(0, x + i, y + j));
+        }
+        ASSERT_EQ(target.value(level, x, y), finest)
+            << "level " << level << " at " << x << ", " << y;
+      }
+    }
+  }
+  EXPECT_EQ(target.value(3, -5, 2), 0);  // outside: empty
+}
+
 TEST(CorrelativeMatcher, BranchAndBoundEqualsExhaustiveSearch) {
   const sim::World room = sim::mocap_room();
   CorrelativeSettings settings;
