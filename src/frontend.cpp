@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 
 namespace a1slam {
 
@@ -97,7 +96,7 @@ FrontEndResult FrontEnd::attempt(const Scan& raw, std::shared_ptr<const Prepared
   const RegistrationResult direct = register_newest(prepared, predicted.pose);
   // After a gap longer than motion.max_gap the model predicts no turn: nothing bounds how far
   // the robot went, so GICP's answer is always checked.
-  const bool predicted_motion = raw.timestamp - graph_.time(graph_.size() - 1) <= motion_.max_gap;
+  const bool predicted_motion = since_last_pose(raw) <= motion_.max_gap;
   const bool direct_trusted = direct.ok() && predicted_motion &&
                               correlative != Correlative::always &&
                               trusted(keyframe_pose * direct.T_target_source, predicted.pose);
@@ -125,6 +124,10 @@ FrontEndResult FrontEnd::attempt(const Scan& raw, std::shared_ptr<const Prepared
   result.registrations =
       register_window(*result.scan, result.prediction.pose, anchored.has_value());
   return result;
+}
+
+double FrontEnd::since_last_pose(const Scan& raw) const {
+  return raw.timestamp - graph_.time(graph_.size() - 1);
 }
 
 bool FrontEnd::trusted(const SE2& registered, const SE2& predicted) const {
@@ -199,7 +202,7 @@ void FrontEnd::settle(const Scan& raw, const RegistrationResult& registered_resu
   Prediction& prediction = result->prediction;
   prediction.pose = registered;
   const std::size_t n = graph_.size();
-  const double dt = raw.timestamp - graph_.time(n - 1);
+  const double dt = since_last_pose(raw);
   if (!preprocess_.deskew || !(dt > 0.0) || dt > motion_.max_gap) return;
   // The sweep was deskewed with the velocity averaged over the past; where the registration
   // says the robot moved otherwise (a turn burst starting), deskew with the motion just
@@ -242,18 +245,17 @@ std::vector<RegistrationResult> FrontEnd::register_window(const PreparedScan& sc
 
 void FrontEnd::try_turn_rates(const Scan& raw, const Prediction& predicted,
                               FrontEndResult* best) const {
-  // With a gyro or odometry the turn is measured, not guessed.
-  if (motion_.turn_rate_steps <= 0 || best->registrations.empty() || motion_model_.measures_turns())
+  // With a gyro or odometry the turn is measured, not guessed; and only a sweep (beams spread
+  // in time) that follows the last closely is bent by a turn burst the model missed.
+  const double dt = since_last_pose(raw);
+  if (motion_.turn_rate_steps <= 0 || best->registrations.empty() ||
+      motion_model_.measures_turns() || dt > motion_.max_gap || !(raw.sweep_duration() > 0.0))
     return;
   // A turn burst that began after the last scan bends this sweep and moved its start: both
   // the deskew and the prediction are off. Try the scan as if the robot had been turning
   // faster or slower since the last scan, and keep the hypothesis that the most of the window
   // agrees with (on a tie the one nearest the prediction: breaking ties by fitness instead
   // chose wrong turns on the 5 Hz aggressive presets).
-  // Only a sweep (beams spread in time) that follows the last closely is bent by a turn burst
-  // the model missed.
-  const double dt = raw.timestamp - graph_.time(graph_.size() - 1);
-  if (dt > motion_.max_gap || !(raw.sweep_duration() > 0.0)) return;
   std::size_t most = policy_.usable(best->registrations);
   for (int k = 1; k <= motion_.turn_rate_steps; ++k) {
     for (const int sign : {1, -1}) {

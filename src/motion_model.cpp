@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <vector>
 
 namespace a1slam {
@@ -16,6 +15,7 @@ Prediction MotionModel::predict(const PoseGraph& graph, double timestamp,
   if (n == 0) return {first_pose_, Eigen::Vector3d::Zero()};
   const SE2& last = graph.pose(n - 1);
   const double dt = timestamp - graph.time(n - 1);
+  const double gap = gap_limit(graph);
   // Constant velocity, averaged over the last velocity_span seconds of estimates. Taken from
   // the last two poses alone it feeds back: a pose error skews the velocity, the deskewed
   // next scan registers with the opposite error, and the estimates oscillate scan to scan.
@@ -25,11 +25,11 @@ Prediction MotionModel::predict(const PoseGraph& graph, double timestamp,
     while (first > 0 && graph.time(n - 1) - graph.time(first - 1) <= settings_.velocity_span)
       --first;
     const double span = graph.time(n - 1) - graph.time(first);
-    if (span > 0.0 && graph.time(n - 1) - graph.time(n - 2) <= gap_limit(graph)) {
+    if (span > 0.0 && graph.time(n - 1) - graph.time(n - 2) <= gap) {
       twist = graph.pose(first).between(last).log() / span;
     }
   }
-  if (dt > gap_limit(graph) || !last_registered_) twist.setZero();
+  if (dt > gap || !last_registered_) twist.setZero();
   // Across more than max_gap (a stream of keyframes seconds apart) the translation goes on
   // but the turn rate is not extrapolated: turns come in bursts, and a turn measured over one
   // second extrapolated over five is a spin.

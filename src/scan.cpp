@@ -2,9 +2,10 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <stdexcept>
 #include <string>
+
+#include "a1slam/se2.hpp"
 
 namespace a1slam {
 
@@ -42,7 +43,7 @@ double Scan::field_of_view() const {
 }
 
 bool Scan::needs_sweep_time() const {
-  constexpr double kFullTurn = 350.0 * std::numbers::pi / 180.0;
+  constexpr double kFullTurn = 350.0 * kRadPerDeg;
   return sweep_duration() == 0.0 && field_of_view() >= kFullTurn;
 }
 

@@ -100,6 +100,8 @@ class FrontEnd {
   /// Under turn-rate hypotheses about the time since the last scan: the best, if better.
   void try_turn_rates(const Scan& raw, const Prediction& predicted, FrontEndResult* best) const;
   bool trusted(const SE2& registered, const SE2& predicted) const;
+  /// Seconds from the graph's last pose to the scan (the graph is not empty).
+  double since_last_pose(const Scan& raw) const;
 
   PreprocessSettings preprocess_;
   GicpSettings gicp_, fine_only_;
