@@ -68,6 +68,11 @@ std::size_t PoseGraph::add_factor(const Factor& factor) {
   return id;
 }
 
+void PoseGraph::set_kernel(std::size_t factor, RobustKernel kernel, double width) {
+  factors_.at(factor).kernel = kernel;
+  factors_[factor].kernel_width = width;
+}
+
 double PoseGraph::cost() const {
   double total = 0.0;
   for (const auto& f : factors_) {

@@ -13,6 +13,8 @@ std::string to_string(RobustKernel kernel) {
       return "huber";
     case RobustKernel::cauchy:
       return "cauchy";
+    case RobustKernel::dcs:
+      return "dcs";
   }
   return "none";
 }
@@ -21,7 +23,8 @@ RobustKernel robust_kernel_from_string(const std::string& name) {
   if (name == "none") return RobustKernel::none;
   if (name == "huber") return RobustKernel::huber;
   if (name == "cauchy") return RobustKernel::cauchy;
-  throw std::invalid_argument("unknown robust kernel '" + name + "' (none, huber, cauchy)");
+  if (name == "dcs") return RobustKernel::dcs;
+  throw std::invalid_argument("unknown robust kernel '" + name + "' (none, huber, cauchy, dcs)");
 }
 
 double robust_cost(RobustKernel kernel, double width, double s) {
@@ -32,6 +35,11 @@ double robust_cost(RobustKernel kernel, double width, double s) {
     }
     case RobustKernel::cauchy:
       return width * width * std::log1p(s / (width * width));
+    case RobustKernel::dcs: {
+      // The integral of the weight: continuous at Φ, approaching 3Φ.
+      const double phi = width * width;
+      return s <= phi ? s : 3.0 * phi - 4.0 * phi * phi / (phi + s);
+    }
     case RobustKernel::none:
       break;
   }

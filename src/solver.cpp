@@ -42,6 +42,9 @@ Problem make_problem(const PoseGraph& graph, std::vector<std::size_t> free) {
   for (std::size_t pose : p.free) {
     for (std::size_t id : graph.factors_of(pose)) {
       const Factor& f = graph.factors()[id];
+      // A loop closure ties the window to poses far back: solved with the whole graph, never
+      // pulled on by a window solve that holds the old end fixed.
+      if (f.kind == FactorKind::loop) continue;
       const std::size_t other = f.from == pose ? f.to : f.from;
       if (p.slot(other) >= 0 || graph.keyframe(other)) p.factors.push_back(id);
     }

@@ -46,6 +46,8 @@ class PoseGraph {
   /// Adds a factor; throws std::invalid_argument for unknown poses or non-finite values.
   std::size_t add_factor(const Factor& factor);
   void set_keyframe(std::size_t pose, bool keyframe) { keyframe_[pose] = keyframe; }
+  /// Changes a factor's robust kernel (graduated non-convexity widens and narrows it).
+  void set_kernel(std::size_t factor, RobustKernel kernel, double width);
 
   std::size_t size() const { return poses_.size(); }
   const SE2& pose(std::size_t i) const { return poses_[i]; }

@@ -30,7 +30,8 @@ class Solver {
   /// Optimises the poses in `free_poses` (sorted or not; unknown ids are misuse and throw
   /// std::invalid_argument). Uses every factor that touches a free pose and whose other pose
   /// is free or a keyframe (fixed keyframes anchor the window; fixed non-keyframe leaves are
-  /// left out). With no prior and no fixed pose in reach, the gauge is held by damping.
+  /// left out); loop factors only when every pose is free. With no prior and no fixed pose in
+  /// reach, the gauge is held by damping.
   virtual SolveReport solve(PoseGraph& graph, const std::vector<std::size_t>& free_poses,
                             int max_iterations, double tolerance) const = 0;
 };

@@ -1,0 +1,68 @@
+// global_optimizer.hpp — the whole pose graph solved with its loop closures, so that one false
+// closure cannot bend the map: loop factors carry Dynamic Covariance Scaling, reached by
+// graduated non-convexity (Yang et al., RA-L 2020). Every closure first counts in full (the
+// convex problem a drift of metres needs to be closed at all); the kernel then narrows stage
+// by stage, and closures that disagree with the rest of the graph lose their weight.
+#pragma once
+
+#include <cstddef>
+#include <vector>
+
+#include "a1slam/pose_graph.hpp"
+#include "a1slam/solver.hpp"
+
+namespace a1slam {
+
+struct GlobalSettings {
+  /// Sigmas of a loop factor's error at which DCS starts to scale it down (Φ = width²).
+  double loop_kernel_width = 3.0;
+  double gnc_step = 4.0;     ///< Φ shrinks by this factor from stage to stage (> 1)
+  int stage_iterations = 3;  ///< Gauss-Newton iterations per stage before the last
+  /// A loop closure weighed below this after the solve (0..1) is counted as rejected by the
+  /// back end: it stays in the graph, pulling with that weight.
+  double outlier_weight = 0.5;
+  /// The solves after closures run on the kept keyframes alone, linked in order by their
+  /// current relative estimates with these sigmas (the scans between follow their keyframe);
+  /// the whole graph is solved at the end. m, plus chain_sigma_xy_per_m per m apart:
+  double chain_sigma_xy = 0.005;
+  double chain_sigma_xy_per_m = 0.02;
+  double chain_sigma_theta_deg = 0.05;  ///< deg, plus chain_sigma_theta_per_rad per rad turned
+  double chain_sigma_theta_per_rad = 0.01;
+};
+
+struct GlobalReport {
+  SolveReport solve;         ///< iterations summed over the stages; costs of the last
+  int stages = 0;            ///< graduated stages, the last (full kernel) included
+  std::size_t loops = 0;     ///< loop factors in the graph
+  std::size_t outliers = 0;  ///< of those, weighed below outlier_weight
+};
+
+/// Throws std::invalid_argument naming the bad field.
+void validate(const GlobalSettings& settings);
+
+class GlobalOptimizer {
+ public:
+  GlobalOptimizer(const GlobalSettings& settings, const SolverSettings& solver);
+  /// Solves every pose of `graph`. Loop factors from id `first_new_factor` on are graduated:
+  /// admitted in full, then narrowed stage by stage; older ones, judged by an earlier solve,
+  /// keep the final kernel (DCS with loop_kernel_width), as every loop factor does at the end.
+  GlobalReport optimize(PoseGraph& graph, std::size_t first_new_factor = 0) const;
+  /// The same on a reduced graph: the poses `kept` (sorted, the first pose among them) linked in
+  /// order by their relative estimates, with the loop factors between them; every other pose
+  /// then moves with the kept pose before it. Far cheaper than optimize() on long runs.
+  GlobalReport optimize_kept(PoseGraph& graph, const std::vector<std::size_t>& kept,
+                             std::size_t first_new_factor) const;
+  /// Solves every pose that is not in `kept` (sorted) with the kept ones held: skip, odometry
+  /// and motion factors only (loop factors join kept poses). After optimize_kept, the scans
+  /// between keyframes settle onto them.
+  SolveReport solve_between(PoseGraph& graph, const std::vector<std::size_t>& kept) const;
+  /// The weight DCS gives loop factor `id` at the graph's current poses (0..1).
+  double loop_weight(const PoseGraph& graph, std::size_t id) const;
+
+ private:
+  GlobalSettings settings_;
+  SolverSettings solver_;
+  SparseSolver sparse_;
+};
+
+}  // namespace a1slam

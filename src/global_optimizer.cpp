@@ -1,0 +1,171 @@
+#include "a1slam/global_optimizer.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <vector>
+
+namespace a1slam {
+
+namespace {
+
+double squared_error(const PoseGraph& graph, const Factor& f) {
+  const Eigen::Vector3d e = f.error(graph.pose(f.from), graph.pose(f.to));
+  return e.dot(f.information * e);
+}
+
+void accumulate(const SolveReport& stage, SolveReport* total) {
+  if (total->iterations == 0) total->initial_cost = stage.initial_cost;
+  total->iterations += stage.iterations;
+  total->final_cost = stage.final_cost;
+  total->converged = stage.converged;
+  total->variables = stage.variables;
+  total->factors = stage.factors;
+}
+
+}  // namespace
+
+void validate(const GlobalSettings& s) {
+  const auto require = [](bool ok, const char* field, const char* rule) {
+    if (!ok) throw std::invalid_argument(std::string(field) + " " + rule);
+  };
+  require(s.loop_kernel_width > 0.0 && std::isfinite(s.loop_kernel_width),
+          "global.loop_kernel_width", "must be > 0");
+  require(s.gnc_step > 1.0 && std::isfinite(s.gnc_step), "global.gnc_step", "must be > 1");
+  require(s.stage_iterations >= 1, "global.stage_iterations", "must be >= 1");
+  require(s.outlier_weight >= 0.0 && s.outlier_weight <= 1.0, "global.outlier_weight",
+          "must be in 0..1");
+  const auto positive = [](double v) { return v > 0.0 && std::isfinite(v); };
+  const auto non_negative = [](double v) { return v >= 0.0 && std::isfinite(v); };
+  require(positive(s.chain_sigma_xy), "global.chain_sigma_xy", "must be > 0");
+  require(non_negative(s.chain_sigma_xy_per_m), "global.chain_sigma_xy_per_m", "must be >= 0");
+  require(positive(s.chain_sigma_theta_deg), "global.chain_sigma_theta_deg", "must be > 0");
+  require(non_negative(s.chain_sigma_theta_per_rad), "global.chain_sigma_theta_per_rad",
+          "must be >= 0");
+}
+
+GlobalOptimizer::GlobalOptimizer(const GlobalSettings& settings, const SolverSettings& solver)
+    : settings_(settings), solver_(solver) {
+  validate(settings_);
+}
+
+double GlobalOptimizer::loop_weight(const PoseGraph& graph, std::size_t id) const {
+  return robust_weight(RobustKernel::dcs, settings_.loop_kernel_width,
+                       squared_error(graph, graph.factors().at(id)));
+}
+
+GlobalReport GlobalOptimizer::optimize(PoseGraph& graph, std::size_t first_new_factor) const {
+  GlobalReport report;
+  const double final_width = settings_.loop_kernel_width;
+  const double final_phi = final_width * final_width;
+  // Each new closure starts inside DCS's quadratic zone (Φ at its own error), so a drift of
+  // metres can be closed at all; its Φ then shrinks by gnc_step per stage to the final one.
+  std::vector<std::pair<std::size_t, double>> graduated;  // (factor id, starting Φ)
+  std::vector<std::size_t> loops;
+  for (std::size_t id = 0; id < graph.factors().size(); ++id) {
+    const Factor& f = graph.factors()[id];
+    if (f.kind != FactorKind::loop) continue;
+    loops.push_back(id);
+    const double phi = squared_error(graph, f);
+    if (id >= first_new_factor && phi > final_phi) graduated.emplace_back(id, phi);
+  }
+  report.loops = loops.size();
+  const std::vector<std::size_t> poses = all_poses(graph);
+  for (double shrink = 1.0;; shrink *= settings_.gnc_step) {
+    bool wider = false;
+    for (const auto& [id, phi] : graduated) {
+      const double stage_phi = std::max(final_phi, phi / shrink);
+      wider = wider || stage_phi > final_phi;
+      graph.set_kernel(id, RobustKernel::dcs, std::sqrt(stage_phi));
+    }
+    if (!wider) break;
+    accumulate(sparse_.solve(graph, poses, settings_.stage_iterations, solver_.tolerance),
+               &report.solve);
+    ++report.stages;
+  }
+  for (const std::size_t id : loops) graph.set_kernel(id, RobustKernel::dcs, final_width);
+  accumulate(sparse_.solve(graph, poses, solver_.batch_iterations, solver_.tolerance),
+             &report.solve);
+  ++report.stages;
+  for (const std::size_t id : loops)
+    report.outliers += loop_weight(graph, id) < settings_.outlier_weight ? 1 : 0;
+  return report;
+}
+
+SolveReport GlobalOptimizer::solve_between(PoseGraph& graph,
+                                           const std::vector<std::size_t>& kept) const {
+  std::vector<std::size_t> between;
+  between.reserve(graph.size());
+  auto next_kept = kept.begin();
+  for (std::size_t pose = 0; pose < graph.size(); ++pose) {
+    if (next_kept != kept.end() && *next_kept == pose) {
+      ++next_kept;
+    } else {
+      between.push_back(pose);
+    }
+  }
+  return sparse_.solve(graph, between, solver_.batch_iterations, solver_.tolerance);
+}
+
+GlobalReport GlobalOptimizer::optimize_kept(PoseGraph& graph, const std::vector<std::size_t>& kept,
+                                            std::size_t first_new_factor) const {
+  if (kept.empty() || kept.front() != 0)
+    throw std::invalid_argument("GlobalOptimizer::optimize_kept: the first pose must be kept");
+  PoseGraph reduced;
+  std::vector<std::size_t> slot(graph.size(), kept.size());  // full pose id -> reduced id
+  for (std::size_t i = 0; i < kept.size(); ++i) {
+    slot[kept[i]] = reduced.add_pose(graph.time(kept[i]), graph.pose(kept[i]), true);
+  }
+  Factor anchor;
+  anchor.kind = FactorKind::prior;
+  anchor.measurement = graph.pose(0);
+  anchor.information = information_from_sigmas(1e-4, 1e-4, 1e-5);
+  reduced.add_factor(anchor);
+  for (std::size_t i = 0; i + 1 < kept.size(); ++i) {
+    Factor link;
+    link.kind = FactorKind::skip;
+    link.from = i;
+    link.to = i + 1;
+    link.measurement = graph.pose(kept[i]).between(graph.pose(kept[i + 1]));
+    const double apart = link.measurement.translation().norm();
+    const double turned = std::abs(link.measurement.theta());
+    const double sigma_xy = settings_.chain_sigma_xy + settings_.chain_sigma_xy_per_m * apart;
+    const double sigma_theta =
+        settings_.chain_sigma_theta_deg * kRadPerDeg + settings_.chain_sigma_theta_per_rad * turned;
+    link.information = information_from_sigmas(sigma_xy, sigma_xy, sigma_theta);
+    reduced.add_factor(link);
+  }
+  std::size_t first_new_reduced = reduced.factors().size();
+  std::vector<std::size_t> loop_ids;  // in the full graph, by reduced factor order
+  for (std::size_t id = 0; id < graph.factors().size(); ++id) {
+    Factor f = graph.factors()[id];
+    if (f.kind != FactorKind::loop || slot[f.from] == kept.size() || slot[f.to] == kept.size())
+      continue;
+    if (id < first_new_factor) ++first_new_reduced;
+    f.from = slot[f.from];
+    f.to = slot[f.to];
+    reduced.add_factor(f);
+    loop_ids.push_back(id);
+  }
+  GlobalReport report = optimize(reduced, first_new_reduced);
+  // Each pose follows the kept pose at or before it.
+  std::size_t k = 0;
+  SE2 correction;
+  for (std::size_t pose = 0; pose < graph.size(); ++pose) {
+    if (k < kept.size() && kept[k] == pose) {
+      correction = reduced.pose(k) * graph.pose(pose).inverse();
+      ++k;
+    }
+    // From x, y and θ: composing the cached cos/sin solve after solve would let rounding
+    // and any non-unit rotation build up (a run's map once spanned kilometres).
+    const SE2 moved = correction * graph.pose(pose);
+    graph.set_pose(pose, SE2(moved.x(), moved.y(), moved.theta()));
+  }
+  for (std::size_t i = 0; i < loop_ids.size(); ++i) {
+    const Factor& f = reduced.factors()[reduced.factors().size() - loop_ids.size() + i];
+    graph.set_kernel(loop_ids[i], f.kernel, f.kernel_width);
+  }
+  return report;
+}
+
+}  // namespace a1slam
