@@ -80,6 +80,36 @@ correlative:
   distinct_distance: 0.5  # m; a pose this far from the best (or distinct_angle_deg turned) is a rival for the ambiguity test
   distinct_angle_deg: 10  # deg
 
+loop:
+  enabled: true  # search for loop closures (keyframes are kept for the map and closures either way)
+  keyframe_distance: 0.3  # m moved since the last kept keyframe to keep a new one (for closures and the map)
+  keyframe_angle_deg: 15  # deg turned, the same
+  min_travel: 10  # m travelled between two keyframes before they may close a loop
+  search_radius: 1.5  # m around the new keyframe's estimate searched for closures, right after a closure
+  radius_growth: 0.05  # m of search radius per m travelled since the last closure (drift)
+  max_search_radius: 5  # m, the most the radius grows to
+  angular_window_deg: 30  # deg searched either side of the estimated relative rotation
+  attempt_distance: 1  # m travelled between two searches for closures (bounds the work)
+  max_candidates: 2  # candidates verified per search, nearest first
+  submap_keyframes: 5  # kept keyframes either side of a candidate rasterised into its submap
+  min_score: 0.5  # 0..1, correlative score a closure needs
+  max_ambiguity: 0.9  # a clearly different pose scoring above this share of the best: the closure is rejected
+  min_inlier_ratio: 0.5  # share of the scan's points GICP must match in the submap
+  max_fitness: 0.04  # m, GICP mean point-to-line distance a closure may have
+  min_degeneracy: 0.05  # 0..1; a closure less constrained in some direction (a corridor) is rejected
+  sigma_xy: 0.05  # m, sigma of a loop factor
+  sigma_theta_deg: 1  # deg, sigma of a loop factor
+
+global:
+  loop_kernel_width: 3  # sigmas of a loop factor's error at which Dynamic Covariance Scaling starts to weigh it down
+  gnc_step: 4  # graduated non-convexity: the kernel narrows by this factor per stage, from one that admits every closure
+  stage_iterations: 3  # Gauss-Newton iterations per stage
+  outlier_weight: 0.5  # a closure weighed below this after the solve is counted as rejected by the back end
+  chain_sigma_xy: 0.005  # m; solves after closures run on the kept keyframes, linked in order by their relative estimates with this sigma ...
+  chain_sigma_xy_per_m: 0.02  # ... plus this per m apart
+  chain_sigma_theta_deg: 0.05  # deg, the same for rotation ...
+  chain_sigma_theta_per_rad: 0.01  # ... plus this per rad turned
+
 solver:
   window_iterations: 5  # Gauss-Newton iterations per scan in the fixed-lag window
   batch_iterations: 30  # Gauss-Newton iterations of the final whole-graph solve

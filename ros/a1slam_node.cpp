@@ -302,7 +302,7 @@ class SlamNode {
   }
 
   void publish_map() {
-    if (pipeline_.keyframe_scans().empty()) return;
+    if (pipeline_.kept_keyframes().empty()) return;
     map_builder_.submit(pipeline_.map_keyframes());  // drawn on the builder's thread
     const auto grid = map_builder_.latest();
     if (!grid || grid == published_map_ || grid->empty()) return;

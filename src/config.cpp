@@ -73,6 +73,8 @@ void SlamConfig::validate() const {
           "must be in (0, 1]");
   require(frontend.submap_keyframes >= 1, "frontend.submap_keyframes", "must be >= 1");
   a1slam::validate(correlative);
+  a1slam::validate(loop);
+  a1slam::validate(global);
   require(solver.window_iterations >= 1, "solver.window_iterations", "must be >= 1");
   require(solver.batch_iterations >= 0, "solver.batch_iterations", "must be >= 0");
   require(positive(solver.tolerance), "solver.tolerance", "must be > 0");

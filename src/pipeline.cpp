@@ -61,6 +61,8 @@ void PipelineStats::count(const ScanResult& r) {
   redeskews += r.redeskewed ? 1 : 0;
   motion_only += r.motion_only ? 1 : 0;
   turn_hypotheses += r.turn_hypothesis ? 1 : 0;
+  kept_keyframes += r.kept ? 1 : 0;
+  loop_closures += r.loop_closures;
   if (r.inferred_sweep_time > 0.0) {
     ++inferred_sweeps;
     inferred_sweep_time = r.inferred_sweep_time;
@@ -75,7 +77,10 @@ Pipeline::Pipeline(SlamConfig config)
       motion_(config_.motion, config_.prior),
       policy_(config_),
       front_end_(config_.preprocess, config_.gicp, config_.motion, config_.frontend,
-                 config_.correlative, graph_, window_, motion_, policy_, parallel_) {}
+                 config_.correlative, graph_, window_, motion_, policy_, parallel_),
+      loops_(config_.loop, config_.preprocess, config_.gicp, config_.correlative,
+             config_.global.loop_kernel_width, parallel_),
+      global_(config_.global, config_.solver) {}
 
 ScanResult Pipeline::add_scan(const Scan& as_given, const std::optional<SE2>& odometry) {
   Stopwatch clock;
@@ -216,20 +221,52 @@ void Pipeline::update_window(std::size_t pose, std::shared_ptr<const PreparedSca
   if (!window_.wants_keyframe(graph_.pose(pose), newest)) return;
   out->keyframe = true;
   graph_.set_keyframe(pose, true);
-  keyframe_scans_.push_back(
-      {pose, std::make_shared<const MapScan>(make_map_scan(raw, scan->points))});
-  window_.add({pose, std::move(scan)});
+  window_.add({pose, scan});
+  keep_and_close_loops(pose, *scan, raw, out);
+}
+
+void Pipeline::keep_and_close_loops(std::size_t pose, const PreparedScan& scan, const Scan& raw,
+                                    ScanResult* out) {
+  if (!loops_.wants(graph_.pose(pose), graph_)) return;
+  out->kept = true;
+  const std::vector<LoopClosure> closures = loops_.add(
+      graph_, pose, scan, std::make_shared<const MapScan>(make_map_scan(raw, scan.points)),
+      window_.keyframes().front().pose);
+  bool disagrees = false;
+  for (const LoopClosure& c : closures) {
+    const std::size_t id = graph_.add_factor(c.factor);
+    disagrees = disagrees || global_.loop_weight(graph_, id) < 1.0;
+  }
+  out->loop_closures = closures.size();
+  // A closure the estimate already agrees with (within DCS's quadratic zone) would move
+  // nothing: the whole graph is solved only for one that does not.
+  if (disagrees) solve_globally();
+}
+
+void Pipeline::solve_globally() {
+  Stopwatch clock;
+  stats_.last_global = global_.optimize_kept(graph_, kept_poses(), judged_factors_);
+  judged_factors_ = graph_.factors().size();
+  ++stats_.global_solves;
+  stats_.global_seconds += 1e-6 * clock.lap_us();
 }
 
 SolveReport Pipeline::optimize_all() {
-  return batch_solver_.solve(graph_, all_poses(graph_), config_.solver.batch_iterations,
-                             config_.solver.tolerance);
+  solve_globally();
+  return global_.solve_between(graph_, kept_poses());
+}
+
+std::vector<std::size_t> Pipeline::kept_poses() const {
+  std::vector<std::size_t> kept;
+  kept.reserve(loops_.keyframes().size());
+  for (const StoredKeyframe& k : loops_.keyframes()) kept.push_back(k.pose);
+  return kept;
 }
 
 std::vector<MapKeyframe> Pipeline::map_keyframes() const {
   std::vector<MapKeyframe> out;
-  out.reserve(keyframe_scans_.size());
-  for (const auto& k : keyframe_scans_) out.push_back({graph_.pose(k.pose), k.scan});
+  out.reserve(loops_.keyframes().size());
+  for (const auto& k : loops_.keyframes()) out.push_back({graph_.pose(k.pose), k.scan});
   return out;
 }
 

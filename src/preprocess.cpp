@@ -437,25 +437,21 @@ PreparedScan redeskew(const PreparedScan& prepared, const SweepMotion& before,
   return out;
 }
 
-PreparedScan preprocess(const Scan& scan, const PreprocessSettings& settings,
-                        const SweepMotion& motion) {
-  PreparedScan out;
-  out.timestamp = scan.timestamp;
-  out.beams = scan.size();
-  TimedPoints gated = timed_points(scan, settings.deskew ? motion : SweepMotion{},
-                                   settings.range_min, settings.range_max);
-  out.valid_beams = gated.points.size();
-  const TimedPoints timed = voxel_downsample(std::move(gated), settings.voxel_size);
+namespace {
+
+// Appends `timed`'s points to `out` with their GICP covariances. Points come in sweep order,
+// so a point's neighbours on the surface are the points either side of it in that order: k of
+// them, less those beyond the radius (depth jumps). Moments of each window come from prefix
+// sums when the whole window is within the radius (the usual case); a window across a jump is
+// summed point by point.
+void add_with_covariances(const TimedPoints& timed, const PreprocessSettings& settings,
+                          PreparedScan* out) {
   const std::vector<Eigen::Vector2d>& points = timed.points;
   const auto n = static_cast<std::ptrdiff_t>(points.size());
   const std::ptrdiff_t half = std::max(settings.covariance_neighbors, 3) / 2;
   const double radius_sq = settings.neighbor_radius * settings.neighbor_radius;
-  out.points.reserve(points.size());
-  out.covariances.reserve(points.size());
-  // Points come in sweep order, so a point's neighbours on the surface are the points either
-  // side of it in that order: k of them, less those beyond the radius (depth jumps). Moments
-  // of each window come from prefix sums when the whole window is within the radius (the
-  // usual case); a window across a jump is summed point by point.
+  out->points.reserve(out->points.size() + points.size());
+  out->covariances.reserve(out->covariances.size() + points.size());
   const WindowMoments moments(points);
   for (std::ptrdiff_t i = 0; i < n; ++i) {
     const std::ptrdiff_t lo = std::max<std::ptrdiff_t>(0, i - half), hi = std::min(n - 1, i + half);
@@ -479,10 +475,36 @@ PreparedScan preprocess(const Scan& scan, const PreprocessSettings& settings,
       mean = sum / count;
       cov = sum_sq / count - mean * mean.transpose();
     }
-    out.points.push_back(points[i]);
-    out.times.push_back(timed.times[i]);
-    out.covariances.push_back(regularized_covariance(cov, settings.covariance_epsilon));
+    out->points.push_back(points[i]);
+    out->times.push_back(timed.times[i]);
+    out->covariances.push_back(regularized_covariance(cov, settings.covariance_epsilon));
   }
+}
+
+}  // namespace
+
+PreparedScan preprocess(const Scan& scan, const PreprocessSettings& settings,
+                        const SweepMotion& motion) {
+  PreparedScan out;
+  out.timestamp = scan.timestamp;
+  out.beams = scan.size();
+  TimedPoints gated = timed_points(scan, settings.deskew ? motion : SweepMotion{},
+                                   settings.range_min, settings.range_max);
+  out.valid_beams = gated.points.size();
+  add_with_covariances(voxel_downsample(std::move(gated), settings.voxel_size), settings, &out);
+  index_points(&out);
+  return out;
+}
+
+PreparedScan prepare_submap(const std::vector<std::vector<Eigen::Vector2d>>& sweeps,
+                            const PreprocessSettings& settings) {
+  PreparedScan out;
+  for (const auto& sweep : sweeps) {
+    const TimedPoints timed{sweep, std::vector<double>(sweep.size(), 0.0)};
+    out.beams += sweep.size();
+    add_with_covariances(timed, settings, &out);
+  }
+  out.valid_beams = out.beams;
   index_points(&out);
   return out;
 }

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include "a1slam/global_optimizer.hpp"
 #include "a1slam/io/atomic_file.hpp"
 #include "a1slam/io/g2o.hpp"
 #include "a1slam/solver.hpp"
@@ -18,13 +19,18 @@ TEST(G2o, WriteReadRoundTripKeepsPosesFactorsAndCost) {
   info << 900, 50, 10, 50, 400, 20, 10, 20, 3000;
   graph.add_factor({FactorKind::skip, 0, 1, SE2(1.02, 0.08, 0.52), info});
   graph.add_factor({FactorKind::skip, 1, 2, SE2(0.9, 0.3, 0.68), info});
-  graph.add_factor({FactorKind::skip, 0, 2, SE2(1.1, 1.4, 1.19), info});
+  graph.add_factor({FactorKind::loop, 0, 2, SE2(1.1, 1.4, 1.19), info, RobustKernel::dcs,
+                    GlobalSettings{}.loop_kernel_width});
   test::TempDir dir;
   io::write_g2o(dir / "g.g2o", graph);
   const PoseGraph back = io::read_g2o(dir / "g.g2o");
   ASSERT_EQ(back.size(), 3u);
   ASSERT_EQ(back.factors().size(), 4u);
   EXPECT_NEAR(back.pose(2).theta(), 1.2, 1e-9);
+  EXPECT_NE(io::format_g2o(graph).find("EDGE_SE2_LOOP 0 2 "), std::string::npos);
+  EXPECT_EQ(back.factors()[3].kind, FactorKind::loop) << "a closure reads back as one";
+  EXPECT_EQ(back.factors()[3].kernel, RobustKernel::dcs);
+  EXPECT_EQ(back.factors()[1].kind, FactorKind::skip);
   // The information is converted to g2o's convention and back: the cost is unchanged.
   PoseGraph moved = graph, moved_back = back;
   moved.set_pose(1, SE2(1.1, 0.0, 0.45));

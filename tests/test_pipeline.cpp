@@ -128,7 +128,7 @@ TEST(Pipeline, DistanceBasedKeyframesKeepTheAccuracy) {
   EXPECT_EQ(pipeline.stats().accepted, sim.scans.size());
   EXPECT_LT(pipeline.stats().keyframes, sim.scans.size() / 2);  // 0.34 m/s: about one in three
   EXPECT_GT(pipeline.stats().keyframes, sim.scans.size() / 8);
-  EXPECT_EQ(pipeline.keyframe_scans().size(), pipeline.stats().keyframes);
+  EXPECT_EQ(pipeline.kept_keyframes().size(), pipeline.stats().kept_keyframes);
   pipeline.optimize_all();
   EXPECT_LE(eval::ape(sim.ground_truth, pipeline.trajectory()).translation.rmse, 0.01);
 }

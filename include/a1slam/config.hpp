@@ -9,6 +9,8 @@
 #include "a1slam/factor_policy.hpp"
 #include "a1slam/frontend.hpp"
 #include "a1slam/gicp.hpp"
+#include "a1slam/global_optimizer.hpp"
+#include "a1slam/loop_closure.hpp"
 #include "a1slam/motion_model.hpp"
 #include "a1slam/occupancy_grid.hpp"
 #include "a1slam/preprocess.hpp"
@@ -27,6 +29,8 @@ struct SlamConfig {
   MotionSettings motion;
   FrontEndSettings frontend;
   CorrelativeSettings correlative;
+  LoopSettings loop;
+  GlobalSettings global;
   SolverSettings solver;
   GridSettings map;  ///< occupancy grid made from the keyframes (by the CLI and the node)
 
@@ -160,6 +164,52 @@ void visit_fields(Config& c, Visitor&& v) {
     "m; a pose this far from the best (or distinct_angle_deg turned) is a rival for the ambiguity "
     "test");
   v("correlative.distinct_angle_deg", cm.distinct_angle_deg, "deg");
+  auto& l = c.loop;
+  v("loop.enabled", l.enabled,
+    "search for loop closures (keyframes are kept for the map and closures either way)");
+  v("loop.keyframe_distance", l.keyframe_distance,
+    "m moved since the last kept keyframe to keep a new one (for closures and the map)");
+  v("loop.keyframe_angle_deg", l.keyframe_angle_deg, "deg turned, the same");
+  v("loop.min_travel", l.min_travel,
+    "m travelled between two keyframes before they may close a loop");
+  v("loop.search_radius", l.search_radius,
+    "m around the new keyframe's estimate searched for closures, right after a closure");
+  v("loop.radius_growth", l.radius_growth,
+    "m of search radius per m travelled since the last closure (drift)");
+  v("loop.max_search_radius", l.max_search_radius, "m, the most the radius grows to");
+  v("loop.angular_window_deg", l.angular_window_deg,
+    "deg searched either side of the estimated relative rotation");
+  v("loop.attempt_distance", l.attempt_distance,
+    "m travelled between two searches for closures (bounds the work)");
+  v("loop.max_candidates", l.max_candidates, "candidates verified per search, nearest first");
+  v("loop.submap_keyframes", l.submap_keyframes,
+    "kept keyframes either side of a candidate rasterised into its submap");
+  v("loop.min_score", l.min_score, "0..1, correlative score a closure needs");
+  v("loop.max_ambiguity", l.max_ambiguity,
+    "a clearly different pose scoring above this share of the best: the closure is rejected");
+  v("loop.min_inlier_ratio", l.min_inlier_ratio,
+    "share of the scan's points GICP must match in the submap");
+  v("loop.max_fitness", l.max_fitness, "m, GICP mean point-to-line distance a closure may have");
+  v("loop.min_degeneracy", l.min_degeneracy,
+    "0..1; a closure less constrained in some direction (a corridor) is rejected");
+  v("loop.sigma_xy", l.sigma_xy, "m, sigma of a loop factor");
+  v("loop.sigma_theta_deg", l.sigma_theta_deg, "deg, sigma of a loop factor");
+  auto& gl = c.global;
+  v("global.loop_kernel_width", gl.loop_kernel_width,
+    "sigmas of a loop factor's error at which Dynamic Covariance Scaling starts to weigh it down");
+  v("global.gnc_step", gl.gnc_step,
+    "graduated non-convexity: the kernel narrows by this factor per stage, from one that "
+    "admits every closure");
+  v("global.stage_iterations", gl.stage_iterations, "Gauss-Newton iterations per stage");
+  v("global.outlier_weight", gl.outlier_weight,
+    "a closure weighed below this after the solve is counted as rejected by the back end");
+  v("global.chain_sigma_xy", gl.chain_sigma_xy,
+    "m; solves after closures run on the kept keyframes, linked in order by their relative "
+    "estimates with this sigma ...");
+  v("global.chain_sigma_xy_per_m", gl.chain_sigma_xy_per_m, "... plus this per m apart");
+  v("global.chain_sigma_theta_deg", gl.chain_sigma_theta_deg, "deg, the same for rotation ...");
+  v("global.chain_sigma_theta_per_rad", gl.chain_sigma_theta_per_rad,
+    "... plus this per rad turned");
   v("solver.window_iterations", s.window_iterations,
     "Gauss-Newton iterations per scan in the fixed-lag window");
   v("solver.batch_iterations", s.batch_iterations,

@@ -16,6 +16,8 @@
 #include "a1slam/config.hpp"
 #include "a1slam/factor_policy.hpp"
 #include "a1slam/frontend.hpp"
+#include "a1slam/global_optimizer.hpp"
+#include "a1slam/loop_closure.hpp"
 #include "a1slam/motion_model.hpp"
 #include "a1slam/occupancy_grid.hpp"
 #include "a1slam/parallel.hpp"
@@ -75,6 +77,8 @@ struct ScanResult {
   bool motion_only = false;  ///< no registration made a factor: held by the motion model alone
   /// s; the sweep time given to a 360° scan without beam timing (0: none was needed)
   double inferred_sweep_time = 0.0;
+  bool kept = false;              ///< kept beyond the window (for loop closures and the map)
+  std::size_t loop_closures = 0;  ///< accepted for this scan (the graph was then solved whole)
   ScanTimings timings;
 };
 
@@ -93,16 +97,15 @@ struct PipelineStats {
   std::size_t window_iterations = 0;  ///< Gauss-Newton iterations of the window solves
   std::size_t inferred_sweeps = 0;    ///< 360° scans deskewed over the median scan period
   double inferred_sweep_time = 0.0;   ///< s, the last such period
+  std::size_t kept_keyframes = 0;     ///< kept beyond the window
+  std::size_t loop_closures = 0;      ///< accepted
+  std::size_t global_solves = 0;      ///< whole-graph solves after closures (optimize_all too)
+  double global_seconds = 0.0;        ///< wall time of those solves
+  GlobalReport last_global;           ///< the newest whole-graph solve
   std::vector<ScanTimings> timings;   ///< per accepted scan
 
   /// Adds one scan's result.
   void count(const ScanResult& result);
-};
-
-/// A keyframe's scan for maps: deskewed points and no-return directions, sensor frame.
-struct KeyframeScan {
-  std::size_t pose = 0;
-  std::shared_ptr<const MapScan> scan;
 };
 
 class Pipeline {
@@ -117,7 +120,9 @@ class Pipeline {
   ScanResult add_scan(const Scan& scan, const std::optional<SE2>& odometry = std::nullopt);
   /// A gyro sample (s, rad/s), used when motion.use_imu is on; samples must come in time order.
   void add_imu(double time, double yaw_rate);
-  /// Re-solves the whole graph (sparse); call at the end, or when the full trajectory is wanted.
+  /// Re-solves the whole graph: the kept keyframes with every loop closure (robustly), then the
+  /// scans between them against those; call at the end, or when the full trajectory is wanted.
+  /// Returns the second solve's report (the first is stats().last_global).
   SolveReport optimize_all();
 
   const SlamConfig& config() const { return config_; }
@@ -127,8 +132,10 @@ class Pipeline {
   /// Each accepted scan's pose as it was right after that scan.
   const Trajectory& online_trajectory() const { return online_; }
   const PipelineStats& stats() const { return stats_; }
-  const std::vector<KeyframeScan>& keyframe_scans() const { return keyframe_scans_; }
-  /// Every keyframe's scan with its current pose estimate, for MapBuilder / build_grid.
+  /// Keyframes kept beyond the window (by loop.keyframe_distance and angle).
+  const std::vector<StoredKeyframe>& kept_keyframes() const { return loops_.keyframes(); }
+  const LoopStats& loop_stats() const { return loops_.stats(); }
+  /// Every kept keyframe's scan with its current pose estimate, for MapBuilder / build_grid.
   std::vector<MapKeyframe> map_keyframes() const;
 
  private:
@@ -147,6 +154,13 @@ class Pipeline {
   void solve_window(std::size_t pose);
   void update_window(std::size_t pose, std::shared_ptr<const PreparedScan> scan, const Scan& raw,
                      ScanResult* out);
+  /// Keeps the keyframe beyond the window when it is due; adds the loop closures found for it
+  /// and solves the whole graph when there are any.
+  void keep_and_close_loops(std::size_t pose, const PreparedScan& scan, const Scan& raw,
+                            ScanResult* out);
+  /// The kept keyframes' graph with every loop closure (GlobalOptimizer::optimize_kept).
+  void solve_globally();
+  std::vector<std::size_t> kept_poses() const;
   /// Conditional covariance of a pose (zero when some direction is unconstrained).
   Eigen::Matrix3d pose_covariance(std::size_t pose) const;
   /// The scan with its beams spread over the median scan period when it needs a sweep time
@@ -156,15 +170,16 @@ class Pipeline {
   SlamConfig config_;
   Parallel parallel_;
   DenseSolver window_solver_;
-  SparseSolver batch_solver_;
   PoseGraph graph_;
   SlidingWindow window_;
   MotionModel motion_;
   FactorPolicy policy_;
   FrontEnd front_end_;
+  LoopCloser loops_;
+  GlobalOptimizer global_;
   Trajectory online_;
   PipelineStats stats_;
-  std::vector<KeyframeScan> keyframe_scans_;
+  std::size_t judged_factors_ = 0;  // factors before this id took part in a global solve
 };
 
 }  // namespace a1slam

@@ -69,6 +69,12 @@ struct PreparedScan {
 PreparedScan preprocess(const Scan& scan, const PreprocessSettings& settings,
                         const SweepMotion& motion = {});
 
+/// A registration target made of several sweeps (a local submap): each sweep's points, in
+/// sweep order and already in the submap's frame, get covariances from their neighbours in
+/// that sweep as preprocess gives them; the sweeps are then indexed as one scan (times 0).
+PreparedScan prepare_submap(const std::vector<std::vector<Eigen::Vector2d>>& sweeps,
+                            const PreprocessSettings& settings);
+
 /// The same scan as deskewed with `after` instead of `before` (the motions it was prepared
 /// with): each point moved by after(τ)·before(τ)⁻¹ at its time τ, its covariance turned with
 /// it. Much cheaper than preprocessing again: gating, voxels and neighbourhoods are kept.

@@ -4,12 +4,17 @@
 
 #include <map>
 
+#include "a1slam/global_optimizer.hpp"
 #include "a1slam/io/atomic_file.hpp"
 #include "a1slam/io/text_fields.hpp"
 
 namespace a1slam::io {
 
 namespace {
+
+// A loop closure: EDGE_SE2's fields under a tag of its own, so a reader can tell closures from
+// the scan-to-scan factors (and weigh them robustly, as the run did).
+constexpr const char* kLoopTag = "EDGE_SE2_LOOP";
 
 // Our error puts the translation in frame i, g2o's in the measurement frame:
 // e_ours ≈ B e_g2o with B = diag(R_ij, 1), so Ω_g2o = Bᵀ Ω B.
@@ -35,10 +40,10 @@ std::string format_g2o(const PoseGraph& graph) {
     }
     const Eigen::Matrix3d b = frame_change(f.measurement);
     const Eigen::Matrix3d info = b.transpose() * f.information * b;
-    fmt::format_to(
-        it, "EDGE_SE2 {} {} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g}\n",
-        f.from, f.to, f.measurement.x(), f.measurement.y(), f.measurement.theta(), info(0, 0),
-        info(0, 1), info(0, 2), info(1, 1), info(1, 2), info(2, 2));
+    fmt::format_to(it, "{} {} {} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g} {:.9g}\n",
+                   f.kind == FactorKind::loop ? kLoopTag : "EDGE_SE2", f.from, f.to,
+                   f.measurement.x(), f.measurement.y(), f.measurement.theta(), info(0, 0),
+                   info(0, 1), info(0, 2), info(1, 1), info(1, 2), info(2, 2));
   }
   return out;
 }
@@ -59,8 +64,13 @@ PoseGraph read_g2o(const std::filesystem::path& path) {
         throw std::invalid_argument("vertex ids must be 0, 1, 2, ... in order");
       const double x = f.number(), y = f.number(), theta = f.number();
       graph.add_pose(static_cast<double>(id), SE2(x, y, theta), true);
-    } else if (tag == "EDGE_SE2") {
+    } else if (tag == "EDGE_SE2" || tag == kLoopTag) {
       Factor e;
+      if (tag == kLoopTag) {
+        e.kind = FactorKind::loop;
+        e.kernel = RobustKernel::dcs;
+        e.kernel_width = GlobalSettings{}.loop_kernel_width;
+      }
       e.from = f.count(100000000);
       e.to = f.count(100000000);
       const double x = f.number(), y = f.number(), theta = f.number();
@@ -76,7 +86,7 @@ PoseGraph read_g2o(const std::filesystem::path& path) {
       fixed.push_back(f.count(100000000));
     } else {
       throw std::invalid_argument("unsupported line type '" + tag +
-                                  "' (VERTEX_SE2, EDGE_SE2, FIX)");
+                                  "' (VERTEX_SE2, EDGE_SE2, EDGE_SE2_LOOP, FIX)");
     }
     if (!f.done()) throw std::invalid_argument("unexpected extra fields");
   });

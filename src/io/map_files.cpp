@@ -92,7 +92,7 @@ void draw_curves(cairo_t* cr, const View& view, const std::vector<Curve>& curves
     cairo_set_line_width(cr, width * c.width);
     for (std::size_t i = 0; i < c.trajectory.size(); ++i) {
       const Eigen::Vector2d p = view.pixel(c.trajectory[i].pose.translation());
-      if (i == 0)
+      if (i == 0 || (c.pairs && i % 2 == 0))
         cairo_move_to(cr, p.x(), p.y());
       else
         cairo_line_to(cr, p.x(), p.y());

@@ -72,6 +72,12 @@ std::string format_stats_json(const Pipeline& pipeline, const RunInfo& info) {
                  {"motion_only_scans", s.motion_only},
                  {"turn_hypotheses", s.turn_hypotheses}};
   j["sweep"] = {{"inferred_scans", s.inferred_sweeps}, {"inferred_time_s", s.inferred_sweep_time}};
+  const LoopStats& loops = pipeline.loop_stats();
+  j["loops"] = {
+      {"kept_keyframes", s.kept_keyframes},  {"searches", loops.searches},
+      {"candidates", loops.candidates},      {"accepted", loops.accepted},
+      {"rejected", by_name(loops.rejected)}, {"outliers_in_graph", s.last_global.outliers},
+      {"global_solves", s.global_solves},    {"global_solve_seconds", s.global_seconds}};
   j["graph"] = {{"poses", pipeline.graph().size()}, {"factors", pipeline.graph().factors().size()}};
   j["window_solve"] = {{"iterations", s.window_iterations}};
   j["batch_solve"] = {{"iterations", info.batch.iterations},
@@ -107,6 +113,14 @@ void write_run_outputs(const std::filesystem::path& dir, const Pipeline& pipelin
   const std::string stats = format_stats_json(pipeline, info);
   write_file_atomic(dir / "stats.json", stats);
   std::vector<Curve> curves{{trajectory, {0.1, 0.35, 0.95}, "a1slam"}};
+  Curve closures{{}, {0.1, 0.75, 0.2}, "loop closures", 0.6, true};
+  for (const Factor& f : pipeline.graph().factors()) {
+    if (f.kind != FactorKind::loop) continue;
+    for (const std::size_t pose : {f.from, f.to})  // times only order the segments' ends
+      closures.trajectory.push_back(static_cast<double>(closures.trajectory.size()),
+                                    pipeline.graph().pose(pose));
+  }
+  if (!closures.trajectory.empty()) curves.push_back(std::move(closures));
   std::vector<std::pair<std::string, std::string>> figures{
       {"input", info.input},
       {"scans used", fmt::format("{} of {}", pipeline.stats().accepted, pipeline.stats().scans)},

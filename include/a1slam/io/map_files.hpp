@@ -34,6 +34,7 @@ struct Curve {
   std::array<double, 3> color{0.1, 0.3, 0.9};
   std::string label;
   double width = 1.0;  ///< line width relative to the default
+  bool pairs = false;  ///< poses 0-1, 2-3, ... are separate segments (loop closures), not a path
 };
 
 /// PNG of the grid (free white, occupied black, unknown grey) scaled to about `size` pixels

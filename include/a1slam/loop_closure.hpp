@@ -1,0 +1,120 @@
+// loop_closure.hpp — finding where the robot has been before. Keyframes are kept beyond the
+// window by distance and rotation (for closures and the map); each new one is compared with
+// the kept keyframes near its estimate, within a radius that grows with the distance travelled
+// since the last closure. A candidate is verified by the correlative matcher against a local
+// submap around it (several consecutive keyframes), refined by GICP and tested before it
+// becomes a loop factor; every rejection is counted by its reason.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <memory>
+#include <vector>
+
+#include "a1slam/correlative_matcher.hpp"
+#include "a1slam/gicp.hpp"
+#include "a1slam/occupancy_grid.hpp"
+#include "a1slam/parallel.hpp"
+#include "a1slam/pose_graph.hpp"
+#include "a1slam/preprocess.hpp"
+
+namespace a1slam {
+
+struct LoopSettings {
+  bool enabled = true;  ///< search for loop closures (keyframes are kept for the map either way)
+  double keyframe_distance = 0.3;    ///< m moved since the last kept keyframe to keep a new one
+  double keyframe_angle_deg = 15.0;  ///< deg turned, the same
+  double min_travel = 10.0;     ///< m travelled between two keyframes before they may close a loop
+  double search_radius = 1.5;   ///< m around the new keyframe's estimate, right after a closure
+  double radius_growth = 0.05;  ///< m of radius per m travelled since the last closure
+  double max_search_radius = 5.0;    ///< m
+  double angular_window_deg = 30.0;  ///< deg searched either side of the estimated rotation
+  double attempt_distance = 1.0;     ///< m travelled between searches (bounds the work)
+  int max_candidates = 2;            ///< verified per search, nearest first
+  int submap_keyframes = 5;          ///< kept keyframes either side of a candidate in its submap
+  double min_score = 0.5;            ///< 0..1, correlative score a closure needs
+  double max_ambiguity = 0.9;     ///< a rival pose scoring above this share of the best: rejected
+  double min_inlier_ratio = 0.5;  ///< GICP inliers a closure needs (share of the scan's points)
+  double max_fitness = 0.04;      ///< m, GICP mean point-to-line distance a closure may have
+  double min_degeneracy = 0.05;   ///< a closure less constrained in some direction is rejected
+  double sigma_xy = 0.05;         ///< m, loop factor sigma
+  double sigma_theta_deg = 1.0;   ///< deg, loop factor sigma
+};
+
+/// Why a candidate did not become a loop closure.
+enum class LoopRejection : std::uint8_t {
+  weak,         ///< correlative score below loop.min_score
+  ambiguous,    ///< a clearly different pose scored nearly as well
+  not_refined,  ///< GICP failed from the match
+  few_inliers,  ///< below loop.min_inlier_ratio
+  poor_fit,     ///< above loop.max_fitness
+  degenerate,   ///< below loop.min_degeneracy (a corridor)
+};
+const char* to_string(LoopRejection rejection);
+
+/// A keyframe kept beyond the window.
+struct StoredKeyframe {
+  std::size_t pose = 0;
+  double travel = 0.0;  ///< m travelled before it (along the kept keyframes' estimates)
+  std::shared_ptr<const MapScan> scan;
+};
+
+struct LoopStats {
+  std::size_t searches = 0;    ///< times candidates were looked for
+  std::size_t candidates = 0;  ///< verified
+  std::size_t accepted = 0;
+  std::map<LoopRejection, std::size_t> rejected;
+};
+
+/// An accepted closure: the factor, and how well it matched.
+struct LoopClosure {
+  Factor factor;  ///< kind loop, from the old keyframe's pose to the new one's
+  double score = 0.0;
+  double fitness = 0.0;
+};
+
+/// Throws std::invalid_argument naming the bad field.
+void validate(const LoopSettings& settings);
+
+class LoopCloser {
+ public:
+  /// Keeps a reference to `parallel`: it must outlive the closer.
+  LoopCloser(const LoopSettings& loop, const PreprocessSettings& preprocess,
+             const GicpSettings& gicp, const CorrelativeSettings& correlative,
+             double loop_kernel_width, const Parallel& parallel);
+
+  /// Whether a keyframe estimated at `pose` should be kept.
+  bool wants(const SE2& pose, const PoseGraph& graph) const;
+  /// Keeps the keyframe at graph pose `pose` (its prepared scan `scan`, its map scan), then,
+  /// when a search is due, looks for closures among kept keyframes older than
+  /// `oldest_window_pose`. Returns those accepted.
+  std::vector<LoopClosure> add(const PoseGraph& graph, std::size_t pose, const PreparedScan& scan,
+                               std::shared_ptr<const MapScan> map_scan,
+                               std::size_t oldest_window_pose);
+
+  const std::vector<StoredKeyframe>& keyframes() const { return kept_; }
+  const LoopStats& stats() const { return stats_; }
+
+ private:
+  /// Kept keyframes within the search radius of the newest, nearest first, at most
+  /// loop.max_candidates, no two within one submap of each other.
+  std::vector<std::size_t> candidates(const PoseGraph& graph, std::size_t oldest_window_pose,
+                                      double radius) const;
+  /// Verifies the newest keyframe against the submap around kept keyframe `candidate`.
+  std::optional<LoopClosure> verify(const PoseGraph& graph, std::size_t candidate,
+                                    const PreparedScan& scan, double radius);
+  double search_radius() const;
+
+  LoopSettings settings_;
+  PreprocessSettings preprocess_;
+  GicpSettings gicp_;
+  CorrelativeSettings correlative_;
+  double kernel_width_;
+  const Parallel& parallel_;
+  std::vector<StoredKeyframe> kept_;
+  double travel_at_closure_ = 0.0;  // travel of the newest keyframe at the last closure
+  double travel_at_search_ = -1e300;
+  LoopStats stats_;
+};
+
+}  // namespace a1slam

@@ -1,0 +1,184 @@
+#include "a1slam/loop_closure.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+namespace a1slam {
+
+const char* to_string(LoopRejection rejection) {
+  switch (rejection) {
+    case LoopRejection::weak:
+      return "weak";
+    case LoopRejection::ambiguous:
+      return "ambiguous";
+    case LoopRejection::not_refined:
+      return "not refined";
+    case LoopRejection::few_inliers:
+      return "few inliers";
+    case LoopRejection::poor_fit:
+      return "poor fit";
+    case LoopRejection::degenerate:
+      return "degenerate";
+  }
+  return "unknown";
+}
+
+void validate(const LoopSettings& s) {
+  const auto require = [](bool ok, const char* field, const char* rule) {
+    if (!ok) throw std::invalid_argument(std::string("loop.") + field + " " + rule);
+  };
+  const auto non_negative = [](double v) { return v >= 0.0 && std::isfinite(v); };
+  const auto positive = [](double v) { return v > 0.0 && std::isfinite(v); };
+  const auto share = [](double v) { return v >= 0.0 && v <= 1.0; };
+  require(non_negative(s.keyframe_distance), "keyframe_distance", "must be >= 0");
+  require(non_negative(s.keyframe_angle_deg), "keyframe_angle_deg", "must be >= 0");
+  require(non_negative(s.min_travel), "min_travel", "must be >= 0");
+  require(positive(s.search_radius), "search_radius", "must be > 0");
+  require(non_negative(s.radius_growth), "radius_growth", "must be >= 0");
+  require(s.max_search_radius >= s.search_radius && std::isfinite(s.max_search_radius),
+          "max_search_radius", "must be >= loop.search_radius");
+  require(s.angular_window_deg >= 0.0 && s.angular_window_deg <= 180.0, "angular_window_deg",
+          "must be in 0..180");
+  require(non_negative(s.attempt_distance), "attempt_distance", "must be >= 0");
+  require(s.max_candidates >= 1, "max_candidates", "must be >= 1");
+  require(s.submap_keyframes >= 0, "submap_keyframes", "must be >= 0");
+  require(share(s.min_score), "min_score", "must be in 0..1");
+  require(share(s.max_ambiguity), "max_ambiguity", "must be in 0..1");
+  require(share(s.min_inlier_ratio), "min_inlier_ratio", "must be in 0..1");
+  require(positive(s.max_fitness), "max_fitness", "must be > 0");
+  require(share(s.min_degeneracy), "min_degeneracy", "must be in 0..1");
+  require(positive(s.sigma_xy), "sigma_xy", "must be > 0");
+  require(positive(s.sigma_theta_deg), "sigma_theta_deg", "must be > 0");
+}
+
+LoopCloser::LoopCloser(const LoopSettings& loop, const PreprocessSettings& preprocess,
+                       const GicpSettings& gicp, const CorrelativeSettings& correlative,
+                       double loop_kernel_width, const Parallel& parallel)
+    : settings_(loop),
+      preprocess_(preprocess),
+      gicp_(gicp),
+      correlative_(correlative),
+      kernel_width_(loop_kernel_width),
+      parallel_(parallel) {
+  validate(settings_);
+  gicp_.coarse_correspondence_distance = 0.0;  // the match is within the fine stage's basin
+  correlative_.min_score = settings_.min_score;
+  correlative_.angular_window_deg = settings_.angular_window_deg;
+}
+
+bool LoopCloser::wants(const SE2& pose, const PoseGraph& graph) const {
+  if (kept_.empty()) return true;
+  const SE2 moved = graph.pose(kept_.back().pose).between(pose);
+  return moved.translation().norm() >= settings_.keyframe_distance ||
+         std::abs(moved.theta()) >= settings_.keyframe_angle_deg * kRadPerDeg;
+}
+
+double LoopCloser::search_radius() const {
+  const double since_closure = kept_.back().travel - travel_at_closure_;
+  return std::min(settings_.max_search_radius,
+                  settings_.search_radius + settings_.radius_growth * since_closure);
+}
+
+std::vector<LoopClosure> LoopCloser::add(const PoseGraph& graph, std::size_t pose,
+                                         const PreparedScan& scan,
+                                         std::shared_ptr<const MapScan> map_scan,
+                                         std::size_t oldest_window_pose) {
+  const double travel = kept_.empty()
+                            ? 0.0
+                            : kept_.back().travel + (graph.pose(pose).translation() -
+                                                     graph.pose(kept_.back().pose).translation())
+                                                        .norm();
+  kept_.push_back({pose, travel, std::move(map_scan)});
+  std::vector<LoopClosure> accepted;
+  if (!settings_.enabled || travel - travel_at_search_ < settings_.attempt_distance)
+    return accepted;
+  travel_at_search_ = travel;
+  ++stats_.searches;
+  const double radius = search_radius();
+  for (const std::size_t candidate : candidates(graph, oldest_window_pose, radius)) {
+    ++stats_.candidates;
+    if (auto closure = verify(graph, candidate, scan, radius)) accepted.push_back(*closure);
+  }
+  if (!accepted.empty()) {
+    stats_.accepted += accepted.size();
+    travel_at_closure_ = travel;
+  }
+  return accepted;
+}
+
+std::vector<std::size_t> LoopCloser::candidates(const PoseGraph& graph,
+                                                std::size_t oldest_window_pose,
+                                                double radius) const {
+  const StoredKeyframe& newest = kept_.back();
+  const Eigen::Vector2d at = graph.pose(newest.pose).translation();
+  std::vector<std::pair<double, std::size_t>> near;  // (distance, kept index)
+  for (std::size_t i = 0; i + 1 < kept_.size(); ++i) {
+    const StoredKeyframe& k = kept_[i];
+    if (k.pose >= oldest_window_pose || newest.travel - k.travel < settings_.min_travel) break;
+    const double distance = (graph.pose(k.pose).translation() - at).norm();
+    if (distance <= radius) near.emplace_back(distance, i);
+  }
+  std::sort(near.begin(), near.end());
+  std::vector<std::size_t> chosen;
+  const auto spacing = static_cast<std::size_t>(settings_.submap_keyframes);
+  for (const auto& [distance, i] : near) {
+    const bool overlaps = std::any_of(chosen.begin(), chosen.end(), [&](std::size_t c) {
+      return (i > c ? i - c : c - i) <= spacing;
+    });
+    if (overlaps) continue;
+    chosen.push_back(i);
+    if (chosen.size() >= static_cast<std::size_t>(settings_.max_candidates)) break;
+  }
+  return chosen;
+}
+
+std::optional<LoopClosure> LoopCloser::verify(const PoseGraph& graph, std::size_t candidate,
+                                              const PreparedScan& scan, double radius) {
+  const auto reject = [&](LoopRejection why) -> std::optional<LoopClosure> {
+    ++stats_.rejected[why];
+    return std::nullopt;
+  };
+  // The submap: kept keyframes either side of the candidate, in the candidate's frame.
+  const SE2& frame = graph.pose(kept_[candidate].pose);
+  const std::size_t spacing = static_cast<std::size_t>(settings_.submap_keyframes);
+  const std::size_t first = candidate > spacing ? candidate - spacing : 0;
+  const std::size_t last = std::min(kept_.size() - 2, candidate + spacing);  // not the newest
+  std::vector<std::vector<Eigen::Vector2d>> sweeps;
+  std::vector<Eigen::Vector2d> points;
+  for (std::size_t i = first; i <= last; ++i) {
+    if (kept_[i].pose >= kept_.back().pose) break;
+    const SE2 T_frame_keyframe = frame.between(graph.pose(kept_[i].pose));
+    std::vector<Eigen::Vector2d>& sweep = sweeps.emplace_back();
+    for (const auto& p : kept_[i].scan->points)
+      sweep.push_back(T_frame_keyframe * p.cast<double>());
+    points.insert(points.end(), sweep.begin(), sweep.end());
+  }
+  CorrelativeSettings search = correlative_;
+  search.linear_window = radius;
+  const SE2 prior = frame.between(graph.pose(kept_.back().pose));
+  const CorrelativeMatch m = match(CorrelativeTarget(points, search), scan.points, prior);
+  if (!m.found) return reject(LoopRejection::weak);
+  if (m.distinct_score > settings_.max_ambiguity * m.score) return reject(LoopRejection::ambiguous);
+  const PreparedScan target = prepare_submap(sweeps, preprocess_);
+  const RegistrationResult r = register_scans(target, scan, m.T_target_source, gicp_, &parallel_);
+  if (!r.ok()) return reject(LoopRejection::not_refined);
+  if (r.inlier_ratio < settings_.min_inlier_ratio) return reject(LoopRejection::few_inliers);
+  if (r.fitness > settings_.max_fitness) return reject(LoopRejection::poor_fit);
+  if (r.degeneracy < settings_.min_degeneracy) return reject(LoopRejection::degenerate);
+  LoopClosure closure;
+  closure.factor.kind = FactorKind::loop;
+  closure.factor.from = kept_[candidate].pose;
+  closure.factor.to = kept_.back().pose;
+  closure.factor.measurement = r.T_target_source;
+  closure.factor.information = information_from_sigmas(settings_.sigma_xy, settings_.sigma_xy,
+                                                       settings_.sigma_theta_deg * kRadPerDeg);
+  closure.factor.kernel = RobustKernel::dcs;
+  closure.factor.kernel_width = kernel_width_;
+  closure.score = m.score;
+  closure.fitness = r.fitness;
+  return closure;
+}
+
+}  // namespace a1slam

@@ -1,0 +1,222 @@
+// Loop closure and the robust back end: DCS's kernel, graduated non-convexity closing a drift of
+// metres, one false closure that bends the map under a Huber loss but not under DCS, and the
+// office world at 800 m with and without closures (and with a tenth of them false).
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "a1slam/eval/metrics.hpp"
+#include "a1slam/global_optimizer.hpp"
+#include "a1slam/pipeline.hpp"
+#include "a1slam/sim/simulator.hpp"
+#include "a1slam/solver.hpp"
+
+namespace a1slam {
+namespace {
+
+TEST(RobustKernel, DcsIsQuadraticInsideItsWidthAndBoundedOutside) {
+  const double width = 3.0, phi = 9.0;
+  EXPECT_DOUBLE_EQ(robust_weight(RobustKernel::dcs, width, 4.0), 1.0);
+  EXPECT_DOUBLE_EQ(robust_cost(RobustKernel::dcs, width, 4.0), 4.0);
+  EXPECT_NEAR(robust_cost(RobustKernel::dcs, width, phi * (1 + 1e-12)), phi, 1e-9);  // continuous
+  EXPECT_NEAR(robust_weight(RobustKernel::dcs, width, 3.0 * phi), 0.25, 1e-12);      // (2Φ/4Φ)²
+  EXPECT_LT(robust_cost(RobustKernel::dcs, width, 1e12), 3.0 * phi);
+  EXPECT_GT(robust_cost(RobustKernel::dcs, width, 1e12), 2.99 * phi);
+  // The weight is the cost's derivative: a central difference agrees.
+  const double s = 40.0, h = 1e-4;
+  EXPECT_NEAR((robust_cost(RobustKernel::dcs, width, s + h) -
+               robust_cost(RobustKernel::dcs, width, s - h)) /
+                  (2 * h),
+              robust_weight(RobustKernel::dcs, width, s), 1e-6);
+  EXPECT_EQ(robust_kernel_from_string("dcs"), RobustKernel::dcs);
+}
+
+// Twice round a 10 m × 6 m rectangle, 0.5 m steps; the second lap revisits the first.
+std::vector<SE2> two_laps() {
+  std::vector<SE2> truth;
+  SE2 pose;
+  for (int lap = 0; lap < 2; ++lap) {
+    for (const double side : {10.0, 6.0, 10.0, 6.0}) {
+      for (int k = 0; k < static_cast<int>(side / 0.5); ++k) {
+        truth.push_back(pose);
+        pose = pose * SE2(0.5, 0.0, 0.0);
+      }
+      pose = pose * SE2(0.0, 0.0, M_PI / 2);
+    }
+  }
+  return truth;
+}
+
+constexpr std::size_t kLap = 64;  // poses per lap
+
+SE2 drifted_step(const std::vector<SE2>& truth, std::size_t i, double drift) {
+  return truth[i - 1].between(truth[i]) * SE2(0, 0, drift);
+}
+
+// A chain of steps that each turn `drift_per_pose` rad too far (as a drifting front end's),
+// its poses where those steps put them.
+PoseGraph drifted_chain(const std::vector<SE2>& truth, double drift_per_pose) {
+  PoseGraph g;
+  SE2 estimate = truth[0];
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    if (i > 0) estimate = estimate * drifted_step(truth, i, drift_per_pose);
+    g.add_pose(static_cast<double>(i), estimate, true);
+  }
+  Factor prior;
+  prior.kind = FactorKind::prior;
+  prior.measurement = truth[0];
+  prior.information = information_from_sigmas(1e-3, 1e-3, 1e-4);
+  g.add_factor(prior);
+  for (std::size_t i = 1; i < truth.size(); ++i) {
+    Factor step;
+    step.kind = FactorKind::odometry;
+    step.from = i - 1, step.to = i;
+    step.measurement = drifted_step(truth, i, drift_per_pose);
+    step.information = information_from_sigmas(0.02, 0.02, 0.5 * kRadPerDeg);
+    g.add_factor(step);
+  }
+  return g;
+}
+
+Factor loop(std::size_t from, std::size_t to, const SE2& measurement, RobustKernel kernel,
+            double width) {
+  Factor f;
+  f.kind = FactorKind::loop;
+  f.from = from, f.to = to;
+  f.measurement = measurement;
+  f.information = information_from_sigmas(0.05, 0.05, kRadPerDeg);
+  f.kernel = kernel;
+  f.kernel_width = width;
+  return f;
+}
+
+double max_error(const PoseGraph& g, const std::vector<SE2>& truth) {
+  double worst = 0.0;
+  for (std::size_t i = 0; i < truth.size(); ++i)
+    worst = std::max(worst, (g.pose(i).translation() - truth[i].translation()).norm());
+  return worst;
+}
+
+// Two true closures, half a lap apart; one false one (2 m, 45° off) between them.
+void add_closures(PoseGraph* g, const std::vector<SE2>& truth, RobustKernel kernel, double width) {
+  for (std::size_t i = 0; i < kLap; i += kLap / 2)
+    g->add_factor(loop(i, i + kLap, truth[i].between(truth[i + kLap]), kernel, width));
+  const std::size_t a = 20, b = 20 + kLap + 8;
+  g->add_factor(loop(a, b, truth[a].between(truth[b]) * SE2(2.0, 0.0, M_PI / 4), kernel, width));
+}
+
+TEST(GlobalOptimizer, ClosesALoopMetresOffFromItsConvexStart) {
+  const std::vector<SE2> truth = two_laps();
+  PoseGraph g = drifted_chain(truth, 0.3 * kRadPerDeg);
+  const double drifted = max_error(g, truth);
+  ASSERT_GT(drifted, 3.0) << "the test needs a drift of metres";
+  for (std::size_t i = 0; i < kLap; i += 8)
+    g.add_factor(loop(i, i + kLap, truth[i].between(truth[i + kLap]), RobustKernel::dcs, 3.0));
+  const GlobalReport r = GlobalOptimizer({}, {}).optimize(g);
+  EXPECT_GT(r.stages, 1) << "a closure metres off is graduated";
+  EXPECT_EQ(r.outliers, 0u);
+  EXPECT_LT(max_error(g, truth), 0.1 * drifted) << drifted << " m before";
+}
+
+TEST(GlobalOptimizer, OneFalseClosureBendsTheMapUnderHuberButNotUnderDcs) {
+  const std::vector<SE2> truth = two_laps();
+  PoseGraph huber = drifted_chain(truth, 0.0);
+  PoseGraph dcs = huber;
+  add_closures(&huber, truth, RobustKernel::huber, 3.0);  // the same width as DCS
+  add_closures(&dcs, truth, RobustKernel::dcs, 3.0);
+  SparseSolver().solve(huber, all_poses(huber), 50, 1e-8);
+  const GlobalReport r = GlobalOptimizer({}, {}).optimize(dcs);
+  EXPECT_GT(max_error(huber, truth), 0.15) << "a Huber loss alone does not hold";
+  EXPECT_LT(max_error(dcs, truth), 0.02);
+  EXPECT_EQ(r.loops, 3u);
+  EXPECT_EQ(r.outliers, 1u) << "the false closure is weighed out, the true ones kept";
+}
+
+TEST(GlobalOptimizer, ScansBetweenKeptPosesFollowThem) {
+  const std::vector<SE2> truth = two_laps();
+  PoseGraph g = drifted_chain(truth, 0.1 * kRadPerDeg);
+  std::vector<std::size_t> kept;
+  for (std::size_t i = 0; i < truth.size(); i += 4) kept.push_back(i);
+  for (std::size_t i = 0; i < kLap; i += 8)
+    g.add_factor(loop(i, i + kLap, truth[i].between(truth[i + kLap]), RobustKernel::dcs, 3.0));
+  PoseGraph whole = g;
+  GlobalSettings settings;  // the links of 4 steps as uncertain as those steps together
+  settings.chain_sigma_xy = 2 * 0.02, settings.chain_sigma_xy_per_m = 0.0;
+  settings.chain_sigma_theta_deg = 2 * 0.5, settings.chain_sigma_theta_per_rad = 0.0;
+  const GlobalOptimizer optimizer(settings, {});
+  optimizer.optimize(whole);
+  const double drifted = max_error(g, truth), solved = max_error(whole, truth);
+  // The reduced graph corrects as much as the whole one does, the poses between kept ones
+  // following them; the solve between then settles them on their own factors.
+  optimizer.optimize_kept(g, kept, 0);
+  EXPECT_LT(max_error(g, truth), 2.0 * solved) << drifted << " m before, whole graph " << solved;
+  optimizer.solve_between(g, kept);
+  EXPECT_LT(max_error(g, truth), 2.0 * solved) << drifted << " m before, whole graph " << solved;
+  EXPECT_LT(solved, 0.1 * drifted);
+  EXPECT_THROW(optimizer.optimize_kept(g, {4, 8}, 0), std::invalid_argument);
+}
+
+struct OfficeRun {
+  double ape = 0.0;
+  PoseGraph graph;
+  Trajectory online;
+  std::vector<std::size_t> kept;
+  LoopStats loops;
+};
+
+OfficeRun run_office(const sim::SimulatedRun& sim, bool closures) {
+  SlamConfig config;
+  config.loop.enabled = closures;
+  Pipeline pipeline(config);
+  for (const Scan& scan : sim.scans) pipeline.add_scan(scan);
+  pipeline.optimize_all();
+  OfficeRun run;
+  run.ape = eval::ape(sim.ground_truth, pipeline.trajectory()).translation.rmse;
+  run.graph = pipeline.graph();
+  run.online = pipeline.online_trajectory();
+  for (const auto& k : pipeline.kept_keyframes()) run.kept.push_back(k.pose);
+  run.loops = pipeline.loop_stats();
+  return run;
+}
+
+// The graph of a run from its drifted online poses, the closures solved again; every tenth
+// loop factor replaced by a false one (1-3 m, 10-90 degrees off) when `falsify`.
+double resolve(const OfficeRun& run, const sim::SimulatedRun& sim, bool falsify) {
+  PoseGraph g;
+  for (std::size_t i = 0; i < run.graph.size(); ++i)
+    g.add_pose(run.graph.time(i), run.online.poses()[i].pose, run.graph.keyframe(i));
+  std::size_t loops = 0;
+  for (Factor f : run.graph.factors()) {
+    if (f.kind == FactorKind::loop && falsify && loops++ % 10 == 0) {
+      const double k = static_cast<double>(loops % 7) / 6.0;  // 0..1, spread over the range
+      f.measurement = f.measurement * SE2(1.0 + 2.0 * k, 0.5, (10.0 + 80.0 * k) * kRadPerDeg);
+    }
+    g.add_factor(f);
+  }
+  const GlobalOptimizer optimizer({}, {});
+  optimizer.optimize_kept(g, run.kept, 0);
+  optimizer.solve_between(g, run.kept);
+  Trajectory t;
+  for (std::size_t i = 0; i < g.size(); ++i) t.push_back(g.time(i), g.pose(i));
+  return eval::ape(sim.ground_truth, t).translation.rmse;
+}
+
+TEST(LoopClosure, OfficeAt800MetresThreeTimesBetterAndFalseClosuresDoNotBendIt) {
+  sim::SimulationSettings s = sim::preset("office_loop");
+  s.path.duration = 1000.0;  // 800 m, ten laps
+  const sim::SimulatedRun sim = sim::simulate(s);
+  const OfficeRun with = run_office(sim, true);
+  const OfficeRun without = run_office(sim, false);
+  EXPECT_GT(with.loops.accepted, 100u);
+  EXPECT_EQ(without.loops.accepted, 0u);
+  EXPECT_LT(3.0 * with.ape, without.ape) << with.ape << " m with closures, " << without.ape;
+  // Memory: what is kept beyond the window is taken by distance, not every scan.
+  EXPECT_LT(with.kept.size(), sim.scans.size() / 3);
+  const double clean = resolve(with, sim, false);
+  const double falsified = resolve(with, sim, true);
+  EXPECT_LT(clean, 0.1);
+  EXPECT_LT(falsified, 1.5 * clean) << clean << " m clean";
+}
+
+}  // namespace
+}  // namespace a1slam
