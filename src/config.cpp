@@ -3,15 +3,13 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "settings_check.hpp"
+
 namespace a1slam {
 
-namespace {
-void require(bool ok, const char* field, const char* rule) {
-  if (!ok) throw std::invalid_argument(std::string(field) + " " + rule);
-}
-bool positive(double x) { return std::isfinite(x) && x > 0.0; }
-bool non_negative(double x) { return std::isfinite(x) && x >= 0.0; }
-}  // namespace
+using settings_check::non_negative;
+using settings_check::positive;
+using settings_check::require;
 
 void SlamConfig::validate() const {
   require(threads >= 1 && threads <= 256, "threads", "must be between 1 and 256");

@@ -10,16 +10,14 @@
 #include <string>
 #include <unordered_set>
 
+#include "settings_check.hpp"
+
 namespace a1slam {
 
 namespace {
 
 // Grids above this many cells per level are refused: a caller must crop far points first.
 constexpr std::size_t kMaxCells = std::size_t{1} << 26;
-
-void require(bool ok, const char* field, const char* rule) {
-  if (!ok) throw std::invalid_argument(std::string(field) + " " + rule);
-}
 
 // The source scan rotated by one candidate angle and placed at the prior's translation, as
 // finest-grid cells; a translation candidate (dx, dy) shifts every cell by that much.
@@ -305,7 +303,8 @@ CorrelativeMatch run(const CorrelativeTarget& target, const std::vector<Eigen::V
 }  // namespace
 
 void validate(const CorrelativeSettings& s) {
-  const auto positive = [](double x) { return std::isfinite(x) && x > 0.0; };
+  using settings_check::positive;
+  using settings_check::require;
   require(positive(s.resolution) && s.resolution >= 0.005, "correlative.resolution",
           "must be at least 0.005 m");
   require(positive(s.sigma), "correlative.sigma", "must be > 0");

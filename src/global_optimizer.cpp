@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <vector>
 
+#include "settings_check.hpp"
+
 namespace a1slam {
 
 namespace {
@@ -26,17 +28,14 @@ void accumulate(const SolveReport& stage, SolveReport* total) {
 }  // namespace
 
 void validate(const GlobalSettings& s) {
-  const auto require = [](bool ok, const char* field, const char* rule) {
-    if (!ok) throw std::invalid_argument(std::string(field) + " " + rule);
-  };
-  require(s.loop_kernel_width > 0.0 && std::isfinite(s.loop_kernel_width),
-          "global.loop_kernel_width", "must be > 0");
+  using settings_check::non_negative;
+  using settings_check::positive;
+  using settings_check::require;
+  require(positive(s.loop_kernel_width), "global.loop_kernel_width", "must be > 0");
   require(s.gnc_step > 1.0 && std::isfinite(s.gnc_step), "global.gnc_step", "must be > 1");
   require(s.stage_iterations >= 1, "global.stage_iterations", "must be >= 1");
-  require(s.outlier_weight >= 0.0 && s.outlier_weight <= 1.0, "global.outlier_weight",
+  require(settings_check::unit_interval(s.outlier_weight), "global.outlier_weight",
           "must be in 0..1");
-  const auto positive = [](double v) { return v > 0.0 && std::isfinite(v); };
-  const auto non_negative = [](double v) { return v >= 0.0 && std::isfinite(v); };
   require(positive(s.chain_sigma_xy), "global.chain_sigma_xy", "must be > 0");
   require(non_negative(s.chain_sigma_xy_per_m), "global.chain_sigma_xy_per_m", "must be >= 0");
   require(positive(s.chain_sigma_theta_deg), "global.chain_sigma_theta_deg", "must be > 0");
@@ -156,8 +155,10 @@ GlobalReport GlobalOptimizer::optimize_kept(PoseGraph& graph, const std::vector<
       correction = reduced.pose(k) * graph.pose(pose).inverse();
       ++k;
     }
-    // From x, y and θ: composing the cached cos/sin solve after solve would let rounding
-    // and any non-unit rotation build up (a run's map once spanned kilometres).
+    // Rebuilt from x, y and θ: SE2 composes its cached cos/sin without renormalising, and
+    // correction · old uses the old pose's twice (once through the inverse); a reduced solve
+    // that converges at once hands the kept poses back as they came, so the rounding compounds
+    // solve after solve (×377 on intel-rawodom, a map spanning kilometres).
     const SE2 moved = correction * graph.pose(pose);
     graph.set_pose(pose, SE2(moved.x(), moved.y(), moved.theta()));
   }

@@ -5,6 +5,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "settings_check.hpp"
+
 namespace a1slam {
 
 const char* to_string(LoopRejection rejection) {
@@ -26,12 +28,12 @@ const char* to_string(LoopRejection rejection) {
 }
 
 void validate(const LoopSettings& s) {
+  using settings_check::non_negative;
+  using settings_check::positive;
+  const auto share = settings_check::unit_interval;
   const auto require = [](bool ok, const char* field, const char* rule) {
-    if (!ok) throw std::invalid_argument(std::string("loop.") + field + " " + rule);
+    settings_check::require(ok, (std::string("loop.") + field).c_str(), rule);
   };
-  const auto non_negative = [](double v) { return v >= 0.0 && std::isfinite(v); };
-  const auto positive = [](double v) { return v > 0.0 && std::isfinite(v); };
-  const auto share = [](double v) { return v >= 0.0 && v <= 1.0; };
   require(non_negative(s.keyframe_distance), "keyframe_distance", "must be >= 0");
   require(non_negative(s.keyframe_angle_deg), "keyframe_angle_deg", "must be >= 0");
   require(non_negative(s.min_travel), "min_travel", "must be >= 0");
@@ -148,7 +150,6 @@ std::optional<LoopClosure> LoopCloser::verify(const PoseGraph& graph, std::size_
   std::vector<std::vector<Eigen::Vector2d>> sweeps;
   std::vector<Eigen::Vector2d> points;
   for (std::size_t i = first; i <= last; ++i) {
-    if (kept_[i].pose >= kept_.back().pose) break;
     const SE2 T_frame_keyframe = frame.between(graph.pose(kept_[i].pose));
     std::vector<Eigen::Vector2d>& sweep = sweeps.emplace_back();
     for (const auto& p : kept_[i].scan->points)

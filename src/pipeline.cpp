@@ -62,7 +62,6 @@ void PipelineStats::count(const ScanResult& r) {
   motion_only += r.motion_only ? 1 : 0;
   turn_hypotheses += r.turn_hypothesis ? 1 : 0;
   kept_keyframes += r.kept ? 1 : 0;
-  loop_closures += r.loop_closures;
   if (r.inferred_sweep_time > 0.0) {
     ++inferred_sweeps;
     inferred_sweep_time = r.inferred_sweep_time;

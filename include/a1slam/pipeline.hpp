@@ -78,7 +78,7 @@ struct ScanResult {
   /// s; the sweep time given to a 360° scan without beam timing (0: none was needed)
   double inferred_sweep_time = 0.0;
   bool kept = false;              ///< kept beyond the window (for loop closures and the map)
-  std::size_t loop_closures = 0;  ///< accepted for this scan (the graph was then solved whole)
+  std::size_t loop_closures = 0;  ///< accepted for this scan (see Pipeline::loop_stats())
   ScanTimings timings;
 };
 
@@ -98,7 +98,6 @@ struct PipelineStats {
   std::size_t inferred_sweeps = 0;    ///< 360° scans deskewed over the median scan period
   double inferred_sweep_time = 0.0;   ///< s, the last such period
   std::size_t kept_keyframes = 0;     ///< kept beyond the window
-  std::size_t loop_closures = 0;      ///< accepted
   std::size_t global_solves = 0;      ///< whole-graph solves after closures (optimize_all too)
   double global_seconds = 0.0;        ///< wall time of those solves
   GlobalReport last_global;           ///< the newest whole-graph solve
