@@ -2,8 +2,9 @@
 #include <fmt/core.h>
 #include <unistd.h>
 
+#include <atomic>
 #include <chrono>
-#include <csignal>
+#include <cmath>
 #include <numbers>
 
 #include "a1slam/io/atomic_file.hpp"
@@ -15,23 +16,51 @@
 #include "a1slam/pipeline.hpp"
 #include "commands.hpp"
 #include "progress.hpp"
+#include "stop_signals.hpp"
 
 namespace a1slam::app {
 
 namespace {
 
-volatile std::sig_atomic_t interrupted = 0;
+// Checkpoints every `every` seconds of data; but while a checkpoint takes longer than 5 % of
+// the wall time since the last, they wait, so that a long run's growing files never cost
+// more than that.
+class Checkpoints {
+ public:
+  explicit Checkpoints(double every) : every_(every) {}
+  bool due(double data_time) {
+    if (every_ <= 0.0) return false;
+    if (std::isnan(last_data_)) last_data_ = data_time;
+    return data_time - last_data_ >= every_ && seconds_since(last_wall_) >= 20.0 * last_cost_;
+  }
+  void write(const std::filesystem::path& dir, const Pipeline& pipeline) {
+    const auto start = std::chrono::steady_clock::now();
+    io::write_checkpoint(dir, pipeline);
+    last_cost_ = seconds_since(start);
+    last_wall_ = std::chrono::steady_clock::now();
+    last_data_ = pipeline.online_trajectory().end_time();
+  }
+
+ private:
+  static double seconds_since(std::chrono::steady_clock::time_point t) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t).count();
+  }
+  double every_, last_cost_ = 0.0;
+  double last_data_ = std::nan("");  // the first scan's time until the first checkpoint
+  std::chrono::steady_clock::time_point last_wall_ = std::chrono::steady_clock::now();
+};
 
 struct RunOptions {
   std::string input, output, config_file, imu_file, initial_pose, ground_truth;
   io::BagTopics topics;
   bool bag_imu = false;
   std::vector<std::string> assignments;
-  bool dump_config = false, odometry = false, strict = false, verbose = false, quiet = false;
+  bool dump_config = false, odometry = false, strict = false, verbose = false, quiet = false,
+       no_clobber = false;
   int threads = 0;
   double sweep_time = 0.0;
   std::size_t max_scans = 0;
-  double save_every = 10.0;
+  double checkpoint_every = 5.0;
 };
 
 SlamConfig build_config(const RunOptions& o) {
@@ -77,18 +106,21 @@ int run(const RunOptions& o) {
       fmt::print(stderr, "warning: more malformed lines; --verbose shows all\n");
   };
   io::LogReader reader(o.input, log_options);
+  const std::filesystem::path out(o.output);
+  io::prepare_output_dir(out, o.no_clobber);
+  Pipeline pipeline(config);
+  std::atomic<bool> reading_done = false;
+  // Before the map builder's thread, so that the signals reach only the watcher.
+  StopSignals signals([&] {
+    if (reading_done) io::write_tum(out / "online.tum", pipeline.online_trajectory());
+  });
+  MapBuilder map_builder(config.map);  // keeps the map current on its own thread
   const bool tty = ::isatty(STDERR_FILENO) != 0 && !o.quiet;
   Progress progress(tty ? reader.count_scans() : 0, tty);
-  Pipeline pipeline(config);
-  MapBuilder map_builder(config.map);  // keeps the map current on its own thread
-  std::signal(SIGINT, [](int) { interrupted = 1; });
-  std::signal(SIGTERM, [](int) { interrupted = 1; });
-  const std::filesystem::path out(o.output);
-  std::filesystem::create_directories(out);
   const auto start = std::chrono::steady_clock::now();
-  auto last_save = start;
+  Checkpoints checkpoints(o.checkpoint_every);
   std::size_t next_imu = 0, rejected_shown = 0;
-  while (!interrupted && (o.max_scans == 0 || pipeline.stats().scans < o.max_scans)) {
+  while (signals.received() == 0 && (o.max_scans == 0 || pipeline.stats().scans < o.max_scans)) {
     auto next = reader.next();
     if (!next) break;
     if (const auto* gyro =
@@ -108,14 +140,12 @@ int run(const RunOptions& o) {
       fmt::print(stderr, "skipped scan at {}: {}\n", record->where, r.rejection_detail);
     }
     progress.update(pipeline.stats().scans);
-    const auto now = std::chrono::steady_clock::now();
-    if (std::chrono::duration<double>(now - last_save).count() > o.save_every) {
-      io::write_tum(out / "online.tum",
-                    pipeline.online_trajectory());  // a crash keeps the work so far
+    if (r.accepted && checkpoints.due(record->scan.timestamp)) {
+      checkpoints.write(out, pipeline);
       map_builder.submit(pipeline.map_keyframes());
-      last_save = now;
     }
   }
+  reading_done = true;
   progress.finish();
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -126,18 +156,19 @@ int run(const RunOptions& o) {
   const std::string unusable = fmt::format("{}: only {} of {} scans usable{}", o.input,
                                            stats.accepted, stats.scans, reasons);
   if (stats.accepted < 2) throw io::InputError(unusable);
-  const auto batch_start = std::chrono::steady_clock::now();
-  info.batch = pipeline.optimize_all();
-  info.batch_seconds =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - batch_start).count();
   info.input = o.input;
   info.wall_time = wall;
   const Trajectory& online = pipeline.online_trajectory();
   info.log_duration = online.end_time() - online.start_time();
   info.reader_summary = reader.summary();
-  map_builder.submit(pipeline.map_keyframes());  // the final poses: a rebuild where they moved
-  map_builder.wait_idle();
-  io::write_run_outputs(out, pipeline, info, *map_builder.latest());
+  const bool interrupted = signals.received() != 0;
+  io::finish_run(out, pipeline, map_builder,
+                 interrupted ? io::RunEnd::current : io::RunEnd::complete, &info);
+  if (!info.map_error.empty()) fmt::print(stderr, "warning: no map: {}\n", info.map_error);
+  if (info.map_left_out.count > 0) {
+    fmt::print(stderr, "warning: {} keyframes left out of the map: {}\n", info.map_left_out.count,
+               info.map_left_out.reason);
+  }
   if (!o.quiet) {
     const RegistrationCounts& r = stats.registrations;
     std::size_t failed = 0;
@@ -171,7 +202,7 @@ int run(const RunOptions& o) {
     fmt::print(stderr, "a1slam: error: {} (outputs written for those)\n", unusable);
     return 1;
   }
-  return interrupted ? 130 : 0;
+  return interrupted ? StopSignals::exit_code(signals.received()) : 0;
 }
 
 }  // namespace
@@ -199,7 +230,8 @@ Command add_run_command(CLI::App& parent) {
   sub->add_option("--odom-topic", o->topics.odometry,
                   "Bags: nav_msgs/Odometry topic (default: the only one)");
   sub->add_flag("--bag-imu", o->bag_imu, "Bags: use the bag's gyro for prediction and deskewing");
-  sub->add_option("--threads", o->threads, "Registration threads (default: config threads)");
+  sub->add_option("--threads", o->threads, "Registration threads (default: config threads)")
+      ->check(CLI::Range(1, 256));
   sub->add_option("--sweep-time", o->sweep_time,
                   "Seconds one sweep takes, when the log does not say (deskewing; 360-degree scans "
                   "without it: the median scan period)");
@@ -207,9 +239,14 @@ Command add_run_command(CLI::App& parent) {
   sub->add_option("--ground-truth", o->ground_truth,
                   "Reference trajectory (TUM or CARMEN log) to draw and score in the report");
   sub->add_option("--max-scans", o->max_scans, "Stop after this many scans");
-  sub->add_option("--save-every", o->save_every,
-                  "Seconds between saves of online.tum during the run")
-      ->capture_default_str();
+  sub->add_option("--checkpoint-every", o->checkpoint_every,
+                  "Seconds of data between checkpoints (online.tum, trajectory.tum, graph.g2o "
+                  "written atomically as the run goes; 0: none)")
+      ->capture_default_str()
+      ->check(CLI::NonNegativeNumber);
+  sub->add_flag("--no-clobber", o->no_clobber,
+                "Refuse an output directory holding an earlier run's outputs (default: replace "
+                "them)");
   sub->add_flag("--strict", o->strict,
                 "A malformed log line is an error instead of a skipped warning");
   sub->add_flag("-v,--verbose", o->verbose, "Report every skipped scan and warning");

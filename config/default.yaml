@@ -124,3 +124,4 @@ map:
   max_range: 30  # m; longer returns are traced as free up to here, without a hit
   occupied_threshold: 0.65  # P above which a cell is occupied (map_server)
   free_threshold: 0.196  # P below which a cell is free (map_server)
+  max_memory_mib: 512  # MiB the grid may take (4 bytes a cell); a scan that would grow it beyond is left out

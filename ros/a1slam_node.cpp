@@ -158,18 +158,13 @@ class SlamNode {
     pnh_.param<std::string>("output_dir", dir, "a1slam_output");
     if (pipeline_.stats().accepted == 0) return "nothing to save yet: no scan processed";
     io::RunInfo info;
-    const auto start = std::chrono::steady_clock::now();
-    info.batch = pipeline_.optimize_all();
-    info.batch_seconds =
-        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     info.input = "ROS topic " + scan_sub_.getTopic();
     info.wall_time = processing_seconds_;
     info.log_duration =
         pipeline_.online_trajectory().end_time() - pipeline_.online_trajectory().start_time();
-    map_builder_.submit(pipeline_.map_keyframes());
-    map_builder_.wait_idle();
     std::filesystem::create_directories(dir);
-    io::write_run_outputs(dir, pipeline_, info, *map_builder_.latest());
+    io::finish_run(dir, pipeline_, map_builder_, io::RunEnd::complete, &info);
+    if (!info.map_error.empty()) ROS_WARN("a1slam: no map: %s", info.map_error.c_str());
     return "saved " + std::to_string(pipeline_.stats().accepted) + " poses and the map to " + dir;
   }
 

@@ -44,8 +44,11 @@ void SlamConfig::validate() const {
           "must be in [0, 1)");
   require(positive(factors.max_fitness), "factors.max_fitness", "must be > 0");
   require(positive(factors.kernel_width), "factors.kernel_width", "must be > 0");
-  require(std::isfinite(prior.x) && std::isfinite(prior.y) && std::isfinite(prior.theta_deg),
-          "prior", "x, y and theta_deg must be finite");
+  // 1e7 m holds any map coordinates (UTM northings included); beyond is a typo or garbage.
+  require(std::abs(prior.x) <= 1e7 && std::abs(prior.y) <= 1e7, "prior.x and prior.y",
+          "(--initial-pose) must be finite and within 1e7 m");
+  require(std::abs(prior.theta_deg) <= 360.0, "prior.theta_deg",
+          "(--initial-pose) must be within +-360 deg");
   require(positive(prior.sigma_xy), "prior.sigma_xy", "must be > 0");
   require(positive(prior.sigma_theta_deg), "prior.sigma_theta_deg", "must be > 0");
   require(positive(motion.odometry_sigma_xy), "motion.odometry_sigma_xy", "must be > 0");
@@ -89,6 +92,7 @@ void SlamConfig::validate() const {
   require(probability(map.occupied_threshold), "map.occupied_threshold", "must be in (0, 1)");
   require(probability(map.free_threshold) && map.free_threshold < map.occupied_threshold,
           "map.free_threshold", "must be in (0, occupied_threshold)");
+  require(positive(map.max_memory_mib), "map.max_memory_mib", "must be > 0");
 }
 
 std::string to_string(SkipInformation information) {

@@ -1,6 +1,10 @@
 #include "a1slam/occupancy_grid.hpp"
 
+#include <fmt/core.h>
+
 #include <algorithm>
+#include <chrono>
+#include <climits>
 #include <cmath>
 #include <stdexcept>
 
@@ -83,10 +87,17 @@ void OccupancyGrid::ensure_contains(const Eigen::Vector2d& lo, const Eigen::Vect
   } else {
     new_lo = r * (new_lo / r).array().floor().matrix();
   }
-  const int w = static_cast<int>(std::ceil((new_hi.x() - new_lo.x()) / r));
-  const int h = static_cast<int>(std::ceil((new_hi.y() - new_lo.y()) / r));
-  if (static_cast<long long>(w) * h > 400'000'000LL)
-    throw std::invalid_argument("OccupancyGrid: map larger than 400 M cells");
+  // Sized in doubles first: a pose at 1e20 m must be refused, not overflow an int.
+  const double cols = std::ceil((new_hi.x() - new_lo.x()) / r),
+               rows = std::ceil((new_hi.y() - new_lo.y()) / r);
+  const double mib = cols * rows * sizeof(float) / (1024.0 * 1024.0);
+  if (!(mib <= settings_.max_memory_mib) || cols > INT_MAX || rows > INT_MAX) {
+    throw MapTooLarge(fmt::format(
+        "the map would span {:.0f} x {:.0f} m ({:.0f} MiB at {} m per cell), more than "
+        "map.max_memory_mib = {:g}: a pose far from the others, or map.resolution too fine",
+        new_hi.x() - new_lo.x(), new_hi.y() - new_lo.y(), mib, r, settings_.max_memory_mib));
+  }
+  const int w = static_cast<int>(cols), h = static_cast<int>(rows);
   std::vector<float> cells(static_cast<std::size_t>(w) * h, 0.0f);
   const int dx = static_cast<int>(std::lround((origin_.x() - new_lo.x()) / r));
   const int dy = static_cast<int>(std::lround((origin_.y() - new_lo.y()) / r));
@@ -151,11 +162,22 @@ void OccupancyGrid::insert(const SE2& T_world_scan, const MapScan& scan) {
   for (const auto& [end, hit] : ends) trace(start, cell_index(end), hit);
 }
 
-OccupancyGrid build_grid(const std::vector<MapKeyframe>& keyframes, const GridSettings& settings) {
-  OccupancyGrid grid(settings);
-  for (const auto& k : keyframes) {
-    if (k.scan) grid.insert(k.pose, *k.scan);
+namespace {
+void insert_or_leave_out(OccupancyGrid* grid, const MapKeyframe& keyframe, LeftOut* left_out) {
+  if (!keyframe.scan) return;
+  try {
+    grid->insert(keyframe.pose, *keyframe.scan);
+  } catch (const std::exception& e) {  // MapTooLarge, or memory the machine does not have
+    if (left_out->count++ == 0) left_out->reason = e.what();
   }
+}
+}  // namespace
+
+OccupancyGrid build_grid(const std::vector<MapKeyframe>& keyframes, const GridSettings& settings,
+                         LeftOut* left_out) {
+  OccupancyGrid grid(settings);
+  LeftOut ignored;
+  for (const auto& k : keyframes) insert_or_leave_out(&grid, k, left_out ? left_out : &ignored);
   return grid;
 }
 
@@ -187,6 +209,17 @@ std::shared_ptr<const OccupancyGrid> MapBuilder::latest() const {
   return latest_;
 }
 
+bool MapBuilder::wait_idle_for(double seconds) {
+  std::unique_lock<std::mutex> lock(mutex_);
+  return idle_.wait_for(lock, std::chrono::duration<double>(seconds),
+                        [this] { return !has_pending_ && !busy_; });
+}
+
+LeftOut MapBuilder::left_out() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return left_out_;
+}
+
 void MapBuilder::wait_idle() {
   std::unique_lock<std::mutex> lock(mutex_);
   idle_.wait(lock, [this] { return !has_pending_ && !busy_; });
@@ -195,6 +228,7 @@ void MapBuilder::wait_idle() {
 void MapBuilder::work() {
   OccupancyGrid grid(settings_);
   std::vector<MapKeyframe> inserted;  // keyframes in `grid`, with the poses they were drawn at
+  LeftOut left_out;
   while (true) {
     std::vector<MapKeyframe> snapshot;
     {
@@ -217,15 +251,17 @@ void MapBuilder::work() {
     if (moved) {
       grid = OccupancyGrid(settings_);
       inserted.clear();
+      left_out = {};
     }
     for (std::size_t i = inserted.size(); i < snapshot.size(); ++i) {
-      if (snapshot[i].scan) grid.insert(snapshot[i].pose, *snapshot[i].scan);
+      insert_or_leave_out(&grid, snapshot[i], &left_out);
       inserted.push_back(snapshot[i]);
     }
     auto finished = std::make_shared<const OccupancyGrid>(grid);
     {
       std::lock_guard<std::mutex> lock(mutex_);
       latest_ = std::move(finished);
+      left_out_ = left_out;
       busy_ = false;
     }
     idle_.notify_all();

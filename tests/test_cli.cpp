@@ -1,8 +1,6 @@
 // The a1slam tool as a user runs it: subcommands, outputs that parse back, clear errors.
 #include <gtest/gtest.h>
 
-#include <array>
-#include <cstdio>
 #include <fstream>
 #include <nlohmann/json.hpp>
 
@@ -10,27 +8,14 @@
 #include "a1slam/io/atomic_file.hpp"
 #include "a1slam/io/g2o.hpp"
 #include "a1slam/io/tum.hpp"
+#include "cli_process.hpp"
 #include "test_helpers.hpp"
 
 namespace a1slam {
 namespace {
 
-struct Result {
-  int code = 0;
-  std::string output;  // stdout and stderr
-};
-
-Result cli(const std::string& args) {
-  const std::string command = std::string(A1SLAM_CLI) + " " + args + " 2>&1";
-  Result r;
-  FILE* pipe = popen(command.c_str(), "r");
-  std::array<char, 4096> buffer{};
-  while (pipe != nullptr && std::fgets(buffer.data(), buffer.size(), pipe) != nullptr)
-    r.output += buffer.data();
-  const int status = pipe != nullptr ? pclose(pipe) : -1;
-  r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return r;
-}
+using Result = test::CliResult;
+using test::cli;
 
 TEST(Cli, SimulateRunEvalEndToEnd) {
   test::TempDir dir;
@@ -146,11 +131,20 @@ TEST(Cli, BadInputGivesAClearErrorAndNoCrash) {
       {"eval ape " + (dir / "missing.tum").string() + " " + (dir / "missing.tum").string(),
        "missing.tum: cannot open"},
       {"simulate --preset nowhere -o " + out, "unknown preset 'nowhere'"},
+      {"run x.log -o " + out + " --initial-pose 1e20,0,0",
+       "prior.x and prior.y (--initial-pose) must be finite and within 1e7 m"},
+      {"run x.log -o " + out + " --initial-pose 0,0,nan", "prior.theta_deg (--initial-pose)"},
+      {"run x.log -o " + out + " --set prior.x=1e9", "prior.x and prior.y"},
   };
   for (const auto& [args, expected] : cases) {
     const Result r = cli(args);
     EXPECT_EQ(r.code, 1) << args << "\n" << r.output;
     EXPECT_NE(r.output.find(expected), std::string::npos) << args << "\n" << r.output;
+  }
+  for (const char* threads : {"0", "-1"}) {  // a usage error, as CLI11 reports them
+    const Result r = cli(std::string("run x.log -o ") + out + " --threads " + threads);
+    EXPECT_NE(r.code, 0);
+    EXPECT_NE(r.output.find("not in range 1 to 256"), std::string::npos) << r.output;
   }
 }
 

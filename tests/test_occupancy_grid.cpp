@@ -56,6 +56,35 @@ TEST(OccupancyGrid, GrowingKeepsWhatWasThere) {
   EXPECT_THROW(OccupancyGrid(GridSettings{0.0}), std::invalid_argument);
 }
 
+// A pose at 1e20 m (garbage odometry, a typo) used to overflow the grid's size and crash.
+TEST(OccupancyGrid, AScanBeyondTheMemoryBoundIsLeftOutAndTheGridKept) {
+  GridSettings settings;
+  settings.max_memory_mib = 8;  // 2 M cells: 70 m square at 5 cm
+  OccupancyGrid grid(settings);
+  grid.insert(SE2(), scan_of({{1.0f, 0.0f}}));
+  const int width = grid.width();
+  for (const SE2& far : {SE2(1e20, 0, 0), SE2(0, -500, 0), SE2(1e308, 1e308, 0)}) {
+    EXPECT_THROW(grid.insert(far, scan_of({{1.0f, 0.0f}})), MapTooLarge);
+    EXPECT_EQ(grid.width(), width);
+  }
+  const auto scan = std::make_shared<const MapScan>(scan_of({{1.0f, 0.0f}}));
+  const std::vector<MapKeyframe> keyframes{
+      {SE2(), scan}, {SE2(1e20, 0, 0), scan}, {SE2(2, 0, 0), scan}};
+  LeftOut left_out;
+  const OccupancyGrid built = build_grid(keyframes, settings, &left_out);
+  EXPECT_EQ(left_out.count, 1u);
+  EXPECT_NE(left_out.reason.find("map.max_memory_mib = 8"), std::string::npos) << left_out.reason;
+  int ix = 0, iy = 0;
+  ASSERT_TRUE(built.cell_of({3.01, 0.01}, &ix, &iy));  // the keyframe after it is in the map
+  EXPECT_EQ(built.state(ix, iy), OccupancyGrid::Cell::occupied);
+  MapBuilder builder(settings);
+  builder.submit(keyframes);
+  builder.wait_idle();
+  ASSERT_NE(builder.latest(), nullptr);
+  EXPECT_EQ(builder.latest()->width(), built.width());
+  EXPECT_EQ(builder.left_out().count, 1u);
+}
+
 TEST(MapBuilder, IncrementalAndRebuiltGridsMatchABatchBuild) {
   std::vector<MapKeyframe> keyframes;
   for (int i = 0; i < 10; ++i) {
@@ -166,6 +195,20 @@ TEST(MapFiles, MapServerFilesParseBackAndPngDecodes) {
   EXPECT_GT(cairo_image_surface_get_width(png), 300);
   cairo_surface_destroy(png);
   EXPECT_THROW(io::read_map_server(dir / "missing.yaml"), io::InputError);
+}
+
+// Cairo's images stop at 32767 px a side: a grid 2 km wide at 5 cm used to crash map.png.
+TEST(MapFiles, PictureOfAGridWiderThanCairoAllows) {
+  OccupancyGrid grid;
+  grid.insert(SE2(), scan_of({{2.0f, 0.0f}}));
+  grid.insert(SE2(2000, 0, 0), scan_of({{2.0f, 0.0f}}));
+  ASSERT_GT(grid.width(), 32767);
+  test::TempDir dir;
+  io::write_map_png(dir / "map.png", grid, {}, 1000);
+  cairo_surface_t* png = cairo_image_surface_create_from_png((dir / "map.png").c_str());
+  EXPECT_EQ(cairo_surface_status(png), CAIRO_STATUS_SUCCESS);
+  EXPECT_EQ(cairo_image_surface_get_width(png), 1000);
+  cairo_surface_destroy(png);
 }
 
 }  // namespace

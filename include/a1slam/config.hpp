@@ -227,6 +227,8 @@ void visit_fields(Config& c, Visitor&& v) {
   v("map.occupied_threshold", g2.occupied_threshold,
     "P above which a cell is occupied (map_server)");
   v("map.free_threshold", g2.free_threshold, "P below which a cell is free (map_server)");
+  v("map.max_memory_mib", g2.max_memory_mib,
+    "MiB the grid may take (4 bytes a cell); a scan that would grow it beyond is left out");
 }
 
 }  // namespace a1slam

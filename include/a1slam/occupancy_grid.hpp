@@ -7,6 +7,8 @@
 #include <cstdint>
 #include <memory>
 #include <mutex>
+#include <stdexcept>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -24,6 +26,13 @@ struct GridSettings {
   double max_range = 30.0;        ///< m; longer returns are traced as free up to here, no hit
   double occupied_threshold = 0.65;  ///< P above which a cell is occupied (map_server's default)
   double free_threshold = 0.196;     ///< P below which a cell is free (map_server's default)
+  double max_memory_mib = 512.0;     ///< largest grid (4 bytes a cell): beyond it, a MapTooLarge
+};
+
+/// A scan that would grow the grid beyond `max_memory_mib` (a pose far from the rest, or a
+/// resolution too fine for the area): the grid is left as it was.
+struct MapTooLarge : std::runtime_error {
+  using std::runtime_error::runtime_error;
 };
 
 /// A scan for mapping: its points and the directions of its beams with no return, in the
@@ -44,7 +53,8 @@ class OccupancyGrid {
   /// Throws std::invalid_argument for a non-positive resolution or probabilities outside (0, 1).
   explicit OccupancyGrid(const GridSettings& settings = {});
 
-  /// Ray casts a scan taken at `T_world_scan` into the grid.
+  /// Ray casts a scan taken at `T_world_scan` into the grid. Throws MapTooLarge, leaving the
+  /// grid unchanged, when it would have to grow beyond the settings' memory bound.
   void insert(const SE2& T_world_scan, const MapScan& scan);
 
   const GridSettings& settings() const { return settings_; }
@@ -73,6 +83,12 @@ class OccupancyGrid {
   std::vector<float> cells_;
 };
 
+/// Keyframes a grid could not take (MapTooLarge), and the first one's reason.
+struct LeftOut {
+  std::size_t count = 0;
+  std::string reason;
+};
+
 /// One keyframe for the builder: its current pose and its scan (shared, never copied).
 struct MapKeyframe {
   SE2 pose;
@@ -82,7 +98,8 @@ struct MapKeyframe {
 /// Keeps an occupancy grid up to date on its own thread. submit() hands over the keyframes
 /// with their current poses and returns at once; new keyframes are added incrementally, and
 /// when earlier poses moved by more than `rebuild_shift` (after a global solve) the grid is
-/// rebuilt from all keyframes. latest() returns the newest finished grid.
+/// rebuilt from all keyframes. latest() returns the newest finished grid. A keyframe the grid
+/// cannot take (MapTooLarge) is left out and counted; the thread never dies of it.
 class MapBuilder {
  public:
   explicit MapBuilder(const GridSettings& settings, double rebuild_shift = 0.02);
@@ -94,6 +111,10 @@ class MapBuilder {
   std::shared_ptr<const OccupancyGrid> latest() const;
   /// Blocks until everything submitted so far is in latest().
   void wait_idle();
+  /// As wait_idle, for at most `seconds`; whether it is idle.
+  bool wait_idle_for(double seconds);
+  /// Keyframes the latest grid could not take.
+  LeftOut left_out() const;
 
  private:
   void work();
@@ -105,10 +126,13 @@ class MapBuilder {
   std::vector<MapKeyframe> pending_;
   bool has_pending_ = false, busy_ = false, stop_ = false;
   std::shared_ptr<const OccupancyGrid> latest_;
+  LeftOut left_out_;
   std::thread thread_;
 };
 
 /// Builds a grid from keyframes in one go (the same as MapBuilder, on the calling thread).
-OccupancyGrid build_grid(const std::vector<MapKeyframe>& keyframes, const GridSettings& settings);
+/// Keyframes the grid cannot take are left out and counted in `left_out` when given.
+OccupancyGrid build_grid(const std::vector<MapKeyframe>& keyframes, const GridSettings& settings,
+                         LeftOut* left_out = nullptr);
 
 }  // namespace a1slam

@@ -15,6 +15,9 @@ namespace a1slam::io {
 
 namespace {
 
+// Cairo refuses images wider or taller than 32767 px; the map picture needs far fewer.
+constexpr int kMaxImageSide = 8192;
+
 std::uint8_t map_server_value(OccupancyGrid::Cell c) {
   switch (c) {
     case OccupancyGrid::Cell::occupied:
@@ -281,25 +284,41 @@ void write_map_png(const std::filesystem::path& path, const OccupancyGrid& grid,
   cairo_t* cr = canvas.cr();
   cairo_set_source_rgb(cr, 0.8, 0.8, 0.8);
   cairo_paint(cr);
-  // The grid as an image of one pixel per cell, scaled up without smoothing.
-  cairo_surface_t* cells =
-      cairo_image_surface_create(CAIRO_FORMAT_RGB24, grid.width(), grid.height());
+  // The seen part of the grid as an image, one pixel per block of cells (one cell unless the
+  // crop is wider than cairo's images may be), scaled to the picture without smoothing.
+  int x0 = 0, y0 = 0, x1 = grid.width() - 1, y1 = grid.height() - 1;
+  grid.cell_of(lo.cwiseMax(grid.origin()), &x0, &y0);
+  grid.cell_of(hi.cwiseMin(grid.cell_center(x1, y1)), &x1, &y1);
+  const int block =
+      std::max(1, (std::max(x1 - x0, y1 - y0) + 1 + kMaxImageSide - 1) / kMaxImageSide);
+  const int cols = (x1 - x0) / block + 1, rows = (y1 - y0) / block + 1;
+  cairo_surface_t* cells = cairo_image_surface_create(CAIRO_FORMAT_RGB24, cols, rows);
   const int stride = cairo_image_surface_get_stride(cells);
   unsigned char* data = cairo_image_surface_get_data(cells);
-  for (int y = 0; y < grid.height(); ++y) {
-    auto* row = reinterpret_cast<std::uint32_t*>(
-        data + static_cast<std::ptrdiff_t>(grid.height() - 1 - y) * stride);
-    for (int x = 0; x < grid.width(); ++x) {
-      const auto state = grid.state(x, y);
-      row[x] = state == OccupancyGrid::Cell::free       ? 0xffffff
-               : state == OccupancyGrid::Cell::occupied ? 0x000000
-                                                        : 0xcccccc;
+  for (int row = 0; row < rows; ++row) {
+    auto* pixels = reinterpret_cast<std::uint32_t*>(
+        data + static_cast<std::ptrdiff_t>(rows - 1 - row) * stride);
+    for (int col = 0; col < cols; ++col) {
+      // A block shows its most telling cell: a wall over free space over unknown.
+      auto shown = OccupancyGrid::Cell::unknown;
+      for (int y = y0 + row * block; y < std::min(y1 + 1, y0 + (row + 1) * block); ++y) {
+        for (int x = x0 + col * block; x < std::min(x1 + 1, x0 + (col + 1) * block); ++x) {
+          const auto state = grid.state(x, y);
+          if (state == OccupancyGrid::Cell::occupied ||
+              (state == OccupancyGrid::Cell::free && shown == OccupancyGrid::Cell::unknown))
+            shown = state;
+        }
+      }
+      pixels[col] = shown == OccupancyGrid::Cell::free       ? 0xffffff
+                    : shown == OccupancyGrid::Cell::occupied ? 0x000000
+                                                             : 0xcccccc;
     }
   }
   cairo_surface_mark_dirty(cells);
+  const double res = grid.settings().resolution;
   const Eigen::Vector2d top_left =
-      view.pixel(grid.origin() + grid.settings().resolution * Eigen::Vector2d(0, grid.height()));
-  const double cell = grid.settings().resolution * scale;
+      view.pixel(grid.origin() + res * Eigen::Vector2d(x0, y0 + rows * block));
+  const double cell = res * block * scale;
   cairo_save(cr);
   cairo_translate(cr, top_left.x(), top_left.y());
   cairo_scale(cr, cell, cell);

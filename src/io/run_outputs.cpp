@@ -2,8 +2,10 @@
 
 #include <fmt/format.h>
 #include <sys/resource.h>
+#include <unistd.h>
 
 #include <algorithm>
+#include <chrono>
 #include <nlohmann/json.hpp>
 
 #include "a1slam/eval/metrics.hpp"
@@ -94,6 +96,10 @@ std::string format_stats_json(const Pipeline& pipeline, const RunInfo& info) {
   j["real_time_factor"] = info.wall_time > 0.0 ? info.log_duration / info.wall_time : 0.0;
   j["threads"] = pipeline.config().threads;
   j["peak_memory_mib"] = peak_memory_mib();
+  j["interrupted"] = info.interrupted;
+  j["map"] = {{"left_out_keyframes", info.map_left_out.count},
+              {"left_out_reason", info.map_left_out.reason},
+              {"error", info.map_error}};
   j["config"] = dump_config(pipeline.config());
   return j.dump(2) + "\n";
 }
@@ -104,14 +110,74 @@ void write_map_outputs(const std::filesystem::path& dir, const OccupancyGrid& gr
   write_map_png(dir / "map.png", grid, curves);
 }
 
+const std::vector<std::string>& run_output_names() {
+  static const std::vector<std::string> names{"trajectory.tum", "online.tum",  "graph.g2o",
+                                              "stats.json",     "map.pgm",     "map.yaml",
+                                              "map.png",        "report.html", "ape_over_time.png"};
+  return names;
+}
+
+void prepare_output_dir(const std::filesystem::path& dir, bool refuse_existing) {
+  std::error_code error;
+  std::filesystem::create_directories(dir, error);
+  if (error || !std::filesystem::is_directory(dir))
+    throw InputError(dir.string() + ": cannot make the output directory: " + error.message());
+  if (::access(dir.c_str(), W_OK | X_OK) != 0)
+    throw InputError(dir.string() + ": output directory is not writable");
+  std::vector<std::string> existing;
+  for (const auto& name : run_output_names()) {
+    if (std::filesystem::exists(dir / name)) existing.push_back(name);
+  }
+  // Half-written files of a killed run (write_file_atomic's temporaries) are never outputs.
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    const std::string file = entry.path().filename().string();
+    for (const auto& name : run_output_names()) {
+      if (file.rfind(name + ".tmp.", 0) == 0) std::filesystem::remove(entry.path());
+    }
+  }
+  if (existing.empty()) return;
+  if (refuse_existing) {
+    throw InputError(
+        fmt::format("{}: holds an earlier run's outputs ({}); choose another "
+                    "directory, or leave out --no-clobber to replace them",
+                    dir.string(), fmt::join(existing, ", ")));
+  }
+  for (const auto& name : existing) std::filesystem::remove(dir / name);
+}
+
+void write_checkpoint(const std::filesystem::path& dir, const Pipeline& pipeline) {
+  write_tum(dir / "online.tum", pipeline.online_trajectory());
+  write_tum(dir / "trajectory.tum", pipeline.trajectory());
+  write_g2o(dir / "graph.g2o", pipeline.graph());
+}
+
+void finish_run(const std::filesystem::path& dir, Pipeline& pipeline, MapBuilder& map_builder,
+                RunEnd end, RunInfo* info) {
+  info->interrupted = end == RunEnd::current;
+  if (end == RunEnd::complete) {
+    const auto start = std::chrono::steady_clock::now();
+    info->batch = pipeline.optimize_all();
+    info->batch_seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  }
+  map_builder.submit(pipeline.map_keyframes());  // the final poses: a rebuild where they moved
+  if (end == RunEnd::complete)
+    map_builder.wait_idle();
+  else
+    map_builder.wait_idle_for(kCurrentMapWait);
+  const auto grid = map_builder.latest();
+  info->map_left_out = map_builder.left_out();
+  if (!grid || grid->empty())
+    info->map_error = info->map_left_out.count > 0 ? info->map_left_out.reason : "no scan to map";
+  write_run_outputs(dir, pipeline, *info, grid && !grid->empty() ? grid.get() : nullptr);
+}
+
 void write_run_outputs(const std::filesystem::path& dir, const Pipeline& pipeline,
-                       const RunInfo& info, const OccupancyGrid& grid) {
+                       const RunInfo& info, const OccupancyGrid* grid) {
   const Trajectory trajectory = pipeline.trajectory();
   write_tum(dir / "trajectory.tum", trajectory);
   write_tum(dir / "online.tum", pipeline.online_trajectory());
   write_g2o(dir / "graph.g2o", pipeline.graph());
-  const std::string stats = format_stats_json(pipeline, info);
-  write_file_atomic(dir / "stats.json", stats);
   std::vector<Curve> curves{{trajectory, {0.1, 0.35, 0.95}, "a1slam"}};
   Curve closures{{}, {0.1, 0.75, 0.2}, "loop closures", 0.6, true};
   for (const Factor& f : pipeline.graph().factors()) {
@@ -129,8 +195,7 @@ void write_run_outputs(const std::filesystem::path& dir, const Pipeline& pipelin
        fmt::format("{:.0f}x real time, {:.2f} ms per scan",
                    info.wall_time > 0 ? info.log_duration / info.wall_time : 0.0,
                    1000.0 * info.wall_time /
-                       static_cast<double>(std::max<std::size_t>(pipeline.stats().accepted, 1)))},
-      {"peak memory", fmt::format("{:.0f} MiB", peak_memory_mib())}};
+                       static_cast<double>(std::max<std::size_t>(pipeline.stats().accepted, 1)))}};
   std::vector<ReportImage> images;
   if (info.ground_truth) {
     // A reference need not share the estimate's frame: align it onto the map for drawing.
@@ -149,10 +214,21 @@ void write_run_outputs(const std::filesystem::path& dir, const Pipeline& pipelin
                      "APE of the final trajectory (m)");
     images.push_back({dir / "ape_over_time.png", "Error over time"});
   }
-  if (!grid.empty()) {
-    write_map_outputs(dir, grid, curves);
+  if (info.interrupted)
+    figures.emplace_back("interrupted", "stopped by a signal: the estimates as they were");
+  if (!info.map_error.empty()) figures.emplace_back("map", "none: " + info.map_error);
+  if (info.map_left_out.count > 0) {
+    figures.emplace_back("map", fmt::format("{} keyframes left out: {}", info.map_left_out.count,
+                                            info.map_left_out.reason));
+  }
+  if (grid != nullptr) {
+    write_map_outputs(dir, *grid, curves);
     images.insert(images.begin(), ReportImage{dir / "map.png", "Map and trajectory"});
   }
+  // Last, so that the peak memory includes drawing the map.
+  figures.emplace_back("peak memory", fmt::format("{:.0f} MiB", peak_memory_mib()));
+  const std::string stats = format_stats_json(pipeline, info);
+  write_file_atomic(dir / "stats.json", stats);
   write_report(dir / "report.html", "a1slam run: " + info.input, figures, images, stats);
 }
 

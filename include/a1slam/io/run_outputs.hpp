@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "a1slam/io/map_files.hpp"
 #include "a1slam/pipeline.hpp"
@@ -19,7 +20,33 @@ struct RunInfo {
   SolveReport batch;                       ///< the final whole-graph solve
   double batch_seconds = 0.0;
   std::string reader_summary;
+  bool interrupted = false;  ///< stopped by a signal before the end of its input
+  LeftOut map_left_out;      ///< keyframes the map could not take
+  std::string map_error;     ///< why there is no map, when there is none
 };
+
+/// How a run ends. `complete` solves the whole graph and waits for the map to catch up;
+/// `current` (after a stop signal) keeps the estimates as they are and waits at most
+/// `kCurrentMapWait` for the map, so saving takes a bounded time.
+enum class RunEnd { complete, current };
+inline constexpr double kCurrentMapWait = 5.0;  ///< s
+
+/// The end of every run, the CLI's and the node's: the final solve (for `complete`), the map
+/// from the builder, and every output written into `dir`. Fills `info`'s batch, map and
+/// interruption fields.
+void finish_run(const std::filesystem::path& dir, Pipeline& pipeline, MapBuilder& map_builder,
+                RunEnd end, RunInfo* info);
+
+/// The files a run writes into its directory.
+const std::vector<std::string>& run_output_names();
+/// Makes `dir` (creating it) ready for a new run's outputs: a clear error when it cannot be
+/// written, and the outputs of an earlier run there removed — or, with `refuse_existing`, an
+/// error naming them — so old and new files never mix.
+void prepare_output_dir(const std::filesystem::path& dir, bool refuse_existing);
+
+/// What a run writes as it goes, so that a kill loses at most one interval: the online and the
+/// current trajectories and the graph, each atomically.
+void write_checkpoint(const std::filesystem::path& dir, const Pipeline& pipeline);
 
 /// Percentiles (p50, p90, p99, max, mean) of each stage's time, in µs.
 std::string format_stats_json(const Pipeline& pipeline, const RunInfo& info);
@@ -27,9 +54,10 @@ std::string format_stats_json(const Pipeline& pipeline, const RunInfo& info);
 double peak_memory_mib();
 
 /// Writes trajectory.tum (current estimates), online.tum, graph.g2o, stats.json, and from
-/// `grid` map.pgm + map.yaml, map.png (trajectory, and ground truth if given) and report.html.
+/// `grid` (when there is one) map.pgm + map.yaml, map.png (trajectory, and ground truth if
+/// given) and report.html.
 void write_run_outputs(const std::filesystem::path& dir, const Pipeline& pipeline,
-                       const RunInfo& info, const OccupancyGrid& grid);
+                       const RunInfo& info, const OccupancyGrid* grid);
 
 /// map.pgm, map.yaml and map.png in dir; the curves are drawn on map.png.
 void write_map_outputs(const std::filesystem::path& dir, const OccupancyGrid& grid,
