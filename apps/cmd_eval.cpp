@@ -156,7 +156,8 @@ CLI::App* add_pair(CLI::App* parent, const char* name, const char* help, EvalOpt
   sub->add_option("reference", o.reference, first)->required();
   sub->add_option("estimate", o.estimate, "Estimated trajectory (TUM)")->required();
   sub->add_option("--max-dt", o.max_dt, "Largest time difference when associating poses, s")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(number_at_least(0));
   sub->add_flag("--json", o.json, "Print JSON instead of text");
   return sub;
 }
@@ -172,7 +173,9 @@ Command add_eval_command(CLI::App& parent) {
   ape->add_option("--align", o->align, "se2 (Umeyama, no scale) or none")->capture_default_str();
   ape->add_option("--plot", o->plot, "Directory for trajectories.png and ape_over_time.png");
   CLI::App* rpe = add_pair(sub, "rpe", "Relative pose error over a fixed delta", *o, ref);
-  rpe->add_option("--delta", o->delta, "Distance between pose pairs")->capture_default_str();
+  rpe->add_option("--delta", o->delta, "Distance between pose pairs")
+      ->capture_default_str()
+      ->check(number_at_least(0, true));
   rpe->add_option("--unit", o->unit, "frames or m")->capture_default_str();
   add_pair(sub, "relations", "Kümmerle et al. 2009 relation metric", *o,
            "Relation file: t1 t2 x y z roll pitch yaw");
@@ -181,11 +184,13 @@ Command add_eval_command(CLI::App& parent) {
   tracking
       ->add_option("--max-translation", o->max_translation,
                    "Bound on a pair's translation error, m")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(number_at_least(0, true));
   tracking
       ->add_option("--max-rotation-deg", o->max_rotation_deg,
                    "Bound on a pair's rotation error, deg")
-      ->capture_default_str();
+      ->capture_default_str()
+      ->check(number_at_least(0, true));
   return {sub, [o, ape, rpe, tracking] {
             if (ape->parsed()) return run_ape(*o);
             if (rpe->parsed()) return run_rpe(*o);

@@ -63,6 +63,21 @@ struct RunOptions {
   double checkpoint_every = 5.0;
 };
 
+// A gyro that was asked for but could not help: the run is right, the user's setup is not.
+void warn_about_gyro(const std::vector<sim::ImuSample>& imu, const Trajectory& scans,
+                     const PipelineStats& stats) {
+  if (!imu.empty() && (imu.back().time < scans.start_time() || imu.front().time > scans.end_time()))
+    fmt::print(stderr,
+               "warning: the gyro samples ({:.3f} to {:.3f} s) do not overlap the scans ({:.3f} "
+               "to {:.3f} s): prediction ran without them\n",
+               imu.front().time, imu.back().time, scans.start_time(), scans.end_time());
+  if (stats.imu_ignored > 0)
+    fmt::print(stderr,
+               "warning: {} gyro samples ignored (not finite, out of time order, or beyond {} "
+               "rad/s)\n",
+               stats.imu_ignored, MotionModel::kMaxYawRate);
+}
+
 SlamConfig build_config(const RunOptions& o) {
   SlamConfig config;
   if (!o.config_file.empty()) io::load_config(o.config_file, &config);
@@ -164,6 +179,7 @@ int run(const RunOptions& o) {
   const bool interrupted = signals.received() != 0;
   io::finish_run(out, pipeline, map_builder,
                  interrupted ? io::RunEnd::current : io::RunEnd::complete, &info);
+  warn_about_gyro(imu, online, stats);
   if (!info.map_error.empty()) fmt::print(stderr, "warning: no map: {}\n", info.map_error);
   if (info.map_left_out.count > 0) {
     fmt::print(stderr, "warning: {} keyframes left out of the map: {}\n", info.map_left_out.count,
@@ -234,7 +250,8 @@ Command add_run_command(CLI::App& parent) {
       ->check(CLI::Range(1, 256));
   sub->add_option("--sweep-time", o->sweep_time,
                   "Seconds one sweep takes, when the log does not say (deskewing; 360-degree scans "
-                  "without it: the median scan period)");
+                  "without it: the median scan period)")
+      ->check(number_at_least(0));
   sub->add_option("--initial-pose", o->initial_pose, "First pose as x,y,theta_deg");
   sub->add_option("--ground-truth", o->ground_truth,
                   "Reference trajectory (TUM or CARMEN log) to draw and score in the report");
@@ -243,7 +260,7 @@ Command add_run_command(CLI::App& parent) {
                   "Seconds of data between checkpoints (online.tum, trajectory.tum, graph.g2o "
                   "written atomically as the run goes; 0: none)")
       ->capture_default_str()
-      ->check(CLI::NonNegativeNumber);
+      ->check(number_at_least(0));
   sub->add_flag("--no-clobber", o->no_clobber,
                 "Refuse an output directory holding an earlier run's outputs (default: replace "
                 "them)");

@@ -88,12 +88,13 @@ double MotionModel::integrate_yaw(double from, double to) const {
   return yaw;
 }
 
-void MotionModel::add_imu(double time, double yaw_rate, double keep_after) {
-  if (!std::isfinite(time) || !std::isfinite(yaw_rate)) return;
-  if (!imu_.empty() && !(time > imu_.back().first)) return;
+bool MotionModel::add_imu(double time, double yaw_rate, double keep_after) {
+  if (!std::isfinite(time) || !(std::abs(yaw_rate) <= kMaxYawRate)) return false;
+  if (!imu_.empty() && !(time > imu_.back().first)) return false;
   imu_.emplace_back(time, yaw_rate);
   // Keep only what the next prediction can need.
   while (imu_.size() > 2 && imu_[1].first <= keep_after) imu_.pop_front();
+  return true;
 }
 
 void MotionModel::set_last_scan(const std::optional<SE2>& odometry, bool registered) {

@@ -156,7 +156,8 @@ Eigen::Matrix3d Pipeline::pose_covariance(std::size_t pose) const {
 }
 
 void Pipeline::add_imu(double time, double yaw_rate) {
-  motion_.add_imu(time, yaw_rate, graph_.size() > 0 ? graph_.time(graph_.size() - 1) : time);
+  if (!motion_.add_imu(time, yaw_rate, graph_.size() > 0 ? graph_.time(graph_.size() - 1) : time))
+    ++stats_.imu_ignored;
 }
 
 std::size_t Pipeline::add_pose_and_factors(const FrontEndResult& registered,

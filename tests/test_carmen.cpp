@@ -160,6 +160,43 @@ TEST(Carmen, MalformedLinesAreSkippedWithLocatedWarnings) {
   }
 }
 
+std::string robotlaser(const std::string& geometry, int beams, double t) {
+  std::string line = "ROBOTLASER1 0 " + geometry + " 0.01 0 " + std::to_string(beams);
+  for (int i = 0; i < beams; ++i) line += " 2.0";
+  fmt::format_to(std::back_inserter(line), " 0 0 0 0 0 0 0 0 0 0 0 0 {} host {}\n", t, t);
+  return line;
+}
+
+// Each of these was read silently before: the first scan lost, nonsense beam angles, a
+// negative sweep.
+TEST(Carmen, ImpossibleGeometryAndSweepTimesAreLocatedWarnings) {
+  test::TempDir dir;
+  std::string text = "\xEF\xBB\xBF" + robotlaser("-1.57 3.14 0.0175 20", 181, 1.0);  // BOM
+  text += robotlaser("-1.57 3.14 0 20", 181, 2.0);        // no angular step
+  text += robotlaser("-1.57 nan 0.0175 20", 181, 3.0);    // field of view
+  text += robotlaser("-1.57 -3.14 0.0175 20", 181, 4.0);  // negative field of view
+  text += robotlaser("1e9 3.14 0.0175 20", 181, 5.0);     // start angle
+  text += robotlaser("-1.57 3.14 0.1 20", 181, 6.0);      // 181 beams over 18 rad
+  text += "PARAM laser_sweep_time -0.1\n";
+  text += "PARAM laser_sweep_time nan\n";
+  text += robotlaser("-3.14 6.2657 0.0087 20", 720, 7.0);  // a full turn is fine
+  std::vector<std::string> warnings;
+  io::CarmenOptions options;
+  options.on_warning = [&](const std::string& w) { warnings.push_back(w); };
+  const Summary s = summarize(write(dir, "geometry.log", text), options);
+  EXPECT_EQ(s.scans, 2u);
+  EXPECT_EQ(s.first, 1.0);  // the line after the byte order mark
+  EXPECT_EQ(s.last, 7.0);
+  const std::vector<std::string> expected{
+      "geometry.log:2: angular resolution 0",    "geometry.log:3: field of view nan",
+      "geometry.log:4: field of view -3.14",     "geometry.log:5: start angle 1000000000",
+      "geometry.log:6: angular resolution 0.1",  "geometry.log:7: laser_sweep_time must be",
+      "geometry.log:8: laser_sweep_time must be"};
+  ASSERT_EQ(warnings.size(), expected.size());
+  for (std::size_t i = 0; i < expected.size(); ++i)
+    EXPECT_NE(warnings[i].find(expected[i]), std::string::npos) << warnings[i];
+}
+
 TEST(Carmen, BinaryMissingAndTruncatedCompressedFilesAreClearErrors) {
   test::TempDir dir;
   EXPECT_THROW(io::CarmenReader(dir / "missing.log"), io::InputError);

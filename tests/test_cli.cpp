@@ -116,6 +116,11 @@ TEST(Cli, BadInputGivesAClearErrorAndNoCrash) {
                                                         "ELF\x02\x01\x01\0\0\0",
                                                         10));
   io::write_file_atomic(dir / "bad.yaml", "window:\n  sise: 3\n");
+  io::write_file_atomic(dir / "twice.yaml", "window:\n  size: 5\n  size: 6\n");
+  io::write_file_atomic(dir / "section.yaml", "window: 5\n");
+  io::write_file_atomic(dir / "header.csv", "time,yaw_rate\n");
+  io::write_file_atomic(dir / "spin.csv", "time,yaw_rate\n1.0,1000\n");
+  io::write_file_atomic(dir / "one.tum", "1.0 0 0 0 0 0 0 1\n");
   const std::string out = (dir / "out").string();
   const std::pair<std::string, std::string> cases[] = {
       {"run " + (dir / "empty.log").string() + " -o " + out, "empty.log: only 0 of 0 scans usable"},
@@ -131,6 +136,16 @@ TEST(Cli, BadInputGivesAClearErrorAndNoCrash) {
       {"eval ape " + (dir / "missing.tum").string() + " " + (dir / "missing.tum").string(),
        "missing.tum: cannot open"},
       {"simulate --preset nowhere -o " + out, "unknown preset 'nowhere'"},
+      {"run x.log -o " + out + " -c " + dir.path().string(), ": is a directory"},
+      {"run x.log -o " + out + " -c " + (dir / "twice.yaml").string(),
+       "twice.yaml:3: duplicate key 'window.size' (first on line 2)"},
+      {"run x.log -o " + out + " -c " + (dir / "section.yaml").string(),
+       "section.yaml:1: 'window' is a section, not a value"},
+      {"run x.log -o " + out + " --imu " + (dir / "header.csv").string(), "no gyro samples"},
+      {"run x.log -o " + out + " --imu " + (dir / "spin.csv").string(),
+       "spin.csv:2: yaw rate 1000 rad/s is beyond any gyro's range"},
+      {"eval ape " + (dir / "one.tum").string() + " " + (dir / "one.tum").string(),
+       "an SE(2) alignment needs at least 2 associated poses, not 1"},
       {"run x.log -o " + out + " --initial-pose 1e20,0,0",
        "prior.x and prior.y (--initial-pose) must be finite and within 1e7 m"},
       {"run x.log -o " + out + " --initial-pose 0,0,nan", "prior.theta_deg (--initial-pose)"},
@@ -141,10 +156,19 @@ TEST(Cli, BadInputGivesAClearErrorAndNoCrash) {
     EXPECT_EQ(r.code, 1) << args << "\n" << r.output;
     EXPECT_NE(r.output.find(expected), std::string::npos) << args << "\n" << r.output;
   }
-  for (const char* threads : {"0", "-1"}) {  // a usage error, as CLI11 reports them
-    const Result r = cli(std::string("run x.log -o ") + out + " --threads " + threads);
-    EXPECT_NE(r.code, 0);
-    EXPECT_NE(r.output.find("not in range 1 to 256"), std::string::npos) << r.output;
+  const std::pair<std::string, std::string> usage_errors[] = {
+      // as CLI11 reports them
+      {"run x.log -o " + out + " --threads 0", "--threads: Value 0 not in range 1 to 256"},
+      {"run x.log -o " + out + " --threads -1", "--threads: Value -1 not in range 1 to 256"},
+      {"run x.log -o " + out + " --sweep-time -0.1", "--sweep-time: must be a number >= 0"},
+      {"run x.log -o " + out + " --sweep-time nan", "--sweep-time: must be a number >= 0"},
+      {"eval ape a.tum b.tum --max-dt -1", "--max-dt: must be a number >= 0, got '-1'"},
+      {"eval rpe a.tum b.tum --delta 0", "--delta: must be a number > 0"},
+  };
+  for (const auto& [args, expected] : usage_errors) {
+    const Result r = cli(args);
+    EXPECT_NE(r.code, 0) << args;
+    EXPECT_NE(r.output.find(expected), std::string::npos) << args << "\n" << r.output;
   }
 }
 

@@ -64,9 +64,12 @@ class MotionModel {
   /// How the sensor moved during `scan`'s sweep: the constant `twist`, with the gyro's yaw
   /// when there is a gyro.
   SweepMotion sweep_motion(const Eigen::Vector3d& twist, const Scan& scan) const;
-  /// A gyro sample (s, rad/s); non-finite or out-of-order samples are ignored. Samples older
-  /// than `keep_after` (s, the last pose's time) that no prediction needs are dropped.
-  void add_imu(double time, double yaw_rate, double keep_after);
+  /// A gyro sample (s, rad/s); false, and the sample ignored, when it is not finite, not after
+  /// the last one, or beyond kMaxYawRate. Samples older than `keep_after` (s, the last pose's
+  /// time) that no prediction needs are dropped.
+  bool add_imu(double time, double yaw_rate, double keep_after);
+  /// rad/s: 2000 deg/s, the top of MEMS gyro ranges, is 35.
+  static constexpr double kMaxYawRate = 50.0;
   /// Remembers the scan just added: its odometry pose (the start of the next increment), and
   /// whether registration placed it. A pose the motion model alone placed says nothing about
   /// the velocity: extrapolating it again runs away (metres per scan on a thinned log).

@@ -108,6 +108,12 @@ ApeResult ape(const Trajectory& reference, const Trajectory& estimate, double ma
   }
   ApeResult result;
   if (alignment == Alignment::se2) {
+    // One pair fits any rotation: its error would be zero, whatever the estimate.
+    if (pairs.size() < 2) {
+      throw std::invalid_argument(
+          "ape: an SE(2) alignment needs at least 2 associated poses, not " +
+          std::to_string(pairs.size()) + " (--align none scores them as they are)");
+    }
     std::vector<Eigen::Vector2d> from, to;
     for (const auto& [i, j] : pairs) {
       from.push_back(estimate[j].pose.translation());

@@ -32,6 +32,8 @@ void write_file_atomic(const std::filesystem::path& path, std::string_view conte
 }
 
 std::string read_file(const std::filesystem::path& path) {
+  // An ifstream opens a directory and reads nothing: say so instead of reading an empty file.
+  if (std::filesystem::is_directory(path)) throw InputError(path.string() + ": is a directory");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path.string() + ": cannot open: " + std::strerror(errno));
   std::ostringstream buffer;

@@ -44,6 +44,23 @@ double read_timestamp(FieldCursor& f) {
   return t;
 }
 
+// The beam geometry a ROBOTLASER1 / RAWLASER line gives, checked before a scan is made of it:
+// no real scanner has a zero step, sees more than a turn or starts beyond one.
+void check_geometry(double start, double fov, double resolution, double max_range,
+                    std::size_t beams) {
+  constexpr double turn = 2.0 * std::numbers::pi, slack = 1.05;
+  if (!std::isfinite(start) || std::abs(start) > turn)
+    throw LineError(fmt::format("start angle {} rad is not within one turn", start));
+  if (!std::isfinite(fov) || fov <= 0.0 || fov > turn * slack)
+    throw LineError(fmt::format("field of view {} rad is not in (0, 2 pi]", fov));
+  if (!std::isfinite(resolution) || resolution <= 0.0 ||
+      resolution * static_cast<double>(beams - 1) > turn * slack)
+    throw LineError(fmt::format(
+        "angular resolution {} rad for {} beams is not in (0, 2 pi / beams]", resolution, beams));
+  if (!std::isfinite(max_range) || max_range < 0.0)
+    throw LineError(fmt::format("maximum range {} is not a distance", max_range));
+}
+
 ScanMetadata spread_beams(double start_angle, double resolution, double max_range,
                           double sweep_time, std::size_t beams) {
   ScanMetadata m;
@@ -117,6 +134,8 @@ std::optional<CarmenMessage> CarmenReader::next() {
   std::string line;
   while (read_line(&line)) {
     ++counts_.lines;
+    // A UTF-8 byte order mark (editors on Windows) would make the first message's type unknown.
+    if (counts_.lines == 1 && line.starts_with("\xEF\xBB\xBF")) line.erase(0, 3);
     for (const char c : line) {
       if (static_cast<unsigned char>(c) < 0x20 && c != '\t' && c != '\r') {
         throw InputError(fmt::format("{}:{}: not a text CARMEN log (binary data)", path_.string(),
@@ -144,7 +163,9 @@ std::optional<CarmenMessage> CarmenReader::parse(const std::string& line) {
     ++counts_.params;
     if (!f.done() && f.word() == "laser_sweep_time" && !f.done()) {
       const double value = f.number();
-      if (std::isfinite(value) && value >= 0.0) logged_sweep_time_ = value;
+      if (!std::isfinite(value) || value < 0.0 || value > 10.0)
+        throw LineError("laser_sweep_time must be between 0 and 10 s");
+      logged_sweep_time_ = value;
     }
     return std::nullopt;
   }
@@ -178,16 +199,14 @@ std::optional<CarmenMessage> CarmenReader::parse(const std::string& line) {
   } else if (type == "ROBOTLASER1" || type.starts_with("RAWLASER")) {
     f.number();  // laser type
     const double start = f.number();
-    f.number();  // field of view
+    const double fov = f.number();
     const double resolution = f.number();
     const double max_range = f.number();
     f.number();  // accuracy
     f.number();  // remission mode
-    if (!std::isfinite(start) || !std::isfinite(resolution) || !std::isfinite(max_range)) {
-      throw LineError("non-finite scan geometry");
-    }
     const std::size_t beams = f.count(kMaxBeams);
     if (beams == 0) throw LineError("scan with no beams");
+    check_geometry(start, fov, resolution, max_range, beams);
     auto ranges = read_ranges(f, beams);
     const std::size_t remissions = f.count(kMaxBeams);
     std::vector<double> intensities(remissions);

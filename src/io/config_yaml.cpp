@@ -4,6 +4,7 @@
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
+#include <map>
 #include <type_traits>
 #include <vector>
 
@@ -68,24 +69,40 @@ bool assign(SlamConfig* config, const std::string& key, const std::string& value
   return found;
 }
 
-std::string unknown_key_message(const std::string& key) {
-  // Name the closest known keys in the same section to help with typos.
-  const std::string section = key.substr(0, key.find('.'));
-  std::string hint;
+// The keys of a section, comma separated ("" when `section` is none).
+std::string keys_of(const std::string& section) {
+  std::string keys;
   for (const auto& name : field_names()) {
-    if (name.rfind(section + ".", 0) == 0) hint += (hint.empty() ? "" : ", ") + name;
+    if (name.rfind(section + ".", 0) == 0) keys += (keys.empty() ? "" : ", ") + name;
   }
+  return keys;
+}
+
+std::string unknown_key_message(const std::string& key) {
+  // A section given a value, or a typo: name the known keys of the same section.
+  if (const std::string keys = keys_of(key); !keys.empty())
+    return "'" + key + "' is a section, not a value: its keys (" + keys + ") go indented below it";
+  const std::string section = key.substr(0, key.find('.'));
+  const std::string hint = keys_of(section);
   return "unknown key '" + key + "'" +
          (hint.empty() ? "" : " (known in '" + section + "': " + hint + ")");
 }
 
+// Each key with the line it was first given on, so a second one is an error, not a silent
+// override.
+using SeenKeys = std::map<std::string, int>;
+
 void apply_node(const YAML::Node& node, const std::string& prefix, const std::string& name,
-                SlamConfig* config) {
+                SlamConfig* config, SeenKeys* seen) {
   for (const auto& kv : node) {
     const std::string key = prefix + kv.first.as<std::string>();
-    const std::string where = fmt::format("{}:{}: ", name, kv.first.Mark().line + 1);
+    const int line = kv.first.Mark().line + 1;
+    const std::string where = fmt::format("{}:{}: ", name, line);
+    if (const auto [first, fresh] = seen->emplace(key, line); !fresh)
+      throw InputError(
+          fmt::format("{}duplicate key '{}' (first on line {})", where, key, first->second));
     if (kv.second.IsMap()) {
-      apply_node(kv.second, key + ".", name, config);
+      apply_node(kv.second, key + ".", name, config, seen);
       continue;
     }
     if (!kv.second.IsScalar()) throw InputError(where + "'" + key + "' must be a single value");
@@ -109,7 +126,8 @@ void apply_config_yaml(const std::string& text, const std::string& name, SlamCon
   }
   if (root.IsNull()) return;
   if (!root.IsMap()) throw InputError(name + ": a config file is a YAML map of sections");
-  apply_node(root, "", name, config);
+  SeenKeys seen;
+  apply_node(root, "", name, config, &seen);
 }
 
 void load_config(const std::filesystem::path& path, SlamConfig* config) {

@@ -72,7 +72,8 @@ std::string format_stats_json(const Pipeline& pipeline, const RunInfo& info) {
   j["front_end"] = {{"anchors", by_name(s.anchors)}, {"correlative", by_name(s.correlative)}};
   j["motion"] = {{"redeskews", s.redeskews},
                  {"motion_only_scans", s.motion_only},
-                 {"turn_hypotheses", s.turn_hypotheses}};
+                 {"turn_hypotheses", s.turn_hypotheses},
+                 {"imu_ignored", s.imu_ignored}};
   j["sweep"] = {{"inferred_scans", s.inferred_sweeps}, {"inferred_time_s", s.inferred_sweep_time}};
   const LoopStats& loops = pipeline.loop_stats();
   j["loops"] = {

@@ -10,6 +10,7 @@
 #include "a1slam/io/carmen.hpp"
 #include "a1slam/io/text_fields.hpp"
 #include "a1slam/io/tum.hpp"
+#include "a1slam/motion_model.hpp"
 
 namespace a1slam::io {
 
@@ -126,6 +127,10 @@ std::vector<sim::ImuSample> read_imu_csv(const std::filesystem::path& path) {
       if (!f.done()) throw std::invalid_argument("expected 2 fields: time,yaw_rate");
       if (!std::isfinite(t) || !std::isfinite(rate))
         throw std::invalid_argument("non-finite value");
+      if (std::abs(rate) > MotionModel::kMaxYawRate)
+        throw std::invalid_argument(
+            fmt::format("yaw rate {} rad/s is beyond any gyro's range ({} rad/s)", rate,
+                        MotionModel::kMaxYawRate));
       if (!imu.empty() && !(t > imu.back().time))
         throw std::invalid_argument("time does not advance");
       imu.push_back({t, rate});
@@ -133,6 +138,7 @@ std::vector<sim::ImuSample> read_imu_csv(const std::filesystem::path& path) {
       throw InputError(fmt::format("{}:{}: {}", path.string(), number, e.what()));
     }
   }
+  if (imu.empty()) throw InputError(path.string() + ": no gyro samples (time,yaw_rate lines)");
   return imu;
 }
 
