@@ -11,6 +11,7 @@
 #include <map>
 
 #include "a1slam/io/atomic_file.hpp"
+#include "a1slam/io/bag_structure.hpp"
 #include "ros_geometry.hpp"
 
 namespace a1slam::io {
@@ -72,6 +73,7 @@ BagReader::BagReader(const std::filesystem::path& path, const BagTopics& topics)
     : impl_(std::make_unique<Impl>()) {
   Impl& b = *impl_;
   b.name = path.string();
+  check_bag_structure(path);
   try {
     b.bag.open(path.string(), rosbag::bagmode::Read);
     std::map<std::string, std::string> types;
