@@ -22,6 +22,7 @@ struct EvalOptions {
   std::string plot;               // directory for pictures
   double max_translation = 0.1;   // m, tracking bound
   double max_rotation_deg = 2.0;  // deg, tracking bound
+  double rate = 10.0;             // Hz, CARMEN logs timed in scan order
 };
 
 nlohmann::json to_json(const eval::ErrorStats& s) {
@@ -53,8 +54,8 @@ void write_ape_plots(const std::string& dir, const Trajectory& reference,
 
 int run_ape(const EvalOptions& o) {
   if (o.align != "se2" && o.align != "none") throw std::invalid_argument("--align is se2 or none");
-  const Trajectory reference = io::read_trajectory(o.reference),
-                   estimate = io::read_trajectory(o.estimate);
+  const Trajectory reference = io::read_trajectory(o.reference, o.rate),
+                   estimate = io::read_trajectory(o.estimate, o.rate);
   const auto result = eval::ape(reference, estimate, o.max_dt,
                                 o.align == "se2" ? eval::Alignment::se2 : eval::Alignment::none);
   if (!o.plot.empty()) write_ape_plots(o.plot, reference, estimate, result);
@@ -74,9 +75,9 @@ int run_ape(const EvalOptions& o) {
 
 int run_rpe(const EvalOptions& o) {
   if (o.unit != "frames" && o.unit != "m") throw std::invalid_argument("--unit is frames or m");
-  const auto result =
-      eval::rpe(io::read_trajectory(o.reference), io::read_trajectory(o.estimate), o.delta,
-                o.unit == "m" ? eval::DeltaUnit::meters : eval::DeltaUnit::frames, o.max_dt);
+  const auto result = eval::rpe(
+      io::read_trajectory(o.reference, o.rate), io::read_trajectory(o.estimate, o.rate), o.delta,
+      o.unit == "m" ? eval::DeltaUnit::meters : eval::DeltaUnit::frames, o.max_dt);
   if (o.json) {
     fmt::print("{}\n", nlohmann::json{{"metric", "rpe"},
                                       {"delta", o.delta},
@@ -93,8 +94,8 @@ int run_rpe(const EvalOptions& o) {
 }
 
 int run_relations(const EvalOptions& o) {
-  const auto r =
-      eval::relations(io::read_relations(o.reference), io::read_trajectory(o.estimate), o.max_dt);
+  const auto r = eval::relations(io::read_relations(o.reference),
+                                 io::read_trajectory(o.estimate, o.rate), o.max_dt);
   if (r.used == 0) throw std::invalid_argument("no relation has estimate poses within --max-dt");
   if (o.json) {
     fmt::print("{}\n", nlohmann::json{{"metric", "relations"},
@@ -120,8 +121,9 @@ int run_relations(const EvalOptions& o) {
 }
 
 int run_tracking(const EvalOptions& o) {
-  const auto r = eval::tracking(io::read_trajectory(o.reference), io::read_trajectory(o.estimate),
-                                o.max_translation, o.max_rotation_deg, o.max_dt);
+  const auto r = eval::tracking(io::read_trajectory(o.reference, o.rate),
+                                io::read_trajectory(o.estimate, o.rate), o.max_translation,
+                                o.max_rotation_deg, o.max_dt);
   if (o.json) {
     const auto pair_json = [](const eval::TrackingPair& p) {
       return nlohmann::json{{"t1", p.t1},
@@ -158,6 +160,10 @@ CLI::App* add_pair(CLI::App* parent, const char* name, const char* help, EvalOpt
   sub->add_option("--max-dt", o.max_dt, "Largest time difference when associating poses, s")
       ->capture_default_str()
       ->check(number_at_least(0));
+  sub->add_option("--rate", o.rate,
+                  "CARMEN logs with unusable stamps: the scan rate `run --rate` used (Hz)")
+      ->capture_default_str()
+      ->check(number_at_least(0, true));
   sub->add_flag("--json", o.json, "Print JSON instead of text");
   return sub;
 }

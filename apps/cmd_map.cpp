@@ -49,7 +49,13 @@ int run_map(const MapOptions& o) {
     throw io::InputError(fmt::format("{}: none of its {} scans falls within the time span of {}",
                                      o.log, scans, o.trajectory));
   }
-  const OccupancyGrid grid = build_grid(keyframes, config.map);
+  LeftOut left_out;
+  const OccupancyGrid grid = build_grid(keyframes, config.map, &left_out);
+  if (left_out.count > 0) {
+    fmt::print(stderr, "warning: {} scans left out of the map: {}\n", left_out.count,
+               left_out.reason);
+  }
+  if (grid.empty()) throw io::InputError("no map: " + left_out.reason);
   std::vector<io::Curve> curves;
   if (!o.ground_truth.empty())
     curves.push_back({io::read_trajectory(o.ground_truth), {0.95, 0.55, 0.1}, "ground truth", 3.0});

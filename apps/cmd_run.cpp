@@ -61,6 +61,8 @@ struct RunOptions {
   double sweep_time = 0.0;
   std::size_t max_scans = 0;
   double checkpoint_every = 5.0;
+  std::string timestamps = "auto";
+  double rate = 10.0;
 };
 
 // A gyro that was asked for but could not help: the run is right, the user's setup is not.
@@ -109,18 +111,26 @@ int run(const RunOptions& o) {
       o.imu_file.empty() ? std::vector<sim::ImuSample>{} : io::read_imu_csv(o.imu_file);
   io::RunInfo info;
   // Read before the run: a bad reference must not cost a finished run its outputs.
-  if (!o.ground_truth.empty()) info.ground_truth = io::read_trajectory(o.ground_truth);
+  if (!o.ground_truth.empty()) info.ground_truth = io::read_trajectory(o.ground_truth, o.rate);
   std::size_t warnings = 0;
   io::LogOptions log_options;
   log_options.strict = o.strict;
   log_options.sweep_time = o.sweep_time;
   log_options.topics = o.topics;
+  log_options.timestamps = io::timestamp_mode_from_string(o.timestamps);
+  log_options.rate = o.rate;
   log_options.on_warning = [&](const std::string& w) {
     if (++warnings <= 10 || o.verbose) fmt::print(stderr, "warning: {}\n", w);
     if (warnings == 11 && !o.verbose)
       fmt::print(stderr, "warning: more malformed lines; --verbose shows all\n");
   };
   io::LogReader reader(o.input, log_options);
+  if (reader.in_scan_order() && (!imu.empty() || o.bag_imu)) {
+    throw io::InputError(o.input + ": the scans are timed in scan order (" + o.timestamps +
+                         "), but a gyro needs their own times");
+  }
+  if (!reader.timestamp_note().empty())
+    fmt::print(stderr, "warning: {}\n", reader.timestamp_note());
   const std::filesystem::path out(o.output);
   io::prepare_output_dir(out, o.no_clobber);
   Pipeline pipeline(config);
@@ -252,6 +262,14 @@ Command add_run_command(CLI::App& parent) {
                   "Seconds one sweep takes, when the log does not say (deskewing; 360-degree scans "
                   "without it: the median scan period)")
       ->check(number_at_least(0));
+  sub->add_option("--timestamps", o->timestamps,
+                  "Scan times: auto (the log's, or scan order when they cannot be times: all "
+                  "one value, or mostly not increasing), log, scan-order")
+      ->capture_default_str()
+      ->check(CLI::IsMember({"auto", "log", "scan-order"}));
+  sub->add_option("--rate", o->rate, "Scans per second, for scan order (Hz)")
+      ->capture_default_str()
+      ->check(number_at_least(0, true));
   sub->add_option("--initial-pose", o->initial_pose, "First pose as x,y,theta_deg");
   sub->add_option("--ground-truth", o->ground_truth,
                   "Reference trajectory (TUM or CARMEN log) to draw and score in the report");

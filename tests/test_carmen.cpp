@@ -7,6 +7,7 @@
 
 #include "a1slam/io/atomic_file.hpp"
 #include "a1slam/io/carmen.hpp"
+#include "a1slam/io/log_reader.hpp"
 #include "test_helpers.hpp"
 
 namespace a1slam {
@@ -195,6 +196,47 @@ TEST(Carmen, ImpossibleGeometryAndSweepTimesAreLocatedWarnings) {
   ASSERT_EQ(warnings.size(), expected.size());
   for (std::size_t i = 0; i < expected.size(); ++i)
     EXPECT_NE(warnings[i].find(expected[i]), std::string::npos) << warnings[i];
+}
+
+// The log's stamps, unless they cannot be times: then scan order at the rate, said so.
+TEST(LogReader, UnusableTimestampsAreFoundAndReplacedByScanOrder) {
+  test::TempDir dir;
+  const auto times_read = [&](const std::vector<double>& stamps, io::LogOptions options,
+                              std::string* note) {
+    std::string text;
+    for (const double t : stamps) text += flaser(180, 2.0, t);
+    io::LogReader reader(write(dir, "t.log", text), options);
+    *note = reader.timestamp_note();
+    std::vector<double> times;
+    while (auto scan = reader.next_scan()) times.push_back(scan->scan.timestamp);
+    return times;
+  };
+  std::string note;
+  // A good log with one stamp out of order keeps its stamps.
+  std::vector<double> good{1.0, 1.2, 1.4, 1.3, 1.6, 1.8, 2.0, 2.2, 2.4, 2.6, 2.8, 3.0};
+  EXPECT_EQ(times_read(good, {}, &note), good);
+  EXPECT_EQ(note, "");
+  // All zero, and printed with six digits of a Unix time: scan order.
+  io::LogOptions at_4hz;
+  at_4hz.rate = 4.0;
+  const auto zero = times_read(std::vector<double>(12, 0.0), at_4hz, &note);
+  EXPECT_NE(note.find("all 12 scans have the timestamp 0"), std::string::npos) << note;
+  EXPECT_DOUBLE_EQ(zero[11], 11 * 0.25);
+  std::vector<double> coarse;
+  for (int i = 0; i < 12; ++i) coarse.push_back(i < 8 ? 1.01893e9 : 1.01894e9);
+  const auto retimed = times_read(coarse, {}, &note);
+  EXPECT_NE(note.find("10 of 12 scans (91 %) are not after the previous one"), std::string::npos)
+      << note;
+  EXPECT_NEAR(retimed[11] - retimed[0], 1.1, 1e-6);
+  // Asked for, either way.
+  io::LogOptions keep;
+  keep.timestamps = io::TimestampMode::log;
+  EXPECT_EQ(times_read(coarse, keep, &note), coarse);
+  io::LogOptions order;
+  order.timestamps = io::TimestampMode::scan_order;
+  EXPECT_DOUBLE_EQ(times_read(good, order, &note)[3], 1.3);
+  EXPECT_EQ(io::timestamp_mode_from_string("scan-order"), io::TimestampMode::scan_order);
+  EXPECT_THROW(io::timestamp_mode_from_string("wall"), std::invalid_argument);
 }
 
 TEST(Carmen, BinaryMissingAndTruncatedCompressedFilesAreClearErrors) {

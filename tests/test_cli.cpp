@@ -172,16 +172,31 @@ TEST(Cli, BadInputGivesAClearErrorAndNoCrash) {
   }
 }
 
-TEST(CliShared, BrokenTimestampsInARealLogAreAnErrorNotASilentSuccess) {
+TEST(CliShared, BrokenTimestampsInARealLogAreDetectedAndRunInScanOrder) {
   A1SLAM_REQUIRE_SHARED(path,
                         "carmen/infinite-corridor-corrected.log.gz");  // uint32 wrap after scan 1
   test::TempDir dir;
-  const Result r = cli("run " + path.string() + " -o " + (dir / "out").string());
-  EXPECT_EQ(r.code, 1) << r.output;
-  EXPECT_NE(r.output.find("only 2 of 1941 scans usable; 1939 x timestamp not increasing"),
+  const std::string out = (dir / "out").string();
+  // Kept as logged, they are unusable: an error, not a silent success ...
+  const Result kept = cli("run " + path.string() + " --timestamps log -o " + out);
+  EXPECT_EQ(kept.code, 1) << kept.output;
+  EXPECT_NE(kept.output.find("only 2 of 1941 scans usable; 1939 x timestamp not increasing"),
             std::string::npos)
-      << r.output;
+      << kept.output;
   EXPECT_TRUE(std::filesystem::exists(dir / "out/trajectory.tum"));  // what there was is kept
+  // ... and by default they are found out and replaced by scan order, said so.
+  const Result run = cli("run " + path.string() + " --max-scans 100 --rate 5 -o " + out);
+  EXPECT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("1939 of 1941 scans (100 %) are not after the previous one"),
+            std::string::npos)
+      << run.output;
+  const Trajectory t = io::read_tum(out + "/trajectory.tum");
+  ASSERT_EQ(t.size(), 100u);
+  EXPECT_NEAR(t[99].time - t[0].time, 99 * 0.2, 1e-6);
+  // The same log as a reference is timed the same way.
+  const Result ape = cli("eval ape " + path.string() + " " + out + "/trajectory.tum --rate 5");
+  EXPECT_EQ(ape.code, 0) << ape.output;
+  EXPECT_NE(ape.output.find("(100 poses)"), std::string::npos) << ape.output;
 }
 
 TEST(Cli, HelpAndDumpConfig) {

@@ -2,11 +2,61 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <vector>
+
 namespace a1slam::io {
+
+namespace {
+
+// Why these scan times cannot be the scans' times, or "" when they can. A few stamps out of
+// order happen in good logs (intel has 4 of 910); a tenth is a clock that does not count.
+std::string unusable_timestamps(const std::vector<double>& times) {
+  if (times.size() < 3) return "";
+  std::size_t stuck = 0;
+  for (std::size_t i = 1; i < times.size(); ++i) stuck += times[i] > times[i - 1] ? 0 : 1;
+  const double share = static_cast<double>(stuck) / static_cast<double>(times.size() - 1);
+  if (share <= 0.1) return "";
+  if (std::all_of(times.begin(), times.end(), [&](double t) { return t == times.front(); }))
+    return fmt::format("all {} scans have the timestamp {}", times.size(), times.front());
+  return fmt::format(
+      "{} of {} scans ({:.0f} %) are not after the previous one (stamps coarser than the scan "
+      "spacing, or wrapped)",
+      stuck, times.size(), 100.0 * share);
+}
+
+std::vector<double> scan_times(const std::filesystem::path& path) {
+  CarmenReader reader(path);
+  std::vector<double> times;
+  while (auto message = reader.next()) {
+    if (const auto* laser = std::get_if<CarmenLaser>(&*message))
+      times.push_back(laser->scan.timestamp);
+  }
+  return times;
+}
+
+}  // namespace
+
+std::string to_string(TimestampMode mode) {
+  return mode == TimestampMode::automatic ? "auto"
+         : mode == TimestampMode::log     ? "log"
+                                          : "scan-order";
+}
+
+TimestampMode timestamp_mode_from_string(const std::string& name) {
+  for (const auto mode : {TimestampMode::automatic, TimestampMode::log, TimestampMode::scan_order})
+    if (name == to_string(mode)) return mode;
+  throw std::invalid_argument("'" + name + "' is not one of auto, log, scan-order");
+}
 
 bool is_bag(const std::filesystem::path& path) { return path.extension() == ".bag"; }
 
-LogReader::LogReader(const std::filesystem::path& path, const LogOptions& options) : path_(path) {
+LogReader::LogReader(const std::filesystem::path& path, const LogOptions& options)
+    : path_(path), rate_(options.rate) {
+  if (!(options.rate > 0.0) || !std::isfinite(options.rate))
+    throw std::invalid_argument(
+        fmt::format("the scan rate must be a positive number of Hz, not {}", options.rate));
+  scan_order_ = options.timestamps == TimestampMode::scan_order;
   if (is_bag(path)) {
     bag_ = std::make_unique<BagReader>(path, options.topics);
     return;
@@ -16,6 +66,26 @@ LogReader::LogReader(const std::filesystem::path& path, const LogOptions& option
   carmen.sweep_time = options.sweep_time;
   carmen.on_warning = options.on_warning;
   carmen_ = std::make_unique<CarmenReader>(path, carmen);
+  if (options.timestamps == TimestampMode::automatic) {
+    const std::vector<double> times = scan_times(path);
+    scan_count_ = times.size();
+    const std::string why = unusable_timestamps(times);
+    if (!why.empty()) {
+      scan_order_ = true;
+      timestamp_note_ = fmt::format(
+          "{}: {}: taking the scans in order at {:g} Hz instead (--rate to set the rate, "
+          "--timestamps log to keep the stamps)",
+          path.string(), why, rate_);
+    }
+  }
+}
+
+LogScan LogReader::retimed(LogScan scan) {
+  if (!scan_order_) return scan;
+  if (std::isnan(first_time_))
+    first_time_ = std::isfinite(scan.scan.timestamp) ? scan.scan.timestamp : 0.0;
+  scan.scan.timestamp = first_time_ + static_cast<double>(scans_++) / rate_;
+  return scan;
 }
 
 std::optional<LogRecord> LogReader::next() {
@@ -24,13 +94,13 @@ std::optional<LogRecord> LogReader::next() {
     if (!record) return std::nullopt;
     if (auto* imu = std::get_if<BagImu>(&*record)) return LogImu{imu->time, imu->yaw_rate};
     auto& scan = std::get<BagScan>(*record);
-    return LogScan{std::move(scan.scan), scan.odometry,
-                   fmt::format("{}:message {}", path_.string(), scan.index)};
+    return retimed(LogScan{std::move(scan.scan), scan.odometry,
+                           fmt::format("{}:message {}", path_.string(), scan.index), std::nullopt});
   }
   while (auto message = carmen_->next()) {
     if (auto* laser = std::get_if<CarmenLaser>(&*message)) {
-      return LogScan{std::move(laser->scan), laser->odometry,
-                     fmt::format("{}:{}", path_.string(), laser->line)};
+      return retimed(LogScan{std::move(laser->scan), laser->odometry,
+                             fmt::format("{}:{}", path_.string(), laser->line), laser->pose});
     }
   }
   return std::nullopt;
@@ -45,6 +115,7 @@ std::optional<LogScan> LogReader::next_scan() {
 
 std::size_t LogReader::count_scans() const {
   if (bag_) return bag_->scan_count();
+  if (scan_count_) return *scan_count_;
   CarmenReader reader(path_);
   while (reader.next()) {
   }
@@ -60,8 +131,9 @@ std::string LogReader::summary() const {
   const auto& c = carmen_->counts();
   std::size_t skipped = 0;
   for (const auto& [name, n] : c.skipped) skipped += n;
-  return fmt::format("{} lines, {} scans, {} odometry, {} other, {} malformed", c.lines, c.lasers,
-                     c.odometry, skipped, c.malformed);
+  return fmt::format("{} lines, {} scans, {} odometry, {} other, {} malformed{}", c.lines, c.lasers,
+                     c.odometry, skipped, c.malformed,
+                     scan_order_ ? fmt::format("; timed in scan order at {:g} Hz", rate_) : "");
 }
 
 }  // namespace a1slam::io

@@ -8,6 +8,7 @@
 
 #include "a1slam/io/atomic_file.hpp"
 #include "a1slam/io/carmen.hpp"
+#include "a1slam/io/log_reader.hpp"
 #include "a1slam/io/text_fields.hpp"
 #include "a1slam/io/tum.hpp"
 #include "a1slam/motion_model.hpp"
@@ -156,15 +157,16 @@ std::vector<eval::Relation> read_relations(const std::filesystem::path& path) {
   return out;
 }
 
-Trajectory read_trajectory(const std::filesystem::path& path) {
+Trajectory read_trajectory(const std::filesystem::path& path, double rate) {
   if (!is_carmen(path)) return read_tum(path);
-  CarmenReader reader(path);
+  LogOptions options;
+  options.rate = rate;
+  LogReader reader(path, options);  // timed as `run` times the same log
   Trajectory trajectory;
-  while (auto message = reader.next()) {
-    const auto* laser = std::get_if<CarmenLaser>(&*message);
-    if (laser == nullptr || !laser->pose) continue;
-    if (!trajectory.empty() && !(laser->scan.timestamp > trajectory.end_time())) continue;
-    trajectory.push_back(laser->scan.timestamp, *laser->pose);
+  while (auto scan = reader.next_scan()) {
+    if (!scan->pose) continue;
+    if (!trajectory.empty() && !(scan->scan.timestamp > trajectory.end_time())) continue;
+    trajectory.push_back(scan->scan.timestamp, *scan->pose);
   }
   if (trajectory.empty()) throw InputError(path.string() + ": no laser poses in this log");
   return trajectory;

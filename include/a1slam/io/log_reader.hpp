@@ -3,6 +3,7 @@
 // Nothing else needs to know file formats.
 #pragma once
 
+#include <cmath>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -14,18 +15,30 @@
 
 namespace a1slam::io {
 
+/// Where scan times come from. `automatic`: the log's own, unless they cannot be times (all
+/// one value, most not after the previous, as when printed with too few digits or wrapped),
+/// then scan order; `log`: always the log's own; `scan_order`: the first scan's time plus
+/// index / rate.
+enum class TimestampMode { automatic, log, scan_order };
+std::string to_string(TimestampMode mode);
+/// Parses "auto", "log" or "scan-order"; std::invalid_argument otherwise.
+TimestampMode timestamp_mode_from_string(const std::string& name);
+
 struct LogOptions {
   bool strict = false;      ///< a malformed record is an error instead of a skipped warning
   double sweep_time = 0.0;  ///< s; CARMEN logs record none: beams spread over this (0: the log's
                             ///< PARAM, else simultaneous)
   std::function<void(const std::string&)> on_warning;
   BagTopics topics;  ///< bags: which topics to read (empty: detected)
+  TimestampMode timestamps = TimestampMode::automatic;  ///< bags: automatic means log
+  double rate = 10.0;                                   ///< Hz, scans per second in scan order
 };
 
 struct LogScan {
   Scan scan;
   std::optional<SE2> odometry;  ///< odometry pose at the scan timestamp, if the log has it
   std::string where;            ///< "file:line" (CARMEN) or "file:message N" (bag), for messages
+  std::optional<SE2> pose;      ///< the pose logged with the scan (CARMEN's laser pose)
 };
 
 struct LogImu {
@@ -45,9 +58,19 @@ class LogReader {
   /// Scans in the input (CARMEN: by reading it once through), for progress bars.
   std::size_t count_scans() const;
   std::string summary() const;  ///< what was read and skipped
+  /// Why the log's timestamps were replaced by scan order, or "" when they were not.
+  const std::string& timestamp_note() const { return timestamp_note_; }
+  bool in_scan_order() const { return scan_order_; }
 
  private:
+  LogScan retimed(LogScan scan);
+
   std::filesystem::path path_;
+  bool scan_order_ = false;
+  double rate_ = 10.0, first_time_ = std::nan("");
+  std::size_t scans_ = 0;
+  std::optional<std::size_t> scan_count_;  // known when the timestamps were checked
+  std::string timestamp_note_;
   std::unique_ptr<CarmenReader> carmen_;
   std::unique_ptr<BagReader> bag_;
 };

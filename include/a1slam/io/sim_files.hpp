@@ -30,7 +30,8 @@ std::vector<sim::ImuSample> read_imu_csv(const std::filesystem::path& path);
 std::vector<eval::Relation> read_relations(const std::filesystem::path& path);
 
 /// A trajectory from a TUM file, or from a CARMEN log's laser pose fields (.log, .clf,
-/// .log.gz: scans whose timestamp does not advance are dropped).
-Trajectory read_trajectory(const std::filesystem::path& path);
+/// .log.gz), timed as LogReader times the log (broken stamps: scan order at `rate` Hz); scans
+/// whose timestamp does not advance are dropped.
+Trajectory read_trajectory(const std::filesystem::path& path, double rate = 10.0);
 
 }  // namespace a1slam::io
