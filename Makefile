@@ -4,7 +4,7 @@ BUILD ?= build
 JOBS ?= $(shell nproc)
 CMAKE_FLAGS ?=
 
-.PHONY: deps configure build demo test format-check bench bench-deps clean
+.PHONY: deps configure build demo test format-check sanitize tsan fuzz bench bench-deps clean
 
 deps:
 	@bash scripts/install-deps.sh
@@ -25,6 +25,30 @@ test: build
 format-check:
 	@command -v clang-format >/dev/null || { echo "format-check: clang-format is not installed (apt-get install clang-format)"; exit 1; }
 	@git ls-files '*.cpp' '*.hpp' | xargs clang-format --dry-run -Werror && echo "format-check: every C++ file is formatted"
+
+# The parsers under libFuzzer (clang, ASan, UBSan), FUZZ_SECONDS each from the seed corpora
+# in tests/fuzz/corpus (copied: the tree's seeds stay as they are). Findings land in
+# $(FUZZ_BUILD)/findings/; a finding fails the target.
+FUZZ_BUILD ?= build-fuzz
+FUZZ_SECONDS ?= 30
+FUZZ_PARSERS = $(shell sed -n 's/^set(A1SLAM_FUZZ_PARSERS \(.*\))/\1/p' tests/fuzz/parsers.cmake)
+fuzz: deps
+	@CC=clang CXX=clang++ cmake -S . -B $(FUZZ_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
+	  -DA1SLAM_WITH_ROS=OFF -DA1SLAM_BUILD_TESTS=OFF -DA1SLAM_BUILD_BENCH=OFF -DA1SLAM_FUZZ=ON \
+	  -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined" \
+	  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
+	@cmake --build $(FUZZ_BUILD) -j $(JOBS) --target $(addprefix fuzz_,$(FUZZ_PARSERS))
+	@mkdir -p $(FUZZ_BUILD)/findings
+	@for p in $(FUZZ_PARSERS); do \
+	  rm -rf $(FUZZ_BUILD)/corpus/$$p && mkdir -p $(FUZZ_BUILD)/corpus/$$p && \
+	  cp tests/fuzz/corpus/$$p/* $(FUZZ_BUILD)/corpus/$$p/ && \
+	  echo "fuzz: $$p for $(FUZZ_SECONDS) s" && \
+	  $(FUZZ_BUILD)/tests/fuzz/fuzz_$$p -max_total_time=$(FUZZ_SECONDS) -timeout=10 -rss_limit_mb=2048 \
+	    -max_len=65536 -artifact_prefix=$(FUZZ_BUILD)/findings/$$p- -print_final_stats=1 \
+	    $(FUZZ_BUILD)/corpus/$$p 2>$(FUZZ_BUILD)/fuzz_$$p.log || \
+	  { tail -40 $(FUZZ_BUILD)/fuzz_$$p.log; echo "fuzz: $$p: finding in $(FUZZ_BUILD)/findings"; exit 1; }; \
+	  grep -h "stat::number_of_executed_units" $(FUZZ_BUILD)/fuzz_$$p.log; \
+	done
 
 bench: deps
 	@cmake -S . -B $(BUILD) -G Ninja -DCMAKE_BUILD_TYPE=Release \

@@ -126,8 +126,8 @@ std::vector<std::size_t> LoopCloser::candidates(const PoseGraph& graph,
   std::vector<std::size_t> chosen;
   const auto spacing = static_cast<std::size_t>(settings_.submap_keyframes);
   for (const auto& [distance, i] : near) {
-    const bool overlaps = std::any_of(chosen.begin(), chosen.end(), [&](std::size_t c) {
-      return (i > c ? i - c : c - i) <= spacing;
+    const bool overlaps = std::any_of(chosen.begin(), chosen.end(), [&, index = i](std::size_t c) {
+      return (index > c ? index - c : c - index) <= spacing;
     });
     if (overlaps) continue;
     chosen.push_back(i);

@@ -15,6 +15,17 @@ target_compile_definitions(a1slam_tests PRIVATE
   A1SLAM_CLI="$<TARGET_FILE:a1slam>")
 gtest_discover_tests(a1slam_tests DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 600)
 
+# The fuzz targets' seeds and every finding kept as a regression, replayed through the same
+# parsers in the normal (and the sanitizer) build.
+include(${CMAKE_CURRENT_SOURCE_DIR}/fuzz/parsers.cmake)
+add_executable(fuzz_replay fuzz/replay.cpp)
+target_link_libraries(fuzz_replay PRIVATE a1slam_io fmt::fmt a1slam_warnings)
+foreach(parser ${A1SLAM_FUZZ_PARSERS})
+  add_test(NAME FuzzReplay.${parser}
+           COMMAND fuzz_replay ${parser} ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/corpus/${parser}
+                   ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/regressions/${parser})
+endforeach()
+
 # The ROS node against a real rosmaster (Debian's ros-core), when ROS is built in.
 find_program(ROSCORE roscore)
 if(A1SLAM_HAVE_ROS AND ROSCORE)

@@ -49,14 +49,10 @@ bool is_carmen(const std::filesystem::path& path) {
 
 }  // namespace
 
-sim::World read_world(const std::filesystem::path& path) {
+namespace {
+
+sim::World world_of(const YAML::Node& root, const std::filesystem::path& path) {
   const std::string file = path.string();
-  YAML::Node root;
-  try {
-    root = YAML::Load(read_file(path));
-  } catch (const YAML::Exception& e) {
-    throw InputError(fmt::format("{}:{}: {}", file, e.mark.line + 1, e.msg));
-  }
   if (!root.IsMap()) throw InputError(file + ": a world file is a YAML map");
   for (const auto& kv : root) {
     const auto key = kv.first.as<std::string>();
@@ -88,6 +84,18 @@ sim::World read_world(const std::filesystem::path& path) {
     throw InputError(file + ": " + e.what());
   }
   return world;
+}
+
+}  // namespace
+
+sim::World read_world(const std::filesystem::path& path) {
+  // yaml-cpp throws on a value of the wrong kind (a map for a name, text for a height):
+  // every such error names the line.
+  try {
+    return world_of(YAML::Load(read_file(path)), path);
+  } catch (const YAML::Exception& e) {
+    throw InputError(fmt::format("{}:{}: {}", path.string(), e.mark.line + 1, e.msg));
+  }
 }
 
 std::string format_world(const sim::World& world) {

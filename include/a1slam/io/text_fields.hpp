@@ -3,6 +3,7 @@
 #pragma once
 
 #include <charconv>
+#include <cmath>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -41,8 +42,8 @@ class FieldCursor {
   /// Next field as a count (a non-negative integer at most `limit`).
   std::size_t count(std::size_t limit) {
     const double value = number();
-    if (!(value >= 0.0) || value != static_cast<double>(static_cast<std::size_t>(value)) ||
-        value > static_cast<double>(limit)) {
+    // The range first: casting 1e90 to an integer is undefined (found by fuzzing).
+    if (!(value >= 0.0 && value <= static_cast<double>(limit)) || value != std::floor(value)) {
       throw std::invalid_argument("bad count: " + std::to_string(value));
     }
     return static_cast<std::size_t>(value);

@@ -1,0 +1,127 @@
+# a1slam configuration: every setting with its value; a file needs only the ones it changes.
+threads: 2  # registrations run in parallel on this many threads
+
+preprocess:
+  range_min: 0.1  # m; shorter beams are dropped
+  range_max: 30  # m; longer beams are dropped
+  voxel_size: 0.04  # m; points sharing a voxel are merged (0 = off)
+  covariance_neighbors: 15  # points around each point, in sweep order, for its covariance
+  neighbor_radius: 0.5  # m; farther neighbours are not used
+  covariance_epsilon: 0.001  # GICP regularisation: eigenvalues become (1, epsilon)
+  deskew: true  # undo motion during the sweep with the predicted velocity
+  infer_sweep_time: true  # 360-degree scans without beam timing: spread their beams over the median scan period (a rotating scanner)
+
+gicp:
+  max_correspondence_distance: 0.2  # m, search radius for correspondences
+  coarse_correspondence_distance: 0.6  # m, radius of a first coarse stage (0 = none)
+  max_iterations: 30  # Gauss-Newton iterations per stage
+  translation_tolerance: 0.001  # m; converged when an update is below both tolerances
+  rotation_tolerance: 0.001  # rad
+  kernel: cauchy  # robust kernel on correspondences: none, huber, cauchy
+  kernel_width: 1  # of that kernel, in Mahalanobis units
+  min_points: 20  # fewer points in either scan: the registration fails
+  min_inlier_ratio: 0.3  # fewer source points with a correspondence: the registration fails
+
+window:
+  size: 12  # keyframes each new scan is registered against
+  keyframe_distance: 0  # m moved since the last keyframe to make a new one (0 with keyframe_angle 0: every scan)
+  keyframe_angle: 0  # rad turned since the last keyframe to make a new one
+
+factors:
+  information: fixed  # fixed (the sigmas below) or gicp (registration information x gicp_scale)
+  sigma_x: 0.01  # m, fixed sigma along x
+  sigma_y: 0.01  # m, fixed sigma along y
+  sigma_theta_deg: 1  # deg, fixed sigma of the rotation
+  gicp_scale: 0.0001  # scale from GICP information to 1/m^2
+  min_degeneracy: 0.01  # registrations less constrained than this add no factor (0..1)
+  max_fitness: 0.05  # m, mean distance of the source points to their target lines above which a registration adds no factor
+  kernel: none  # robust kernel on skip factors: none, huber, cauchy
+  kernel_width: 3  # of that kernel, in sigmas
+
+prior:
+  x: 0  # m, first pose
+  y: 0  # m
+  theta_deg: 0  # deg
+  sigma_xy: 0.001  # m, how firmly the first pose is held
+  sigma_theta_deg: 0.01  # deg
+
+motion:
+  use_odometry: false  # predict from odometry and add odometry factors
+  odometry_sigma_xy: 0.05  # m per m travelled, odometry factors
+  odometry_sigma_theta_deg: 2  # deg per rad turned (plus 0.5 deg), odometry factors
+  use_imu: false  # predict the rotation from gyro yaw rates
+  max_gap: 1  # s; after a longer gap between scans, predict no motion ...
+  max_gap_periods: 3  # ... unless it is also no longer than this many recent scan intervals (median of ten): keyframe logs seconds apart keep their motion
+  velocity_span: 0.3  # s of past poses the constant-velocity model (and deskewing) averages over
+  redeskew_threshold: 0.005  # m and rad: deskew and register again when the registered motion moves the end of the sweep this much from the prediction
+  recovery_yaw_step_deg: 12  # deg, yaw offsets tried when registration against the newest keyframe fails
+  recovery_yaw_steps: 3  # offsets tried on each side (0 = no recovery search)
+  turn_rate_step: 1  # rad/s; when most of the window fails to register (a turn burst bent the sweep), the scan is tried again as if the robot had turned this much faster or slower since the last scan, deskewed and predicted so
+  turn_rate_steps: 3  # such hypotheses on each side (0: none); the one most of the window agrees with is kept
+  fallback_sigma_xy: 0.2  # m, motion-model factor when no registration succeeded
+  fallback_sigma_theta_deg: 15  # deg, of that factor
+
+frontend:
+  correlative: true  # use the correlative matcher where GICP alone does not hold (failed, or moved further than trusted)
+  trusted_correction: 0.1  # m; an anchor registration moving the prediction further is checked by the correlative matcher
+  trusted_correction_deg: 10  # deg, the same for rotation
+  max_ambiguity: 1  # a correlative match whose clearly different rival scores above this share of its score is not used (0..1)
+  submap_keyframes: 12  # newest window keyframes rasterised into the correlative matcher's target
+
+correlative:
+  resolution: 0.05  # m, finest cell of the correlative matcher's likelihood grid
+  sigma: 0.1  # m, spread of the likelihood around each target point
+  linear_window: 2  # m, searched +-this in x and y around the prediction
+  angular_window_deg: 90  # deg, searched +-this around the prediction (180: every turn)
+  min_angular_step_deg: 0.2  # deg; the angular step moves the scan's far points (90th percentile range) by one cell, within these bounds
+  max_angular_step_deg: 1  # deg
+  depth: 7  # max-pooled grids for branch and bound: the coarsest cell is 2^(depth-1) fine cells
+  min_score: 0.25  # 0..1, mean likelihood of the scan's points below which nothing matches
+  distinct_distance: 0.5  # m; a pose this far from the best (or distinct_angle_deg turned) is a rival for the ambiguity test
+  distinct_angle_deg: 10  # deg
+
+loop:
+  enabled: true  # search for loop closures (keyframes are kept for the map and closures either way)
+  keyframe_distance: 0.3  # m moved since the last kept keyframe to keep a new one (for closures and the map)
+  keyframe_angle_deg: 15  # deg turned, the same
+  min_travel: 10  # m travelled between two keyframes before they may close a loop
+  search_radius: 1.5  # m around the new keyframe's estimate searched for closures, right after a closure
+  radius_growth: 0.05  # m of search radius per m travelled since the last closure (drift)
+  max_search_radius: 5  # m, the most the radius grows to
+  angular_window_deg: 30  # deg searched either side of the estimated relative rotation
+  attempt_distance: 1  # m travelled between two searches for closures (bounds the work)
+  max_candidates: 2  # candidates verified per search, nearest first
+  submap_keyframes: 5  # kept keyframes either side of a candidate rasterised into its submap
+  min_score: 0.5  # 0..1, correlative score a closure needs
+  max_ambiguity: 0.9  # a clearly different pose scoring above this share of the best: the closure is rejected
+  min_inlier_ratio: 0.5  # share of the scan's points GICP must match in the submap
+  max_fitness: 0.04  # m, GICP mean point-to-line distance a closure may have
+  min_degeneracy: 0.05  # 0..1; a closure less constrained in some direction (a corridor) is rejected
+  sigma_xy: 0.05  # m, sigma of a loop factor
+  sigma_theta_deg: 1  # deg, sigma of a loop factor
+
+global:
+  loop_kernel_width: 3  # sigmas of a loop factor's error at which Dynamic Covariance Scaling starts to weigh it down
+  gnc_step: 4  # graduated non-convexity: the kernel narrows by this factor per stage, from one that admits every closure
+  stage_iterations: 3  # Gauss-Newton iterations per stage
+  outlier_weight: 0.5  # a closure weighed below this after the solve is counted as rejected by the back end
+  chain_sigma_xy: 0.005  # m; solves after closures run on the kept keyframes, linked in order by their relative estimates with this sigma ...
+  chain_sigma_xy_per_m: 0.02  # ... plus this per m apart
+  chain_sigma_theta_deg: 0.05  # deg, the same for rotation ...
+  chain_sigma_theta_per_rad: 0.01  # ... plus this per rad turned
+
+solver:
+  window_iterations: 5  # Gauss-Newton iterations per scan in the fixed-lag window
+  batch_iterations: 30  # Gauss-Newton iterations of the final whole-graph solve
+  tolerance: 1e-06  # m and rad; stop when every update is below this
+
+map:
+  resolution: 0.05  # m per cell of the occupancy grid
+  hit_probability: 0.7  # P(occupied) a beam's end adds to its cell
+  miss_probability: 0.4  # P(occupied) a beam adds to the cells it passes
+  clamp: 5  # largest |log odds| of a cell, so the map can change its mind
+  no_return_range: 4  # m of free space traced along beams with no return (0 = none)
+  max_range: 30  # m; longer returns are traced as free up to here, without a hit
+  occupied_threshold: 0.65  # P above which a cell is occupied (map_server)
+  free_threshold: 0.196  # P below which a cell is free (map_server)
+  max_memory_mib: 512  # MiB the grid may take (4 bytes a cell); a scan that would grow it beyond is left out

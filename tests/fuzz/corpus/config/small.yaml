@@ -1,0 +1,6 @@
+window:
+  size: 5
+map:
+  resolution: 0.1
+loop:
+  enabled: false

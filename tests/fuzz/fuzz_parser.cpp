@@ -1,0 +1,14 @@
+// One libFuzzer target per parser, chosen at compile time by A1SLAM_FUZZ_PARSER.
+#include <cstdint>
+
+#include "parsers.hpp"
+
+extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
+  try {
+    a1slam::fuzz::parse_as(A1SLAM_FUZZ_PARSER,
+                           std::string_view(reinterpret_cast<const char*>(data), size));
+  } catch (const a1slam::io::InputError&) {
+    // Refused, with a message: what bad input should get.
+  }
+  return 0;
+}

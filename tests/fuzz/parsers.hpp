@@ -1,0 +1,67 @@
+// parsers.hpp — the parsers under fuzzing, by name, for the libFuzzer targets and the replay
+// of their seeds and findings in ctest. A parser may accept an input or refuse it with
+// io::InputError; anything else (another exception, a sanitizer report, a crash, a hang) is a
+// finding.
+#pragma once
+
+#include <unistd.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <stdexcept>
+#include <string>
+#include <string_view>
+
+#include "a1slam/config.hpp"
+#include "a1slam/io/atomic_file.hpp"
+#include "a1slam/io/bag_structure.hpp"
+#include "a1slam/io/config_yaml.hpp"
+#include "a1slam/io/g2o.hpp"
+#include "a1slam/io/log_reader.hpp"
+#include "a1slam/io/sim_files.hpp"
+#include "a1slam/io/tum.hpp"
+
+namespace a1slam::fuzz {
+
+// The readers take paths: each input goes through one file of this process's own.
+inline std::filesystem::path input_file() {
+  return std::filesystem::temp_directory_path() /
+         ("a1slam-fuzz-" + std::to_string(::getpid()) + ".input");
+}
+
+/// Feeds `bytes` to the parser called `parser`. Returns normally or throws io::InputError;
+/// anything else is a bug.
+inline void parse_as(std::string_view parser, std::string_view bytes) {
+  const std::filesystem::path file = input_file();
+  if (parser == "bag") return io::check_bag_structure(bytes, "fuzz.bag");
+  if (parser == "config") {
+    SlamConfig config;
+    io::apply_config_yaml(std::string(bytes), "fuzz.yaml", &config);
+    return;
+  }
+  {
+    std::FILE* f = std::fopen(file.c_str(), "wb");
+    if (f == nullptr) throw std::runtime_error("cannot write " + file.string());
+    std::fwrite(bytes.data(), 1, bytes.size(), f);
+    std::fclose(f);
+  }
+  if (parser == "carmen") {
+    io::LogReader reader(file, {});
+    while (reader.next()) {
+    }
+  } else if (parser == "tum") {
+    io::read_tum(file);
+  } else if (parser == "g2o") {
+    io::read_g2o(file);
+  } else if (parser == "imu") {
+    io::read_imu_csv(file);
+  } else if (parser == "relations") {
+    io::read_relations(file);
+  } else if (parser == "world") {
+    io::read_world(file);
+  } else {
+    throw std::logic_error("no parser called " + std::string(parser));
+  }
+}
+
+}  // namespace a1slam::fuzz
