@@ -26,6 +26,32 @@ format-check:
 	@command -v clang-format >/dev/null || { echo "format-check: clang-format is not installed (apt-get install clang-format)"; exit 1; }
 	@git ls-files '*.cpp' '*.hpp' | xargs clang-format --dry-run -Werror && echo "format-check: every C++ file is formatted"
 
+# The whole test suite under AddressSanitizer + UndefinedBehaviorSanitizer (gcc), and the
+# multithreaded tests under ThreadSanitizer. -O1 keeps the build short and the stacks honest;
+# tools/sanitizers/ holds the suppressions, each with its reason.
+SAN_BUILD ?= build-asan
+TSAN_BUILD ?= build-tsan
+SAN_FLAGS = -O1 -g1 -fno-omit-frame-pointer
+TSAN_TESTS ?= MapBuilder|Pipeline\.|Parallel|Reliability|Gicp|LoopClosure
+export ASAN_OPTIONS ?= detect_leaks=1:abort_on_error=1:detect_stack_use_after_return=1
+export UBSAN_OPTIONS ?= print_stacktrace=1:halt_on_error=1
+export LSAN_OPTIONS ?= suppressions=$(CURDIR)/tools/sanitizers/lsan.supp:print_suppressions=0
+export TSAN_OPTIONS ?= suppressions=$(CURDIR)/tools/sanitizers/tsan.supp:halt_on_error=1:second_deadlock_stack=1
+sanitize: deps
+	@cmake -S . -B $(SAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=None -DA1SLAM_BUILD_BENCH=OFF \
+	  -DCMAKE_CXX_FLAGS="$(SAN_FLAGS) -fsanitize=address,undefined -fno-sanitize-recover=undefined" \
+	  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
+	  -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
+	@cmake --build $(SAN_BUILD) -j $(JOBS)
+	@cd $(SAN_BUILD) && ctest --output-on-failure -j $(JOBS)
+
+tsan: deps
+	@cmake -S . -B $(TSAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=None -DA1SLAM_BUILD_BENCH=OFF \
+	  -DA1SLAM_WITH_ROS=OFF -DCMAKE_CXX_FLAGS="$(SAN_FLAGS) -fsanitize=thread" \
+	  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=thread" -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=thread" >/dev/null
+	@cmake --build $(TSAN_BUILD) -j $(JOBS)
+	@cd $(TSAN_BUILD) && ctest --output-on-failure -j $(JOBS) -R '$(TSAN_TESTS)'
+
 # The parsers under libFuzzer (clang, ASan, UBSan), FUZZ_SECONDS each from the seed corpora
 # in tests/fuzz/corpus (copied: the tree's seeds stay as they are). Findings land in
 # $(FUZZ_BUILD)/findings/; a finding fails the target.

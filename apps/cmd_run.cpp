@@ -65,14 +65,19 @@ struct RunOptions {
   double rate = 10.0;
 };
 
-// A gyro that was asked for but could not help: the run is right, the user's setup is not.
-void warn_about_gyro(const std::vector<sim::ImuSample>& imu, const Trajectory& scans,
-                     const PipelineStats& stats) {
+// Inputs that were asked for but could not (all) help: the run is right, the inputs are not.
+void warn_about_inputs(const std::vector<sim::ImuSample>& imu, const Trajectory& scans,
+                       const PipelineStats& stats) {
   if (!imu.empty() && (imu.back().time < scans.start_time() || imu.front().time > scans.end_time()))
     fmt::print(stderr,
                "warning: the gyro samples ({:.3f} to {:.3f} s) do not overlap the scans ({:.3f} "
                "to {:.3f} s): prediction ran without them\n",
                imu.front().time, imu.back().time, scans.start_time(), scans.end_time());
+  if (stats.odometry_jumps > 0)
+    fmt::print(stderr,
+               "warning: {} odometry steps faster than motion.odometry_max_speed or "
+               "odometry_max_turn_rate_deg: taken as jumps and not used\n",
+               stats.odometry_jumps);
   if (stats.imu_ignored > 0)
     fmt::print(stderr,
                "warning: {} gyro samples ignored (not finite, out of time order, or beyond {} "
@@ -189,7 +194,7 @@ int run(const RunOptions& o) {
   const bool interrupted = signals.received() != 0;
   io::finish_run(out, pipeline, map_builder,
                  interrupted ? io::RunEnd::current : io::RunEnd::complete, &info);
-  warn_about_gyro(imu, online, stats);
+  warn_about_inputs(imu, online, stats);
   if (!info.map_error.empty()) fmt::print(stderr, "warning: no map: {}\n", info.map_error);
   if (info.map_left_out.count > 0) {
     fmt::print(stderr, "warning: {} keyframes left out of the map: {}\n", info.map_left_out.count,

@@ -54,6 +54,9 @@ void SlamConfig::validate() const {
   require(positive(motion.odometry_sigma_xy), "motion.odometry_sigma_xy", "must be > 0");
   require(positive(motion.odometry_sigma_theta_deg), "motion.odometry_sigma_theta_deg",
           "must be > 0");
+  require(positive(motion.odometry_max_speed), "motion.odometry_max_speed", "must be > 0");
+  require(positive(motion.odometry_max_turn_rate_deg), "motion.odometry_max_turn_rate_deg",
+          "must be > 0");
   require(positive(motion.max_gap), "motion.max_gap", "must be > 0");
   require(positive(motion.max_gap_periods), "motion.max_gap_periods", "must be > 0");
   require(positive(motion.velocity_span), "motion.velocity_span", "must be > 0");

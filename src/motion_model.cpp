@@ -43,6 +43,15 @@ Prediction MotionModel::predict(const PoseGraph& graph, double timestamp,
   return {last * motion, twist};
 }
 
+bool MotionModel::odometry_jumped(const SE2& odometry, double dt) const {
+  if (!last_odometry_) return false;
+  const SE2 step = last_odometry_->between(odometry);
+  const double span = std::max(dt, 0.0);
+  return !step.is_finite() ||
+         step.translation().norm() > settings_.odometry_max_speed * span + 0.5 ||
+         std::abs(step.theta()) > (settings_.odometry_max_turn_rate_deg * span + 30.0) * kRadPerDeg;
+}
+
 std::optional<double> MotionModel::scan_period(const PoseGraph& graph) const {
   const std::size_t n = graph.size();
   const std::size_t count = std::min<std::size_t>(n > 0 ? n - 1 : 0, 10);

@@ -88,7 +88,12 @@ ScanResult Pipeline::add_scan(const Scan& as_given, const std::optional<SE2>& od
   if (rejected_timestamp(as_given, &out)) return out;
   const std::optional<Scan> timed = with_inferred_sweep(as_given, &out);
   const Scan& scan = timed ? *timed : as_given;
-  const std::optional<SE2> odom = config_.motion.use_odometry ? odometry : std::nullopt;
+  const std::optional<SE2> given = config_.motion.use_odometry ? odometry : std::nullopt;
+  // A step no robot makes is not motion: predicted and linked without it, measured on from it.
+  const bool jumped =
+      given && graph_.size() > 0 &&
+      motion_.odometry_jumped(*given, scan.timestamp - graph_.time(graph_.size() - 1));
+  const std::optional<SE2> odom = jumped ? std::nullopt : given;
   const Prediction predicted = motion_.predict(graph_, scan.timestamp, odom);
   auto prepared = front_end_.prepare(scan, predicted);
   out.timings.preprocess = clock.lap_us();
@@ -96,6 +101,10 @@ ScanResult Pipeline::add_scan(const Scan& as_given, const std::optional<SE2>& od
   const FrontEndResult registered = front_end_.register_scan(scan, std::move(prepared), predicted);
   out.timings.registration = clock.lap_us();
   out.pose = add_pose_and_factors(registered, odom, &out);
+  if (jumped) {
+    motion_.restart_odometry(*given);
+    ++stats_.odometry_jumps;
+  }
   solve_window(out.pose);
   out.timings.solve = clock.lap_us();
   update_window(out.pose, registered.scan, scan, &out);

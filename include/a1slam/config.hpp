@@ -107,6 +107,10 @@ void visit_fields(Config& c, Visitor&& v) {
   v("motion.odometry_sigma_xy", m.odometry_sigma_xy, "m per m travelled, odometry factors");
   v("motion.odometry_sigma_theta_deg", m.odometry_sigma_theta_deg,
     "deg per rad turned (plus 0.5 deg), odometry factors");
+  v("motion.odometry_max_speed", m.odometry_max_speed,
+    "m/s; an odometry step faster (plus 0.5 m) is a jump, not used for prediction or factors");
+  v("motion.odometry_max_turn_rate_deg", m.odometry_max_turn_rate_deg,
+    "deg/s; an odometry step turning faster (plus 30 deg) is a jump");
   v("motion.use_imu", m.use_imu, "predict the rotation from gyro yaw rates");
   v("motion.max_gap", m.max_gap, "s; after a longer gap between scans, predict no motion ...");
   v("motion.max_gap_periods", m.max_gap_periods,

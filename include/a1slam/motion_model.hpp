@@ -29,7 +29,11 @@ struct MotionSettings {
   bool use_odometry = false;              ///< predict from odometry and add odometry factors
   double odometry_sigma_xy = 0.05;        ///< m per m travelled (odometry factors)
   double odometry_sigma_theta_deg = 2.0;  ///< deg per rad turned, plus 0.5 deg
-  bool use_imu = false;                   ///< predict the rotation from gyro yaw rates
+  /// An odometry step faster than these (plus 0.5 m and 30 deg of slack) is a jump (a reset,
+  /// an overflow), not motion.
+  double odometry_max_speed = 5.0;            ///< m/s
+  double odometry_max_turn_rate_deg = 360.0;  ///< deg/s
+  bool use_imu = false;                       ///< predict the rotation from gyro yaw rates
   double max_gap = 1.0;  ///< s; after a longer gap between scans, predict no motion ...
   /// ... unless it is also no longer than this many of the recent scan intervals (median of
   /// the last ten): a log thinned to keyframes seconds apart is a steady stream, not a gap
@@ -74,6 +78,11 @@ class MotionModel {
   /// whether registration placed it. A pose the motion model alone placed says nothing about
   /// the velocity: extrapolating it again runs away (metres per scan on a thinned log).
   void set_last_scan(const std::optional<SE2>& odometry, bool registered);
+  /// Whether the step from the last odometry reading to `odometry`, over `dt` seconds, is
+  /// one no robot makes (odometry_max_speed, odometry_max_turn_rate_deg).
+  bool odometry_jumped(const SE2& odometry, double dt) const;
+  /// Measures odometry on from this reading, as after a reset.
+  void restart_odometry(const SE2& odometry) { last_odometry_ = odometry; }
   const std::optional<SE2>& last_odometry() const { return last_odometry_; }
   /// The median interval between the graph's last eleven poses (s); nothing before two poses.
   std::optional<double> scan_period(const PoseGraph& graph) const;

@@ -93,6 +93,7 @@ struct PipelineStats {
   std::map<CorrelativeOutcome, std::size_t> correlative;  ///< correlative matcher runs by outcome
   std::size_t redeskews = 0;
   std::size_t motion_only = 0;
+  std::size_t odometry_jumps = 0;     ///< odometry steps faster than any robot, not used
   std::size_t imu_ignored = 0;        ///< gyro samples not finite, out of order or beyond any gyro
   std::size_t turn_hypotheses = 0;    ///< scans registered under a turn-rate hypothesis
   std::size_t window_iterations = 0;  ///< Gauss-Newton iterations of the window solves

@@ -73,7 +73,8 @@ std::string format_stats_json(const Pipeline& pipeline, const RunInfo& info) {
   j["motion"] = {{"redeskews", s.redeskews},
                  {"motion_only_scans", s.motion_only},
                  {"turn_hypotheses", s.turn_hypotheses},
-                 {"imu_ignored", s.imu_ignored}};
+                 {"imu_ignored", s.imu_ignored},
+                 {"odometry_jumps", s.odometry_jumps}};
   j["sweep"] = {{"inferred_scans", s.inferred_sweeps}, {"inferred_time_s", s.inferred_sweep_time}};
   const LoopStats& loops = pipeline.loop_stats();
   j["loops"] = {
