@@ -5,6 +5,7 @@ option(A1SLAM_WITH_ROS "Build the ROS1 bag reader and node (needs Debian's ROS1 
 option(A1SLAM_BUILD_TESTS "Build the unit and end-to-end tests" ON)
 option(A1SLAM_BUILD_BENCH "Build the benchmarks in bench/" ON)
 option(A1SLAM_FUZZ "Build the libFuzzer targets of the parsers (clang; see make fuzz)" OFF)
+option(A1SLAM_PARALLEL_STD_THREADS "Parallel on plain threads instead of TBB (make tsan)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -45,6 +46,9 @@ target_include_directories(a1slam_core PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_link_libraries(a1slam_core PUBLIC Eigen3::Eigen TBB::tbb Threads::Threads PRIVATE $<BUILD_INTERFACE:nanoflann::nanoflann> $<BUILD_INTERFACE:a1slam_warnings>)
 set_target_properties(a1slam_core PROPERTIES OUTPUT_NAME a1slam_core EXPORT_NAME core)
+if(A1SLAM_PARALLEL_STD_THREADS)
+  target_compile_definitions(a1slam_core PRIVATE A1SLAM_PARALLEL_STD_THREADS)
+endif()
 
 set(A1SLAM_HAVE_ROS OFF)
 if(A1SLAM_WITH_ROS)

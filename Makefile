@@ -33,6 +33,8 @@ SAN_BUILD ?= build-asan
 TSAN_BUILD ?= build-tsan
 SAN_FLAGS = -O1 -g1 -fno-omit-frame-pointer
 TSAN_TESTS ?= MapBuilder|Pipeline\.|Parallel|Reliability|Gicp|LoopClosure
+# Long accuracy runs (minutes each under a sanitizer) whose code the shorter tests cover.
+SAN_EXCLUDE ?= OfficeAt800Metres|AggressiveFiveHertz|PipelineShared
 export ASAN_OPTIONS ?= detect_leaks=1:abort_on_error=1:detect_stack_use_after_return=1
 export UBSAN_OPTIONS ?= print_stacktrace=1:halt_on_error=1
 export LSAN_OPTIONS ?= suppressions=$(CURDIR)/tools/sanitizers/lsan.supp:print_suppressions=0
@@ -43,14 +45,14 @@ sanitize: deps
 	  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
 	  -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
 	@cmake --build $(SAN_BUILD) -j $(JOBS)
-	@cd $(SAN_BUILD) && ctest --output-on-failure -j $(JOBS)
+	@cd $(SAN_BUILD) && ctest --output-on-failure -j $(JOBS) -E '$(SAN_EXCLUDE)'
 
 tsan: deps
 	@cmake -S . -B $(TSAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=None -DA1SLAM_BUILD_BENCH=OFF \
-	  -DA1SLAM_WITH_ROS=OFF -DCMAKE_CXX_FLAGS="$(SAN_FLAGS) -fsanitize=thread" \
+	  -DA1SLAM_WITH_ROS=OFF -DA1SLAM_PARALLEL_STD_THREADS=ON -DCMAKE_CXX_FLAGS="$(SAN_FLAGS) -fsanitize=thread" \
 	  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=thread" -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=thread" >/dev/null
 	@cmake --build $(TSAN_BUILD) -j $(JOBS)
-	@cd $(TSAN_BUILD) && ctest --output-on-failure -j $(JOBS) -R '$(TSAN_TESTS)'
+	@cd $(TSAN_BUILD) && ctest --output-on-failure -j $(JOBS) -R '$(TSAN_TESTS)' -E '$(SAN_EXCLUDE)'
 
 # The parsers under libFuzzer (clang, ASan, UBSan), FUZZ_SECONDS each from the seed corpora
 # in tests/fuzz/corpus (copied: the tree's seeds stay as they are). Findings land in
@@ -58,7 +60,8 @@ tsan: deps
 FUZZ_BUILD ?= build-fuzz
 FUZZ_SECONDS ?= 30
 FUZZ_PARSERS = $(shell sed -n 's/^set(A1SLAM_FUZZ_PARSERS \(.*\))/\1/p' tests/fuzz/parsers.cmake)
-fuzz: deps
+fuzz:
+	@bash scripts/install-deps.sh --fuzz
 	@CC=clang CXX=clang++ cmake -S . -B $(FUZZ_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
 	  -DA1SLAM_WITH_ROS=OFF -DA1SLAM_BUILD_TESTS=OFF -DA1SLAM_BUILD_BENCH=OFF -DA1SLAM_FUZZ=ON \
 	  -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined" \

@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages a1slam needs to build, test and run (ROS1 included).
 # Idempotent and quiet: does nothing when everything is already installed. Run as root.
-# --bench also installs PCL (large) and Ceres, which bench_gicp and bench_solver compare against.
+# --bench also installs PCL (large) and Ceres, which bench_gicp and bench_solver compare against;
+# --fuzz also installs clang (libFuzzer), for make fuzz.
 set -euo pipefail
 
 packages=(
@@ -17,6 +18,9 @@ packages=(
 
 if [ "${1:-}" = "--bench" ]; then
   packages+=(libpcl-dev libceres-dev)
+fi
+if [ "${1:-}" = "--fuzz" ]; then
+  packages+=(clang)
 fi
 
 missing=()

@@ -243,7 +243,8 @@ TEST(Carmen, BinaryMissingAndTruncatedCompressedFilesAreClearErrors) {
   test::TempDir dir;
   EXPECT_THROW(io::CarmenReader(dir / "missing.log"), io::InputError);
   EXPECT_THROW(io::CarmenReader(dir.path()), io::InputError);
-  std::string binary("FLASER\0\x01\x02\xff garbage", 20);
+  const char bytes[] = "FLASER\0\x01\x02\xff garbage";
+  const std::string binary(bytes, sizeof(bytes) - 1);  // the NUL inside is the point
   const auto bin = write(dir, "binary.log", binary);
   EXPECT_THROW(summarize(bin), io::InputError);
 
