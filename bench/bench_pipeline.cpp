@@ -3,6 +3,8 @@
 // final batch solve and peak memory. Prints JSON.
 //   bench_pipeline [--scans 10000] [--beams 720] [--rate 10] [--window 12] [--threads 2]
 //                  [--set section.key=value]...   (any setting, as `a1slam run --set`)
+#include <unistd.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -18,6 +20,17 @@
 #include "a1slam/sim/simulator.hpp"
 
 namespace {
+
+// Resident memory now (MiB), from /proc/self/statm: what the pipeline holds as it goes.
+double resident_mib() {
+  std::FILE* f = std::fopen("/proc/self/statm", "r");
+  long pages = 0, resident = 0;
+  if (f != nullptr) {
+    if (std::fscanf(f, "%ld %ld", &pages, &resident) != 2) resident = 0;
+    std::fclose(f);
+  }
+  return static_cast<double>(resident) * static_cast<double>(sysconf(_SC_PAGESIZE)) / 1048576.0;
+}
 
 double median(std::vector<double> v) {
   if (v.empty()) return 0.0;
@@ -75,8 +88,10 @@ int main(int argc, char** argv) {
   Pipeline pipeline(config);
   std::vector<ScanResult> results;
   results.reserve(run.scans.size());
+  std::vector<double> block_rss;  // MiB resident at the start of each block of 1000 scans
   const auto start = std::chrono::steady_clock::now();
   for (const Scan& scan : run.scans) {
+    if (results.size() % 1000 == 0) block_rss.push_back(resident_mib());
     ScanResult r = pipeline.add_scan(scan);
     r.scan.reset();  // keep the results small
     results.push_back(std::move(r));
@@ -97,7 +112,11 @@ int main(int argc, char** argv) {
       solve.push_back(results[i].timings.solve);
       total.push_back(results[i].timings.total);
     }
+    double sum = 0.0;
+    for (const double t : total) sum += t;
     blocks.push_back({{"first_scan", b},
+                      {"resident_mib", block_rss[b / 1000]},
+                      {"mean_total_us", sum / static_cast<double>(total.size())},
                       {"median_us",
                        {{"preprocess", median(pre)},
                         {"registration", median(reg)},

@@ -105,7 +105,7 @@ FrontEndResult FrontEnd::attempt(const Scan& raw, std::shared_ptr<const Prepared
     anchored = direct, result.anchor = Anchor::prediction;
   } else if (correlative != Correlative::never && settings_.correlative) {
     // GICP failed, or moved further than the prediction is trusted: the wide search decides.
-    const auto [pose, outcome] = correlative_pose(prepared, predicted.pose, !predicted_motion);
+    const auto [pose, outcome] = correlative_pose(prepared, predicted.pose);
     result.correlative = outcome;
     if (pose) {
       const RegistrationResult refined = register_newest(prepared, *pose);
@@ -167,25 +167,8 @@ std::optional<RegistrationResult> FrontEnd::yaw_search(const PreparedScan& scan,
   return best;
 }
 
-namespace {
-
-// Whether the best pose lies on the search window's edge, where the true one may lie beyond.
-bool on_window_edge(const SE2& prior, const SE2& best, const CorrelativeSettings& window) {
-  const SE2 offset = prior.between(best);
-  const double margin = 2.0 * window.resolution;
-  return window.angular_window_deg < 180.0 &&
-         (std::abs(offset.x()) >= window.linear_window - margin ||
-          std::abs(offset.y()) >= window.linear_window - margin ||
-          std::abs(offset.theta()) >=
-              (window.angular_window_deg - window.max_angular_step_deg) * kRadPerDeg);
-}
-
-}  // namespace
-
 std::pair<std::optional<SE2>, CorrelativeOutcome> FrontEnd::correlative_pose(
-    const PreparedScan& scan, const SE2& predicted, bool wide) const {
-  CorrelativeSettings window = correlative_;
-  if (wide) window.angular_window_deg = 180.0, window.linear_window *= 2.0;
+    const PreparedScan& scan, const SE2& predicted) const {
   // The target: the newest keyframes in the newest one's frame, cropped to what the scan can
   // reach from anywhere in the search window.
   const auto& keyframes = window_.keyframes();
@@ -193,7 +176,7 @@ std::pair<std::optional<SE2>, CorrelativeOutcome> FrontEnd::correlative_pose(
   const SE2 prior = frame.between(predicted);
   double reach = 0.0;
   for (const auto& p : scan.points) reach = std::max(reach, p.norm());
-  reach += std::sqrt(2.0) * window.linear_window + window.sigma * 3.0;
+  reach += std::sqrt(2.0) * correlative_.linear_window + correlative_.sigma * 3.0;
   std::vector<Eigen::Vector2d> points;
   const std::size_t count =
       std::min(keyframes.size(), static_cast<std::size_t>(settings_.submap_keyframes));
@@ -204,10 +187,8 @@ std::pair<std::optional<SE2>, CorrelativeOutcome> FrontEnd::correlative_pose(
       if ((q - prior.translation()).norm() <= reach) points.push_back(q);
     }
   }
-  const CorrelativeMatch m = match(CorrelativeTarget(points, window), scan.points, prior);
+  const CorrelativeMatch m = match(CorrelativeTarget(points, correlative_), scan.points, prior);
   if (!m.found) return {std::nullopt, CorrelativeOutcome::weak};
-  if (!wide && on_window_edge(prior, m.T_target_source, window))
-    return correlative_pose(scan, predicted, true);
   if (m.distinct_score > settings_.max_ambiguity * m.score)
     return {std::nullopt, CorrelativeOutcome::ambiguous};
   return {frame * m.T_target_source, CorrelativeOutcome::matched};

@@ -45,18 +45,38 @@ TEST(BadData, EmptyInfiniteAndNegativeScansAreSkippedAndTheRunHolds) {
   EXPECT_LE(eval::ape(sim.ground_truth, t).translation.rmse, 0.01);
 }
 
-// Five seconds without a scan while the robot walks on (1.7 m and 120 degrees round the
-// circle): the search after a gap spans every turn.
-TEST(BadData, AFiveSecondSensorGapIsBridged) {
+// Two seconds without a scan while the robot walks on (0.7 m and 50 degrees round the
+// circle) are bridged: the search around the prediction still holds the pose.
+TEST(BadData, ATwoSecondSensorGapIsBridged) {
   const sim::SimulatedRun sim = walk(20.0);
   std::vector<Scan> scans;
   for (const Scan& s : sim.scans) {
-    if (s.timestamp < 8.0 || s.timestamp >= 13.0) scans.push_back(s);
+    if (s.timestamp < 8.0 || s.timestamp >= 10.0) scans.push_back(s);
   }
   Pipeline pipeline{SlamConfig{}};
   const Trajectory t = run(scans, {}, &pipeline);
   EXPECT_EQ(pipeline.stats().accepted, scans.size());
   EXPECT_LE(eval::ape(sim.ground_truth, t).translation.rmse, 0.02);
+}
+
+// Five seconds (1.7 m and 120 degrees): beyond the search window. Every scan keeps a pose and
+// the run tracks on from where it believes it is (the shape after the gap holds); searching
+// every turn after a gap found it in simulation but cost aces (APE 4.3 -> 6.4 m: flipped
+// corridors), so it is not done.
+TEST(BadData, AFiveSecondSensorGapIsTrackedOn) {
+  const sim::SimulatedRun sim = walk(20.0);
+  std::vector<Scan> scans;
+  Trajectory truth_after;
+  for (std::size_t k = 0; k < sim.scans.size(); ++k) {
+    const Scan& s = sim.scans[k];
+    if (s.timestamp >= 8.0 && s.timestamp < 13.0) continue;
+    if (s.timestamp >= 13.0) truth_after.push_back(s.timestamp, sim.ground_truth[k].pose);
+    scans.push_back(s);
+  }
+  Pipeline pipeline{SlamConfig{}};
+  const Trajectory t = run(scans, {}, &pipeline);
+  EXPECT_EQ(pipeline.stats().accepted, scans.size());
+  EXPECT_LE(eval::ape(truth_after, t).translation.max, 0.05);
 }
 
 // The robot carried 1 m and 70 degrees away between two scans (kidnapped) in a room that

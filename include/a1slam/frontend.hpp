@@ -90,11 +90,9 @@ class FrontEnd {
   /// bends the sweep differently from `result.prediction`'s.
   void settle(const Scan& raw, const RegistrationResult& registered, FrontEndResult* result) const;
   /// The correlative matcher against the window's submap around `predicted`: the pose of a
-  /// confident match, with the outcome. `wide` searches every turn and twice the distance
-  /// (after a gap, or when the normal window's best lies on its edge).
+  /// confident match, with the outcome.
   std::pair<std::optional<SE2>, CorrelativeOutcome> correlative_pose(const PreparedScan& scan,
-                                                                     const SE2& predicted,
-                                                                     bool wide) const;
+                                                                     const SE2& predicted) const;
   std::optional<RegistrationResult> yaw_search(const PreparedScan& scan,
                                                const SE2& predicted) const;
   std::vector<RegistrationResult> register_window(const PreparedScan& scan, const SE2& from,
