@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <fstream>
+#include <memory>
 #include <nlohmann/json.hpp>
 
 #include "a1slam/io/atomic_file.hpp"
@@ -24,6 +25,17 @@ std::string simulate_long_run(const test::TempDir& dir) {
   return sim + "/scans.log";
 }
 
+// `a1slam run` on the long run in the background, output in dir/out, messages in
+// dir/run.txt; null unless its first checkpoint appeared within a minute.
+std::unique_ptr<BackgroundCli> start_long_run(const test::TempDir& dir,
+                                              const std::string& options = "") {
+  const std::string log = simulate_long_run(dir);
+  auto run = std::make_unique<BackgroundCli>(
+      "run " + log + " -q " + options + " -o " + (dir / "out").string(), dir / "run.txt");
+  if (!BackgroundCli::wait_for_file(dir / "out/graph.g2o", 60)) return nullptr;
+  return run;
+}
+
 bool wait_for_text(const std::filesystem::path& log, const std::string& text, double seconds) {
   const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
   while (std::chrono::steady_clock::now() < end) {
@@ -36,12 +48,11 @@ bool wait_for_text(const std::filesystem::path& log, const std::string& text, do
 
 TEST(Reliability, AStopSignalSavesTheEstimatesAsTheyAreAndExits130) {
   test::TempDir dir;
-  const std::string log = simulate_long_run(dir);
+  const auto run = start_long_run(dir);
+  ASSERT_NE(run, nullptr);
   const auto out = dir / "out";
-  BackgroundCli run("run " + log + " -q -o " + out.string(), dir / "run.txt");
-  ASSERT_TRUE(BackgroundCli::wait_for_file(out / "graph.g2o", 60));  // the first checkpoint
-  run.signal(SIGINT);
-  EXPECT_EQ(run.wait(), 130) << io::read_file(dir / "run.txt");
+  run->signal(SIGINT);
+  EXPECT_EQ(run->wait(), 130) << io::read_file(dir / "run.txt");
   EXPECT_NE(io::read_file(dir / "run.txt").find("SIGINT: stopping"), std::string::npos);
   const auto stats = nlohmann::json::parse(io::read_file(out / "stats.json"));
   EXPECT_TRUE(stats["interrupted"].get<bool>());
@@ -56,15 +67,13 @@ TEST(Reliability, AStopSignalSavesTheEstimatesAsTheyAreAndExits130) {
 
 TEST(Reliability, ASecondSignalExitsAtOnceWithTheOnlineTrajectory) {
   test::TempDir dir;
-  const std::string log = simulate_long_run(dir);
+  const auto run = start_long_run(dir, "--set map.resolution=0.02");
+  ASSERT_NE(run, nullptr);
   const auto out = dir / "out";
-  BackgroundCli run("run " + log + " -q --set map.resolution=0.02 -o " + out.string(),
-                    dir / "run.txt");
-  ASSERT_TRUE(BackgroundCli::wait_for_file(out / "graph.g2o", 60));
-  run.signal(SIGTERM);
+  run->signal(SIGTERM);
   ASSERT_TRUE(wait_for_text(dir / "run.txt", "SIGTERM: stopping", 10));
-  run.signal(SIGTERM);
-  EXPECT_EQ(run.wait(), 143);
+  run->signal(SIGTERM);
+  EXPECT_EQ(run->wait(), 143);
   const std::string said = io::read_file(dir / "run.txt");
   EXPECT_NE(said.find("SIGTERM again: exiting now"), std::string::npos) << said;
   EXPECT_GT(io::read_tum(out / "online.tum").size(), 50u);
@@ -72,25 +81,23 @@ TEST(Reliability, ASecondSignalExitsAtOnceWithTheOnlineTrajectory) {
 
 TEST(Reliability, SighupIsHandledAsATermination) {
   test::TempDir dir;
-  const std::string log = simulate_long_run(dir);
+  const auto run = start_long_run(dir);
+  ASSERT_NE(run, nullptr);
   const auto out = dir / "out";
-  BackgroundCli run("run " + log + " -q -o " + out.string(), dir / "run.txt");
-  ASSERT_TRUE(BackgroundCli::wait_for_file(out / "graph.g2o", 60));
-  run.signal(SIGHUP);
-  EXPECT_EQ(run.wait(), 129);
+  run->signal(SIGHUP);
+  EXPECT_EQ(run->wait(), 129);
   EXPECT_TRUE(nlohmann::json::parse(io::read_file(out / "stats.json"))["interrupted"].get<bool>());
 }
 
 // kill -9 cannot be caught: what survives is the last checkpoint, every 5 s of data.
 TEST(Reliability, AKilledRunLeavesItsLastCheckpoint) {
   test::TempDir dir;
-  const std::string log = simulate_long_run(dir);
+  const auto run = start_long_run(dir);
+  ASSERT_NE(run, nullptr);
   const auto out = dir / "out";
-  BackgroundCli run("run " + log + " -q -o " + out.string(), dir / "run.txt");
-  ASSERT_TRUE(BackgroundCli::wait_for_file(out / "graph.g2o", 60));
   std::this_thread::sleep_for(std::chrono::milliseconds(500));
-  run.signal(SIGKILL);
-  EXPECT_EQ(run.wait(), 128 + SIGKILL);
+  run->signal(SIGKILL);
+  EXPECT_EQ(run->wait(), 128 + SIGKILL);
   const Trajectory online = io::read_tum(out / "online.tum");
   EXPECT_GE(online.size(), 50u);  // 5 s at 10 Hz
   EXPECT_GE(io::read_tum(out / "trajectory.tum").size(), 50u);
