@@ -106,7 +106,9 @@ int main(int argc, char** argv) {
   nlohmann::json blocks = nlohmann::json::array();
   for (std::size_t b = 0; b < results.size(); b += 1000) {
     std::vector<double> pre, reg, solve, total;
+    std::size_t corrections = 0;
     for (std::size_t i = b; i < std::min(results.size(), b + 1000); ++i) {
+      corrections += results[i].corrected ? 1 : 0;
       pre.push_back(results[i].timings.preprocess);
       reg.push_back(results[i].timings.registration);
       solve.push_back(results[i].timings.solve);
@@ -117,6 +119,7 @@ int main(int argc, char** argv) {
     blocks.push_back({{"first_scan", b},
                       {"resident_mib", block_rss[b / 1000]},
                       {"mean_total_us", sum / static_cast<double>(total.size())},
+                      {"global_corrections", corrections},
                       {"median_us",
                        {{"preprocess", median(pre)},
                         {"registration", median(reg)},
@@ -147,6 +150,12 @@ int main(int argc, char** argv) {
         {"factors", pipeline.graph().factors().size()}}},
       {"ape_online_m", eval::ape(run.ground_truth, pipeline.online_trajectory()).translation.rmse},
       {"ape_final_m", eval::ape(run.ground_truth, pipeline.trajectory()).translation.rmse},
+      {"loop_closure",
+       {{"kept_keyframes", pipeline.stats().kept_keyframes},
+        {"accepted", pipeline.loop_stats().accepted},
+        {"global_solves", pipeline.stats().global_solves},
+        {"global_solve_seconds", pipeline.stats().global_seconds},
+        {"global_lag_scans", pipeline.stats().global_lag_scans}}},
       {"peak_memory_mib", io::peak_memory_mib()},
       {"redeskews", pipeline.stats().redeskews},
       {"window_iterations_per_scan",

@@ -111,6 +111,7 @@ global:
   chain_sigma_xy_per_m: 0.02  # ... plus this per m apart
   chain_sigma_theta_deg: 0.05  # deg, the same for rotation ...
   chain_sigma_theta_per_rad: 0.01  # ... plus this per rad turned
+  background: true  # solve after closures on a thread of its own, so the per-scan pose never waits, and move the poses when it finishes; false: at once (deterministic)
 
 solver:
   window_iterations: 5  # Gauss-Newton iterations per scan in the fixed-lag window

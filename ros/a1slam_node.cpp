@@ -7,8 +7,8 @@
 //   motion/use_odometry).
 // Publishes: /pose_estimate (PoseStamped, every scan), /pose_cov_estimate
 //   (PoseWithCovarianceStamped), /registered_scan (PointCloud2, map frame), /traj_estimate
-//   (Path, ~traj_rate Hz), /map (OccupancyGrid, latched, ~map_rate Hz), tf map → odom (with
-//   odometry) or map → base_link.
+//   (Path, ~traj_rate Hz), /map (OccupancyGrid, latched, ~map_rate Hz), both also as soon as a
+//   loop closure's solve has moved the poses, tf map → odom (with odometry) or map → base_link.
 // Services: ~save (std_srvs/Trigger): writes trajectory, graph, stats, map and report into
 //   ~output_dir. SIGINT saves the same before exiting.
 // Parameters: every setting of config/default.yaml under the same name, '.' as '/'
@@ -188,6 +188,10 @@ class SlamNode {
     publish_pose(msg->header.stamp, T_map_base, r.covariance);
     publish_tf(msg->header.stamp, T_map_base, odom);
     publish_cloud(msg->header.stamp, r);
+    if (r.corrected) {  // a loop closure moved the past: show it now, not at the next tick
+      publish_trajectory();
+      publish_map();
+    }
   }
 
   void on_imu(const sensor_msgs::Imu::ConstPtr& msg) {

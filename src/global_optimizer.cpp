@@ -108,12 +108,28 @@ SolveReport GlobalOptimizer::solve_between(PoseGraph& graph,
 
 GlobalReport GlobalOptimizer::optimize_kept(PoseGraph& graph, const std::vector<std::size_t>& kept,
                                             std::size_t first_new_factor) const {
+  std::vector<std::size_t> loop_ids;
+  for (std::size_t id = 0; id < graph.factors().size(); ++id)
+    if (graph.factors()[id].kind == FactorKind::loop) loop_ids.push_back(id);
+  KeptProblem problem = copy_kept(graph, kept, loop_ids, first_new_factor);
+  const GlobalReport report = solve(problem);
+  apply(problem, graph);
+  return report;
+}
+
+KeptProblem GlobalOptimizer::copy_kept(const PoseGraph& graph, std::vector<std::size_t> kept,
+                                       const std::vector<std::size_t>& loop_ids,
+                                       std::size_t first_new_factor) const {
   if (kept.empty() || kept.front() != 0)
-    throw std::invalid_argument("GlobalOptimizer::optimize_kept: the first pose must be kept");
-  PoseGraph reduced;
+    throw std::invalid_argument("GlobalOptimizer::copy_kept: the first pose must be kept");
+  KeptProblem problem;
+  PoseGraph& reduced = problem.reduced;
+  problem.graph_factors = graph.factors().size();
+  problem.graph_poses = graph.size();
   std::vector<std::size_t> slot(graph.size(), kept.size());  // full pose id -> reduced id
   for (std::size_t i = 0; i < kept.size(); ++i) {
     slot[kept[i]] = reduced.add_pose(graph.time(kept[i]), graph.pose(kept[i]), true);
+    problem.copied.push_back(graph.pose(kept[i]));
   }
   Factor anchor;
   anchor.kind = FactorKind::prior;
@@ -134,25 +150,31 @@ GlobalReport GlobalOptimizer::optimize_kept(PoseGraph& graph, const std::vector<
     link.information = information_from_sigmas(sigma_xy, sigma_xy, sigma_theta);
     reduced.add_factor(link);
   }
-  std::size_t first_new_reduced = reduced.factors().size();
-  std::vector<std::size_t> loop_ids;  // in the full graph, by reduced factor order
-  for (std::size_t id = 0; id < graph.factors().size(); ++id) {
-    Factor f = graph.factors()[id];
-    if (f.kind != FactorKind::loop || slot[f.from] == kept.size() || slot[f.to] == kept.size())
-      continue;
-    if (id < first_new_factor) ++first_new_reduced;
+  problem.first_graduated = reduced.factors().size();
+  for (const std::size_t id : loop_ids) {
+    Factor f = graph.factors().at(id);
+    if (slot[f.from] == kept.size() || slot[f.to] == kept.size()) continue;
+    if (id < first_new_factor) ++problem.first_graduated;
     f.from = slot[f.from];
     f.to = slot[f.to];
     reduced.add_factor(f);
-    loop_ids.push_back(id);
+    problem.loop_ids.push_back(id);
   }
-  GlobalReport report = optimize(reduced, first_new_reduced);
-  // Each pose follows the kept pose at or before it.
+  problem.kept = std::move(kept);
+  return problem;
+}
+
+GlobalReport GlobalOptimizer::solve(KeptProblem& problem) const {
+  return optimize(problem.reduced, problem.first_graduated);
+}
+
+void GlobalOptimizer::apply(const KeptProblem& problem, PoseGraph& graph) {
+  const std::vector<std::size_t>& kept = problem.kept;
   std::size_t k = 0;
   SE2 correction;
   for (std::size_t pose = 0; pose < graph.size(); ++pose) {
     if (k < kept.size() && kept[k] == pose) {
-      correction = reduced.pose(k) * graph.pose(pose).inverse();
+      correction = problem.reduced.pose(k) * problem.copied[k].inverse();
       ++k;
     }
     // Rebuilt from x, y and θ: SE2 composes its cached cos/sin without renormalising, and
@@ -162,11 +184,12 @@ GlobalReport GlobalOptimizer::optimize_kept(PoseGraph& graph, const std::vector<
     const SE2 moved = correction * graph.pose(pose);
     graph.set_pose(pose, SE2(moved.x(), moved.y(), moved.theta()));
   }
-  for (std::size_t i = 0; i < loop_ids.size(); ++i) {
-    const Factor& f = reduced.factors()[reduced.factors().size() - loop_ids.size() + i];
-    graph.set_kernel(loop_ids[i], f.kernel, f.kernel_width);
+  const std::vector<Factor>& solved = problem.reduced.factors();
+  const std::size_t first_loop = solved.size() - problem.loop_ids.size();
+  for (std::size_t i = 0; i < problem.loop_ids.size(); ++i) {
+    const Factor& f = solved[first_loop + i];
+    graph.set_kernel(problem.loop_ids[i], f.kernel, f.kernel_width);
   }
-  return report;
 }
 
 }  // namespace a1slam

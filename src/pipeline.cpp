@@ -81,10 +81,15 @@ Pipeline::Pipeline(SlamConfig config)
              config_.global.loop_kernel_width, parallel_),
       global_(config_.global, config_.solver) {}
 
+Pipeline::~Pipeline() {
+  if (global_done_.valid()) global_done_.wait();
+}
+
 ScanResult Pipeline::add_scan(const Scan& as_given, const std::optional<SE2>& odometry) {
   Stopwatch clock;
   ScanResult out;
   out.timestamp = as_given.timestamp;
+  out.corrected = collect_global_solve(false);
   if (rejected_timestamp(as_given, &out)) return out;
   const std::optional<Scan> timed = with_inferred_sweep(as_given, &out);
   const Scan& scan = timed ? *timed : as_given;
@@ -244,24 +249,67 @@ void Pipeline::keep_and_close_loops(std::size_t pose, const PreparedScan& scan, 
   bool disagrees = false;
   for (const LoopClosure& c : closures) {
     const std::size_t id = graph_.add_factor(c.factor);
+    loop_factors_.push_back(id);
     disagrees = disagrees || global_.loop_weight(graph_, id) < 1.0;
   }
   out->loop_closures = closures.size();
   // A closure the estimate already agrees with (within DCS's quadratic zone) would move
   // nothing: the whole graph is solved only for one that does not.
-  if (disagrees) solve_globally();
+  if (disagrees) out->corrected = request_global_solve() || out->corrected;
 }
 
-void Pipeline::solve_globally() {
-  Stopwatch clock;
-  stats_.last_global = global_.optimize_kept(graph_, kept_poses(), judged_factors_);
+bool Pipeline::request_global_solve() {
+  if (global_done_.valid()) {
+    global_queued_ = true;
+    return false;
+  }
+  copy_global_problem();
+  if (!config_.global.background) return collect_global_solve(true);
+  GlobalSolve* job = global_solve_.get();
+  global_done_ = std::async(std::launch::async, [this, job] {
+    Stopwatch clock;
+    job->report = global_.solve(job->problem);
+    job->seconds = 1e-6 * clock.lap_us();
+  });
+  return false;
+}
+
+void Pipeline::copy_global_problem() {
+  global_solve_ = std::make_unique<GlobalSolve>();
+  global_solve_->problem = global_.copy_kept(graph_, kept_poses(), loop_factors_, judged_factors_);
   judged_factors_ = graph_.factors().size();
+}
+
+bool Pipeline::collect_global_solve(bool wait) {
+  if (!global_solve_) return false;
+  if (global_done_.valid()) {
+    if (!wait && global_done_.wait_for(std::chrono::seconds(0)) != std::future_status::ready)
+      return false;
+    global_done_.get();  // rethrows what the solve threw
+  } else {               // synchronous
+    Stopwatch clock;
+    global_solve_->report = global_.solve(global_solve_->problem);
+    global_solve_->seconds = 1e-6 * clock.lap_us();
+  }
+  const std::unique_ptr<GlobalSolve> done = std::move(global_solve_);
+  GlobalOptimizer::apply(done->problem, graph_);
+  stats_.last_global = done->report;
   ++stats_.global_solves;
-  stats_.global_seconds += 1e-6 * clock.lap_us();
+  stats_.global_seconds += done->seconds;
+  stats_.global_lag_scans =
+      std::max(stats_.global_lag_scans, graph_.size() - done->problem.graph_poses);
+  if (global_queued_) {
+    global_queued_ = false;
+    request_global_solve();
+  }
+  return true;
 }
 
 SolveReport Pipeline::optimize_all() {
-  solve_globally();
+  global_queued_ = false;  // the solve below takes every closure
+  collect_global_solve(true);
+  copy_global_problem();
+  collect_global_solve(true);
   return global_.solve_between(graph_, kept_poses());
 }
 

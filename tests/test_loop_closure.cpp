@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 
 #include "a1slam/eval/metrics.hpp"
 #include "a1slam/global_optimizer.hpp"
@@ -156,6 +157,53 @@ TEST(GlobalOptimizer, ScansBetweenKeptPosesFollowThem) {
   EXPECT_THROW(optimizer.optimize_kept(g, {4, 8}, 0), std::invalid_argument);
 }
 
+// A background solve works on a copy while the graph grows on: the poses copied move as a
+// synchronous solve moves them, and every pose after the last kept one keeps its pose
+// relative to it (the window and the online pose are re-anchored, not re-solved).
+TEST(GlobalOptimizer, ACopySolvedWhileTheGraphGrowsCorrectsThePosesAddedSince) {
+  const std::vector<SE2> truth = two_laps();
+  const PoseGraph whole = drifted_chain(truth, 0.1 * kRadPerDeg);
+  const std::size_t copied_poses = 100;
+  PoseGraph g;  // the first 100 poses with their factors and the closures among them
+  for (std::size_t i = 0; i < copied_poses; ++i) g.add_pose(whole.time(i), whole.pose(i), true);
+  for (const Factor& f : whole.factors())
+    if (f.to < copied_poses) g.add_factor(f);
+  std::vector<std::size_t> kept, loops;
+  for (std::size_t i = 0; i < copied_poses; i += 4) kept.push_back(i);
+  for (std::size_t i = 0; i + kLap < copied_poses; i += 8)
+    loops.push_back(
+        g.add_factor(loop(i, i + kLap, truth[i].between(truth[i + kLap]), RobustKernel::dcs, 3.0)));
+  PoseGraph at_once = g;
+  const GlobalOptimizer optimizer({}, {});
+  optimizer.optimize_kept(at_once, kept, 0);
+
+  KeptProblem problem = optimizer.copy_kept(g, kept, loops, 0);
+  for (std::size_t i = copied_poses; i < truth.size(); ++i) {  // the run goes on meanwhile
+    g.add_pose(whole.time(i), whole.pose(i), true);
+    for (const std::size_t id : whole.factors_of(i))
+      if (whole.factors()[id].to == i) g.add_factor(whole.factors()[id]);
+  }
+  const std::size_t last_kept = kept.back();
+  g.set_pose(copied_poses - 1, g.pose(copied_poses - 1) * SE2(0.01, 0.0, 0.0));  // the window
+  std::vector<SE2> relative;  // of every later pose to the last kept one, before the correction
+  for (std::size_t i = last_kept; i < g.size(); ++i)
+    relative.push_back(g.pose(last_kept).between(g.pose(i)));
+  optimizer.solve(problem);
+  GlobalOptimizer::apply(problem, g);
+
+  for (std::size_t i = 0; i + 1 < copied_poses; ++i) {
+    EXPECT_NEAR(g.pose(i).x(), at_once.pose(i).x(), 1e-9) << "pose " << i;
+    EXPECT_NEAR(g.pose(i).theta(), at_once.pose(i).theta(), 1e-9) << "pose " << i;
+  }
+  for (std::size_t i = last_kept; i < g.size(); ++i) {
+    const SE2 now = g.pose(last_kept).between(g.pose(i));
+    EXPECT_NEAR(now.x(), relative[i - last_kept].x(), 1e-9) << "pose " << i;
+    EXPECT_NEAR(now.theta(), relative[i - last_kept].theta(), 1e-9) << "pose " << i;
+  }
+  EXPECT_LT(max_error(g, truth), 0.5 * max_error(whole, truth)) << "the later poses follow";
+  for (const std::size_t id : loops) EXPECT_EQ(g.factors()[id].kernel, RobustKernel::dcs);
+}
+
 struct OfficeRun {
   double ape = 0.0;
   PoseGraph graph;
@@ -167,6 +215,7 @@ struct OfficeRun {
 OfficeRun run_office(const sim::SimulatedRun& sim, bool closures) {
   SlamConfig config;
   config.loop.enabled = closures;
+  config.global.background = false;  // the run repeats bit for bit
   Pipeline pipeline(config);
   for (const Scan& scan : sim.scans) pipeline.add_scan(scan);
   pipeline.optimize_all();
@@ -216,6 +265,40 @@ TEST(LoopClosure, OfficeAt800MetresThreeTimesBetterAndFalseClosuresDoNotBendIt) 
   const double falsified = resolve(with, sim, true);
   EXPECT_LT(clean, 0.1);
   EXPECT_LT(falsified, 1.5 * clean) << clean << " m clean";
+}
+
+// In the background, a solve never runs within add_scan: it starts after the scan that found
+// the closure and is carried in at the start of a later one, which says so; the run is as
+// accurate as with every solve at once.
+TEST(LoopClosure, BackgroundSolvesAreCarriedInLaterAndKeepTheAccuracy) {
+  sim::SimulationSettings s = sim::preset("office_loop", true);  // noisier: it drifts
+  s.path.duration = 250.0;                                       // two laps and a half
+  const sim::SimulatedRun sim = sim::simulate(s);
+  std::map<bool, double> ape;
+  for (const bool background : {false, true}) {
+    SlamConfig config;
+    config.global.background = background;
+    Pipeline pipeline(config);
+    std::size_t solves = 0, corrected = 0;
+    for (const Scan& scan : sim.scans) {
+      const ScanResult r = pipeline.add_scan(scan);
+      const std::size_t now = pipeline.stats().global_solves;
+      EXPECT_EQ(now - solves, r.corrected ? 1u : 0u) << "scan " << r.pose;
+      if (!background && now > solves) {
+        EXPECT_GT(r.loop_closures, 0u) << "a synchronous solve runs with its closure";
+      }
+      corrected += r.corrected ? 1 : 0;
+      solves = now;
+    }
+    EXPECT_GT(solves, 0u) << "background " << background;
+    EXPECT_EQ(corrected, solves);
+    pipeline.optimize_all();
+    ape[background] = eval::ape(sim.ground_truth, pipeline.trajectory()).translation.rmse;
+  }
+  EXPECT_LT(ape[true], 1.5 * ape[false] + 0.005) << ape[false] << " m with every solve at once";
+  RecordProperty("ape_background_mm", static_cast<int>(1000 * ape[true]));
+  RecordProperty("ape_synchronous_mm", static_cast<int>(1000 * ape[false]));
+  EXPECT_LT(ape[false], 0.05);
 }
 
 }  // namespace

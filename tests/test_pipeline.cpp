@@ -140,6 +140,7 @@ TEST(Pipeline, DeterministicWhateverTheThreadCount) {
   SlamConfig one, two;
   one.threads = 1;
   two.threads = 2;
+  one.global.background = two.global.background = false;
   const Outcome a = run(sim, two), b = run(sim, two), c = run(sim, one);
   ASSERT_EQ(a.final_trajectory.size(), c.final_trajectory.size());
   for (std::size_t i = 0; i < a.final_trajectory.size(); ++i) {

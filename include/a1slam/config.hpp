@@ -214,6 +214,9 @@ void visit_fields(Config& c, Visitor&& v) {
   v("global.chain_sigma_theta_deg", gl.chain_sigma_theta_deg, "deg, the same for rotation ...");
   v("global.chain_sigma_theta_per_rad", gl.chain_sigma_theta_per_rad,
     "... plus this per rad turned");
+  v("global.background", gl.background,
+    "solve after closures on a thread of its own, so the per-scan pose never waits, and move "
+    "the poses when it finishes; false: at once (deterministic)");
   v("solver.window_iterations", s.window_iterations,
     "Gauss-Newton iterations per scan in the fixed-lag window");
   v("solver.batch_iterations", s.batch_iterations,

@@ -28,6 +28,11 @@ struct GlobalSettings {
   double chain_sigma_xy_per_m = 0.02;
   double chain_sigma_theta_deg = 0.05;  ///< deg, plus chain_sigma_theta_per_rad per rad turned
   double chain_sigma_theta_per_rad = 0.01;
+  /// Solve after closures on a thread of its own, on a snapshot of the kept keyframes, so the
+  /// per-scan pose never waits; when it finishes, every pose, the window and the online pose
+  /// with them, moves by its kept keyframe's correction. false: solve at once on the scan's
+  /// thread (deterministic, for tests and comparisons).
+  bool background = true;
 };
 
 struct GlobalReport {
@@ -40,6 +45,20 @@ struct GlobalReport {
 /// Throws std::invalid_argument naming the bad field.
 void validate(const GlobalSettings& settings);
 
+/// The kept keyframes' problem copied out of the graph: solved on its own (on any thread) while
+/// the graph grows on, then carried back into it as one correction per kept keyframe.
+struct KeptProblem {
+  /// The kept poses linked in order by their relative estimates, with the loop factors
+  /// between them.
+  PoseGraph reduced;
+  std::vector<std::size_t> kept;      ///< their ids in the full graph, sorted, the first 0
+  std::vector<SE2> copied;            ///< their estimates when copied
+  std::vector<std::size_t> loop_ids;  ///< full-graph ids of the reduced graph's loop factors
+  std::size_t first_graduated = 0;    ///< reduced factor id from which loops are graduated
+  std::size_t graph_factors = 0;      ///< factors in the full graph when copied
+  std::size_t graph_poses = 0;        ///< poses in the full graph when copied
+};
+
 class GlobalOptimizer {
  public:
   GlobalOptimizer(const GlobalSettings& settings, const SolverSettings& solver);
@@ -50,8 +69,21 @@ class GlobalOptimizer {
   /// The same on a reduced graph: the poses `kept` (sorted, the first pose among them) linked in
   /// order by their relative estimates, with the loop factors between them; every other pose
   /// then moves with the kept pose before it. Far cheaper than optimize() on long runs.
+  /// copy_kept, solve and apply in one.
   GlobalReport optimize_kept(PoseGraph& graph, const std::vector<std::size_t>& kept,
                              std::size_t first_new_factor) const;
+  /// The reduced problem of optimize_kept with the loop factors `loop_ids` (those of them
+  /// between kept poses are used); std::invalid_argument unless kept starts with pose 0.
+  KeptProblem copy_kept(const PoseGraph& graph, std::vector<std::size_t> kept,
+                        const std::vector<std::size_t>& loop_ids,
+                        std::size_t first_new_factor) const;
+  /// Solves the reduced problem (touches nothing else: safe on another thread).
+  GlobalReport solve(KeptProblem& problem) const;
+  /// Moves every pose of `graph` by the correction of the kept pose at or before it (poses
+  /// added since the copy by the newest kept one's) and sets the loop factors' kernels as
+  /// solved. The graph may have grown and its estimates moved since the copy: each pose keeps
+  /// what changed it since.
+  static void apply(const KeptProblem& problem, PoseGraph& graph);
   /// Solves every pose that is not in `kept` (sorted) with the kept ones held: skip, odometry
   /// and motion factors only (loop factors join kept poses). After optimize_kept, the scans
   /// between keyframes settle onto them.

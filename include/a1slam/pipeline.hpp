@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <future>
 #include <map>
 #include <memory>
 #include <optional>
@@ -79,6 +80,9 @@ struct ScanResult {
   double inferred_sweep_time = 0.0;
   bool kept = false;              ///< kept beyond the window (for loop closures and the map)
   std::size_t loop_closures = 0;  ///< accepted for this scan (see Pipeline::loop_stats())
+  /// A global solve was carried into the graph with this scan: every pose moved (a user of the
+  /// whole trajectory or the map redraws it).
+  bool corrected = false;
   ScanTimings timings;
 };
 
@@ -102,8 +106,10 @@ struct PipelineStats {
   std::size_t kept_keyframes = 0;     ///< kept beyond the window
   std::size_t global_solves = 0;      ///< whole-graph solves after closures (optimize_all too)
   double global_seconds = 0.0;        ///< wall time of those solves
-  GlobalReport last_global;           ///< the newest whole-graph solve
-  std::vector<ScanTimings> timings;   ///< per accepted scan
+  /// Most scans added between a background solve's copy of the graph and its correction.
+  std::size_t global_lag_scans = 0;
+  GlobalReport last_global;          ///< the newest whole-graph solve
+  std::vector<ScanTimings> timings;  ///< per accepted scan
 
   /// Adds one scan's result.
   void count(const ScanResult& result);
@@ -113,6 +119,7 @@ class Pipeline {
  public:
   /// Validates the config (std::invalid_argument naming the field).
   explicit Pipeline(SlamConfig config);
+  ~Pipeline();                         ///< waits for a background solve
   Pipeline(const Pipeline&) = delete;  // its parts refer to each other
   Pipeline& operator=(const Pipeline&) = delete;
 
@@ -123,7 +130,8 @@ class Pipeline {
   void add_imu(double time, double yaw_rate);
   /// Re-solves the whole graph: the kept keyframes with every loop closure (robustly), then the
   /// scans between them against those; call at the end, or when the full trajectory is wanted.
-  /// Returns the second solve's report (the first is stats().last_global).
+  /// Waits for a background solve first. Returns the second solve's report (the first is
+  /// stats().last_global).
   SolveReport optimize_all();
 
   const SlamConfig& config() const { return config_; }
@@ -159,8 +167,15 @@ class Pipeline {
   /// and solves the whole graph when there are any.
   void keep_and_close_loops(std::size_t pose, const PreparedScan& scan, const Scan& raw,
                             ScanResult* out);
-  /// The kept keyframes' graph with every loop closure (GlobalOptimizer::optimize_kept).
-  void solve_globally();
+  /// A solve of the kept keyframes with every loop closure: started on its own thread (or
+  /// queued behind the one running), or run at once when global.background is off. Returns
+  /// whether the poses moved now.
+  bool request_global_solve();
+  /// Copies the kept keyframes' problem out of the graph.
+  void copy_global_problem();
+  /// Carries a finished solve into the graph; with `wait`, waits for one that runs. Starts the
+  /// queued one. Returns whether the poses moved.
+  bool collect_global_solve(bool wait);
   std::vector<std::size_t> kept_poses() const;
   /// Conditional covariance of a pose (zero when some direction is unconstrained).
   Eigen::Matrix3d pose_covariance(std::size_t pose) const;
@@ -181,6 +196,16 @@ class Pipeline {
   Trajectory online_;
   PipelineStats stats_;
   std::size_t judged_factors_ = 0;  // factors before this id took part in a global solve
+  std::vector<std::size_t> loop_factors_;
+  struct GlobalSolve {
+    KeptProblem problem;
+    GlobalReport report;
+    double seconds = 0.0;
+  };
+  // Owned by the solve's thread from copy to collection; the scan's thread then takes it back.
+  std::unique_ptr<GlobalSolve> global_solve_;
+  std::future<void> global_done_;
+  bool global_queued_ = false;  // closures arrived while a solve ran
 };
 
 }  // namespace a1slam
