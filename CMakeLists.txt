@@ -40,6 +40,7 @@ add_library(a1slam_core
   src/correlative_matcher.cpp src/motion_model.cpp src/factor_policy.cpp src/frontend.cpp
   src/loop_closure.cpp src/global_optimizer.cpp
   src/sim/world.cpp src/sim/motion.cpp src/sim/lidar.cpp src/sim/simulator.cpp
+  src/eval/consistency.cpp
   src/eval/metrics.cpp)
 add_library(a1slam::core ALIAS a1slam_core)
 target_include_directories(a1slam_core PUBLIC

@@ -1,9 +1,12 @@
-// a1slam eval ape|rpe|relations: trajectory errors, evo's definitions.
+// a1slam eval ape|rpe|relations|tracking|consistency: trajectory errors, evo's definitions, and
+// the map consistency of a trajectory with its scans.
 #include <fmt/core.h>
 
 #include <nlohmann/json.hpp>
 
+#include "a1slam/eval/consistency.hpp"
 #include "a1slam/eval/metrics.hpp"
+#include "a1slam/io/log_reader.hpp"
 #include "a1slam/io/map_files.hpp"
 #include "a1slam/io/sim_files.hpp"
 #include "commands.hpp"
@@ -23,6 +26,7 @@ struct EvalOptions {
   double max_translation = 0.1;   // m, tracking bound
   double max_rotation_deg = 2.0;  // deg, tracking bound
   double rate = 10.0;             // Hz, CARMEN logs timed in scan order
+  eval::ConsistencySettings consistency;
 };
 
 nlohmann::json to_json(const eval::ErrorStats& s) {
@@ -30,11 +34,12 @@ nlohmann::json to_json(const eval::ErrorStats& s) {
           {"std", s.std},     {"min", s.min},   {"max", s.max}};
 }
 
-void print_stats(const char* what, const char* unit, const eval::ErrorStats& s) {
+void print_stats(const char* what, const char* unit, const eval::ErrorStats& s,
+                 const char* counted = "poses") {
   fmt::print(
       "{:<12} rmse {:.4f} {}  mean {:.4f}  median {:.4f}  std {:.4f}  min {:.4f}  max {:.4f}  ({} "
-      "poses)\n",
-      what, s.rmse, unit, s.mean, s.median, s.std, s.min, s.max, s.count);
+      "{})\n",
+      what, s.rmse, unit, s.mean, s.median, s.std, s.min, s.max, s.count, counted);
 }
 
 // Trajectories overlaid (estimate aligned onto the reference) and the error over time.
@@ -152,6 +157,47 @@ int run_tracking(const EvalOptions& o) {
   return 0;
 }
 
+// Every scan of the log as points in its sensor frame, timed as `run` times it.
+std::vector<eval::TimedPoints> read_scan_points(const std::string& path, double rate) {
+  io::LogOptions options;
+  options.rate = rate;
+  io::LogReader reader(path, options);
+  std::vector<eval::TimedPoints> scans;
+  while (auto record = reader.next_scan()) {
+    eval::TimedPoints scan = eval::timed_points(record->scan);
+    if (!scans.empty() && !(scan.time > scans.back().time)) continue;  // as `run` skips it
+    scans.push_back(std::move(scan));
+  }
+  return scans;
+}
+
+int run_consistency(const EvalOptions& o) {
+  const std::vector<eval::TimedPoints> scans = read_scan_points(o.reference, o.rate);
+  const auto r = eval::consistency(scans, io::read_trajectory(o.estimate, o.rate), o.consistency);
+  const eval::ConsistencySettings& s = o.consistency;
+  if (o.json) {
+    fmt::print("{}\n", nlohmann::json{{"metric", "consistency"},
+                                      {"min_time_apart_s", s.min_time_apart},
+                                      {"max_distance_m", s.max_distance},
+                                      {"scans", r.scans},
+                                      {"scans_without_pose", r.scans_without_pose},
+                                      {"points", r.points},
+                                      {"with_neighbour", r.with_neighbour},
+                                      {"share", r.share},
+                                      {"distance_m", to_json(r.distance)}}
+                           .dump(2));
+  } else {
+    fmt::print(
+        "consistency: {} of {} points ({:.1f} %) have a point of a scan {} s or more apart "
+        "within {} m\n",
+        r.with_neighbour, r.points, 100.0 * r.share, s.min_time_apart, s.max_distance);
+    print_stats("distance", "m", r.distance, "points");
+    if (r.scans_without_pose > 0)
+      fmt::print("{} scans without a trajectory pose left out\n", r.scans_without_pose);
+  }
+  return 0;
+}
+
 CLI::App* add_pair(CLI::App* parent, const char* name, const char* help, EvalOptions& o,
                    const char* first) {
   CLI::App* sub = parent->add_subcommand(name, help);
@@ -172,7 +218,8 @@ CLI::App* add_pair(CLI::App* parent, const char* name, const char* help, EvalOpt
 
 Command add_eval_command(CLI::App& parent) {
   auto o = std::make_shared<EvalOptions>();
-  CLI::App* sub = parent.add_subcommand("eval", "Trajectory errors: ape, rpe, relations, tracking");
+  CLI::App* sub = parent.add_subcommand(
+      "eval", "Trajectory errors: ape, rpe, relations, tracking; map consistency");
   sub->require_subcommand(1);
   const char* ref = "Reference trajectory (TUM, or a CARMEN log's poses)";
   CLI::App* ape = add_pair(sub, "ape", "Absolute pose error after SE(2) alignment", *o, ref);
@@ -197,10 +244,29 @@ Command add_eval_command(CLI::App& parent) {
                    "Bound on a pair's rotation error, deg")
       ->capture_default_str()
       ->check(number_at_least(0, true));
-  return {sub, [o, ape, rpe, tracking] {
+  CLI::App* consistency = add_pair(
+      sub, "consistency",
+      "Map consistency: for every scan point, the distance to the nearest point of a scan taken "
+      "long before or after, placed by the trajectory",
+      *o, "Log with the scans (CARMEN or ROS1 bag)");
+  consistency
+      ->add_option("--min-time-apart", o->consistency.min_time_apart,
+                   "Only points of scans this far apart in time count, s")
+      ->capture_default_str()
+      ->check(number_at_least(0, true));
+  consistency
+      ->add_option("--max-distance", o->consistency.max_distance,
+                   "Points whose nearest such point is further are left out (seen once), m")
+      ->capture_default_str()
+      ->check(number_at_least(0, true));
+  return {sub, [o, ape, rpe, tracking, consistency] {
             if (ape->parsed()) return run_ape(*o);
             if (rpe->parsed()) return run_rpe(*o);
             if (tracking->parsed()) return run_tracking(*o);
+            if (consistency->parsed()) {
+              o->consistency.max_dt = o->max_dt;
+              return run_consistency(*o);
+            }
             return run_relations(*o);
           }};
 }

@@ -98,6 +98,34 @@ TEST(Cli, TrackingAndSweepInferenceAreReported) {
   EXPECT_NE(tight.output.find("49 of 49 consecutive pairs bad"), std::string::npos) << tight.output;
 }
 
+// The room is seen again and again: the points of scans 30 s apart lie on each other, as
+// closely with the estimate as with the ground truth.
+TEST(Cli, MapConsistencyOfARunAndOfTheGroundTruth) {
+  test::TempDir dir;
+  const std::string sim = (dir / "sim").string(), out = (dir / "out").string();
+  ASSERT_EQ(cli("simulate --preset a1_1 --duration 40 -o " + sim).code, 0);
+  ASSERT_EQ(cli("run " + sim + "/scans.log -o " + out).code, 0);
+  const auto measure = [&](const std::string& trajectory) {
+    const Result r = cli("eval consistency " + sim + "/scans.log " + trajectory + " --json");
+    EXPECT_EQ(r.code, 0) << r.output;
+    return nlohmann::json::parse(r.output);
+  };
+  const auto estimate = measure(out + "/trajectory.tum");
+  const auto truth = measure(sim + "/ground_truth.tum");
+  EXPECT_EQ(estimate["scans"], 400);
+  EXPECT_GT(estimate["share"].get<double>(), 0.5);
+  EXPECT_LT(estimate["distance_m"]["mean"].get<double>(),
+            1.5 * truth["distance_m"]["mean"].get<double>() + 0.002);
+  const Result text = cli("eval consistency " + sim + "/scans.log " + out + "/trajectory.tum");
+  EXPECT_NE(text.output.find("have a point of a scan 30 s or more apart within 0.3 m"),
+            std::string::npos)
+      << text.output;
+  io::write_file_atomic(dir / "late.tum", "1000 0 0 0 0 0 0 1\n1001 0 0 0 0 0 0 1\n");
+  const Result none = cli("eval consistency " + sim + "/scans.log " + (dir / "late.tum").string());
+  EXPECT_NE(none.code, 0);
+  EXPECT_NE(none.output.find("no scan has a trajectory pose"), std::string::npos) << none.output;
+}
+
 TEST(Cli, GyroInputIsAccepted) {
   test::TempDir dir;
   const std::string sim = (dir / "sim").string(), out = (dir / "out").string();

@@ -23,8 +23,9 @@ void mean_std(const std::vector<double>& v, double* mean, double* std_dev) {
   *std_dev = std::sqrt(sq / n);
 }
 
-// Index of the pose nearest in time to t, if within max_dt.
-std::optional<std::size_t> nearest(const Trajectory& trajectory, double t, double max_dt) {
+}  // namespace
+
+std::optional<std::size_t> nearest_pose(const Trajectory& trajectory, double t, double max_dt) {
   const auto& poses = trajectory.poses();
   auto it = std::lower_bound(poses.begin(), poses.end(), t,
                              [](const StampedPose& p, double time) { return p.time < time; });
@@ -40,8 +41,6 @@ std::optional<std::size_t> nearest(const Trajectory& trajectory, double t, doubl
   }
   return best;
 }
-
-}  // namespace
 
 ErrorStats summarize(std::vector<double> errors) {
   ErrorStats s;
@@ -65,7 +64,7 @@ std::vector<std::pair<std::size_t, std::size_t>> associate(const Trajectory& ref
   std::vector<std::pair<std::size_t, std::size_t>> pairs;
   std::vector<bool> used(reference.size(), false);
   for (std::size_t j = 0; j < estimate.size(); ++j) {
-    const auto i = nearest(reference, estimate[j].time, max_dt);
+    const auto i = nearest_pose(reference, estimate[j].time, max_dt);
     if (i && !used[*i]) {
       used[*i] = true;
       pairs.emplace_back(*i, j);
@@ -210,8 +209,8 @@ RelationResult relations(const std::vector<Relation>& relations, const Trajector
   RelationResult r;
   std::vector<double> t, t2, rot, rot2;
   for (const auto& relation : relations) {
-    const auto i = nearest(estimate, relation.t1, max_dt);
-    const auto j = nearest(estimate, relation.t2, max_dt);
+    const auto i = nearest_pose(estimate, relation.t1, max_dt);
+    const auto j = nearest_pose(estimate, relation.t2, max_dt);
     if (!i || !j) {
       ++r.missing;
       continue;

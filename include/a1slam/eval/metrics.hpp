@@ -3,6 +3,7 @@
 // relative-relation metric of Kümmerle et al. (2009).
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,9 @@ struct ErrorStats {
   double rmse = 0.0, mean = 0.0, median = 0.0, std = 0.0, min = 0.0, max = 0.0;
 };
 ErrorStats summarize(std::vector<double> errors);
+
+/// Index of the pose of `trajectory` nearest in time to t, if within max_dt (s).
+std::optional<std::size_t> nearest_pose(const Trajectory& trajectory, double t, double max_dt);
 
 /// Index pairs (reference, estimate) whose timestamps differ by at most max_dt (s): each
 /// estimate pose takes the nearest reference pose in time, each used at most once.
