@@ -1,4 +1,5 @@
 // The a1slam tool as a user runs it: subcommands, outputs that parse back, clear errors.
+#include <fmt/core.h>
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -124,6 +125,26 @@ TEST(Cli, MapConsistencyOfARunAndOfTheGroundTruth) {
   const Result none = cli("eval consistency " + sim + "/scans.log " + (dir / "late.tum").string());
   EXPECT_NE(none.code, 0);
   EXPECT_NE(none.output.find("no scan has a trajectory pose"), std::string::npos) << none.output;
+}
+
+// A run that closes loops says so: in the report, in stats.json and as their own edges.
+TEST(Cli, LoopClosuresAreReported) {
+  test::TempDir dir;
+  const std::string sim = (dir / "sim").string(), out = (dir / "out").string();
+  ASSERT_EQ(cli("simulate --preset office_loop --duration 150 -o " + sim).code, 0);
+  ASSERT_EQ(cli("run " + sim + "/scans.log -q -o " + out).code, 0);
+  const auto stats = nlohmann::json::parse(io::read_file(out + "/stats.json"));
+  const int accepted = stats["loops"]["accepted"];
+  EXPECT_GT(accepted, 10);
+  const std::string report = io::read_file(out + "/report.html");
+  EXPECT_NE(report.find(fmt::format("loop closures</th><td>{} accepted of", accepted)),
+            std::string::npos);
+  const std::string graph = io::read_file(out + "/graph.g2o");
+  std::size_t edges = 0;
+  for (auto at = graph.find("EDGE_SE2_LOOP"); at != std::string::npos;
+       at = graph.find("EDGE_SE2_LOOP", at + 1))
+    ++edges;
+  EXPECT_EQ(edges, static_cast<std::size_t>(accepted));
 }
 
 TEST(Cli, GyroInputIsAccepted) {

@@ -17,7 +17,8 @@ std::vector<Eigen::Vector2d> wall(double offset) {
 TEST(Consistency, DistanceToTheScansLongBeforeOrAfterOnly) {
   // Three views of one wall from the same pose: at 0 s, at 10 s 2 cm off (the same pass as the
   // first: they do not count for each other) and at 45 s 5 cm off (a revisit of both).
-  const std::vector<TimedPoints> scans{{0.0, wall(0.0)}, {10.0, wall(0.02)}, {45.0, wall(0.05)}};
+  const std::vector<TimedPoints> scans{
+      {0.0, wall(0.0), {}}, {10.0, wall(0.02), {}}, {45.0, wall(0.05), {}}};
   Trajectory poses;
   for (const double t : {0.0, 10.0, 45.0}) poses.push_back(t, SE2(1.0, 2.0, 0.5));
   const ConsistencyResult r = consistency(scans, poses);

@@ -199,6 +199,19 @@ void write_run_outputs(const std::filesystem::path& dir, const Pipeline& pipelin
                    info.wall_time > 0 ? info.log_duration / info.wall_time : 0.0,
                    1000.0 * info.wall_time /
                        static_cast<double>(std::max<std::size_t>(pipeline.stats().accepted, 1)))}};
+  const LoopStats& loops = pipeline.loop_stats();
+  if (loops.searches > 0) {
+    std::string rejected;
+    for (const auto& [why, n] : loops.rejected)
+      rejected += fmt::format(", {} {}", n, to_string(why));
+    figures.emplace_back(
+        "loop closures",
+        fmt::format("{} accepted of {} candidates{}; {} weighed out by the back end; {} global "
+                    "solves, {:.2f} s",
+                    loops.accepted, loops.candidates, rejected,
+                    pipeline.stats().last_global.outliers, pipeline.stats().global_solves,
+                    pipeline.stats().global_seconds));
+  }
   std::vector<ReportImage> images;
   if (info.ground_truth) {
     // A reference need not share the estimate's frame: align it onto the map for drawing.
