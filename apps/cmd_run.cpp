@@ -6,11 +6,13 @@
 #include <chrono>
 #include <cmath>
 #include <numbers>
+#include <sstream>
 
 #include "a1slam/io/atomic_file.hpp"
 #include "a1slam/io/config_yaml.hpp"
 #include "a1slam/io/log_reader.hpp"
 #include "a1slam/io/run_outputs.hpp"
+#include "a1slam/io/session.hpp"
 #include "a1slam/io/sim_files.hpp"
 #include "a1slam/io/tum.hpp"
 #include "a1slam/pipeline.hpp"
@@ -33,9 +35,9 @@ class Checkpoints {
     if (std::isnan(last_data_)) last_data_ = data_time;
     return data_time - last_data_ >= every_ && seconds_since(last_wall_) >= 20.0 * last_cost_;
   }
-  void write(const std::filesystem::path& dir, const Pipeline& pipeline) {
+  void write(const std::filesystem::path& dir, const Pipeline& pipeline, const std::string& input) {
     const auto start = std::chrono::steady_clock::now();
-    io::write_checkpoint(dir, pipeline);
+    io::write_checkpoint(dir, pipeline, input);
     last_cost_ = seconds_since(start);
     last_wall_ = std::chrono::steady_clock::now();
     last_data_ = pipeline.online_trajectory().end_time();
@@ -56,7 +58,7 @@ struct RunOptions {
   bool bag_imu = false;
   std::vector<std::string> assignments;
   bool dump_config = false, odometry = false, strict = false, verbose = false, quiet = false,
-       no_clobber = false;
+       no_clobber = false, resume = false;
   int threads = 0;
   double sweep_time = 0.0;
   std::size_t max_scans = 0;
@@ -104,6 +106,52 @@ SlamConfig build_config(const RunOptions& o) {
   return config;
 }
 
+// The first setting two --dump-config texts give differently, as "section.key: a, here b";
+// "" when they agree.
+std::string first_difference(const std::string& had, const std::string& wanted) {
+  std::istringstream a(had), b(wanted);
+  std::string line_a, line_b, section;
+  const auto setting = [](const std::string& line) {
+    const std::string text = line.substr(0, line.find('#'));
+    const std::size_t first = text.find_first_not_of(' ');
+    return first == std::string::npos ? text
+                                      : text.substr(first, text.find_last_not_of(' ') + 1 - first);
+  };
+  while (std::getline(a, line_a) && std::getline(b, line_b)) {
+    if (!line_a.empty() && line_a[0] != ' ' && line_a.back() == ':')
+      section = line_a.substr(0, line_a.size() - 1) + ".";
+    if (line_a != line_b) return section + setting(line_a) + " (here " + setting(line_b) + ")";
+  }
+  return "";
+}
+
+// The run to go on from (--resume): its session, checked against this command's input and
+// settings, which must be the run's own.
+io::Session session_to_resume(const RunOptions& o, const SlamConfig& config) {
+  const std::filesystem::path file = std::filesystem::path(o.output) / io::kSessionFile;
+  if (!std::filesystem::exists(file)) {
+    throw io::InputError(o.output + ": no " + io::kSessionFile +
+                         " to resume from (checkpoints write it; --checkpoint-every 0 does not)");
+  }
+  io::Session session = io::read_session(file);
+  const std::string input = std::filesystem::absolute(o.input).lexically_normal().string();
+  if (session.input != input) {
+    throw io::InputError(file.string() + ": the run read " + session.input + ", not " + input +
+                         ": --resume goes on with the same input");
+  }
+  SlamConfig saved = session.config;
+  saved.threads = config.threads;  // the thread count does not change the results
+  if (const std::string differs = first_difference(io::dump_config(saved), io::dump_config(config));
+      !differs.empty()) {
+    throw io::InputError(file.string() +
+                         ": the run's settings differ from this command's: " + differs +
+                         "; give --resume the options the run had (-c, --set, --odometry, "
+                         "--imu, --initial-pose)");
+  }
+  session.config = saved;
+  return session;
+}
+
 int run(const RunOptions& o) {
   const SlamConfig config = build_config(o);
   if (o.dump_config) {
@@ -137,8 +185,15 @@ int run(const RunOptions& o) {
   if (!reader.timestamp_note().empty())
     fmt::print(stderr, "warning: {}\n", reader.timestamp_note());
   const std::filesystem::path out(o.output);
-  io::prepare_output_dir(out, o.no_clobber);
-  Pipeline pipeline(config);
+  const std::string input = std::filesystem::absolute(o.input).lexically_normal().string();
+  std::unique_ptr<Pipeline> owned;
+  if (o.resume) {
+    owned = io::restore_pipeline(session_to_resume(o, config), o.output);
+  } else {
+    io::prepare_output_dir(out, o.no_clobber);
+    owned = std::make_unique<Pipeline>(config);
+  }
+  Pipeline& pipeline = *owned;
   std::atomic<bool> reading_done = false;
   // Before the map builder's thread, so that the signals reach only the watcher.
   StopSignals signals([&] {
@@ -150,6 +205,16 @@ int run(const RunOptions& o) {
   const auto start = std::chrono::steady_clock::now();
   Checkpoints checkpoints(o.checkpoint_every);
   std::size_t next_imu = 0, rejected_shown = 0;
+  // Resuming: the scans the run had read (and the gyro samples up to them) are passed over.
+  for (std::size_t skipped = 0; skipped < pipeline.stats().scans;) {
+    auto next = reader.next();
+    if (!next) throw io::InputError(o.input + ": ends before the resumed run's last scan");
+    if (const auto* record = std::get_if<io::LogScan>(&*next)) {
+      const double sweep_end = record->scan.timestamp + record->scan.sweep_duration();
+      while (next_imu < imu.size() && imu[next_imu].time <= sweep_end) ++next_imu;
+      ++skipped;
+    }
+  }
   while (signals.received() == 0 && (o.max_scans == 0 || pipeline.stats().scans < o.max_scans)) {
     auto next = reader.next();
     if (!next) break;
@@ -171,7 +236,7 @@ int run(const RunOptions& o) {
     }
     progress.update(pipeline.stats().scans);
     if (r.accepted && checkpoints.due(record->scan.timestamp)) {
-      checkpoints.write(out, pipeline);
+      checkpoints.write(out, pipeline, input);
       map_builder.submit(pipeline.map_keyframes());
     }
   }
@@ -186,7 +251,7 @@ int run(const RunOptions& o) {
   const std::string unusable = fmt::format("{}: only {} of {} scans usable{}", o.input,
                                            stats.accepted, stats.scans, reasons);
   if (stats.accepted < 2) throw io::InputError(unusable);
-  info.input = o.input;
+  info.input = input;
   info.wall_time = wall;
   const Trajectory& online = pipeline.online_trajectory();
   info.log_duration = online.end_time() - online.start_time();
@@ -280,10 +345,13 @@ Command add_run_command(CLI::App& parent) {
                   "Reference trajectory (TUM or CARMEN log) to draw and score in the report");
   sub->add_option("--max-scans", o->max_scans, "Stop after this many scans");
   sub->add_option("--checkpoint-every", o->checkpoint_every,
-                  "Seconds of data between checkpoints (online.tum, trajectory.tum, graph.g2o "
-                  "written atomically as the run goes; 0: none)")
+                  "Seconds of data between checkpoints (online.tum, trajectory.tum, graph.g2o, "
+                  "session.a1s written atomically as the run goes; 0: none)")
       ->capture_default_str()
       ->check(number_at_least(0));
+  sub->add_flag("--resume", o->resume,
+                "Go on from the output directory's last checkpoint (session.a1s): the same input "
+                "and options, read on from where the run stopped");
   sub->add_flag("--no-clobber", o->no_clobber,
                 "Refuse an output directory holding an earlier run's outputs (default: replace "
                 "them)");

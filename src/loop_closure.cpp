@@ -70,6 +70,13 @@ LoopCloser::LoopCloser(const LoopSettings& loop, const PreprocessSettings& prepr
   correlative_.angular_window_deg = settings_.angular_window_deg;
 }
 
+void LoopCloser::restore(LoopCloserState state) {
+  kept_ = std::move(state.kept);
+  travel_at_closure_ = state.travel_at_closure;
+  travel_at_search_ = state.travel_at_search;
+  stats_ = std::move(state.stats);
+}
+
 bool LoopCloser::wants(const SE2& pose, const PoseGraph& graph) const {
   if (kept_.empty()) return true;
   const SE2 moved = graph.pose(kept_.back().pose).between(pose);

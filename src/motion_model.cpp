@@ -115,4 +115,10 @@ bool MotionModel::measures_turns() const {
   return (settings_.use_imu && !imu_.empty()) || (settings_.use_odometry && last_odometry_);
 }
 
+void MotionModel::restore(MotionState state) {
+  imu_ = std::move(state.imu);
+  last_odometry_ = state.last_odometry;
+  last_registered_ = state.last_registered;
+}
+
 }  // namespace a1slam

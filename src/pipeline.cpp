@@ -81,6 +81,59 @@ Pipeline::Pipeline(SlamConfig config)
              config_.global.loop_kernel_width, parallel_),
       global_(config_.global, config_.solver) {}
 
+Pipeline::Pipeline(SlamConfig config, PipelineState state) : Pipeline(std::move(config)) {
+  const std::size_t poses = state.graph.size();
+  const auto fail = [](const std::string& what) {
+    throw std::invalid_argument("pipeline state: " + what);
+  };
+  if (state.window.size() > static_cast<std::size_t>(config_.window.size))
+    fail("the window holds more keyframes than window.size");
+  for (std::size_t i = 0; i < state.window.size(); ++i) {
+    const Keyframe& k = state.window[i];
+    if (k.pose >= poses || !k.scan || (i > 0 && k.pose <= state.window[i - 1].pose))
+      fail("the window's keyframes are not graph poses in order");
+  }
+  std::size_t previous = 0;
+  for (std::size_t i = 0; i < state.loops.kept.size(); ++i) {
+    const StoredKeyframe& k = state.loops.kept[i];
+    if (k.pose >= poses || (i > 0 && k.pose <= previous) || !k.scan)
+      fail("the kept keyframes are not graph poses in order");
+    previous = k.pose;
+  }
+  if (!state.loops.kept.empty() && state.loops.kept.front().pose != 0)
+    fail("the first pose is not kept");
+  for (const std::size_t id : state.loop_factors) {
+    if (id >= state.graph.factors().size() || state.graph.factors()[id].kind != FactorKind::loop)
+      fail("a loop factor id is not a loop factor");
+  }
+  if (state.judged_factors > state.graph.factors().size())
+    fail("more factors judged than the graph holds");
+  if (state.online.size() != poses) fail("the online trajectory and the graph differ in length");
+  graph_ = std::move(state.graph);
+  for (Keyframe& k : state.window) window_.add(std::move(k));
+  motion_.restore(std::move(state.motion));
+  loops_.restore(std::move(state.loops));
+  online_ = std::move(state.online);
+  stats_ = std::move(state.stats);
+  judged_factors_ = state.judged_factors;
+  loop_factors_ = std::move(state.loop_factors);
+  if (state.global_solve_due) request_global_solve();
+}
+
+PipelineState Pipeline::state() const {
+  PipelineState s;
+  s.graph = graph_;
+  s.window.assign(window_.keyframes().begin(), window_.keyframes().end());
+  s.motion = motion_.state();
+  s.loops = loops_.state();
+  s.online = online_;
+  s.stats = stats_;
+  s.judged_factors = global_solve_ ? global_solve_->judged_before : judged_factors_;
+  s.loop_factors = loop_factors_;
+  s.global_solve_due = global_solve_ != nullptr || global_queued_;
+  return s;
+}
+
 Pipeline::~Pipeline() {
   if (global_done_.valid()) global_done_.wait();
 }
@@ -276,6 +329,7 @@ bool Pipeline::request_global_solve() {
 
 void Pipeline::copy_global_problem() {
   global_solve_ = std::make_unique<GlobalSolve>();
+  global_solve_->judged_before = judged_factors_;
   global_solve_->problem = global_.copy_kept(graph_, kept_poses(), loop_factors_, judged_factors_);
   judged_factors_ = graph_.factors().size();
 }

@@ -401,14 +401,12 @@ TimedPoints timed_points(const Scan& scan, const SweepMotion& motion, double ran
   return out;
 }
 
-// Builds what a scan needs to be a registration target: the nearest-neighbour index and the
-// bearing table.
+}  // namespace
+
 void index_points(PreparedScan* scan) {
   scan->index = scan->points.empty() ? nullptr : std::make_shared<NeighborIndex>(scan->points);
   scan->bearing_index = build_bearing_index(scan->points);
 }
-
-}  // namespace
 
 std::vector<Eigen::Vector2d> deskewed_points(const Scan& scan, const SweepMotion& motion,
                                              double range_min, double range_max) {

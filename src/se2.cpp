@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <stdexcept>
 
 namespace a1slam {
 
@@ -38,6 +39,14 @@ SE2::Matrix3 SE2::matrix() const {
   m.topLeftCorner<2, 2>() = rotation();
   m.topRightCorner<2, 1>() = translation();
   return m;
+}
+
+SE2 SE2::exactly(double x, double y, double theta, double cos_theta, double sin_theta) {
+  const double norm = cos_theta * cos_theta + sin_theta * sin_theta;
+  if (!std::isfinite(x) || !std::isfinite(y) ||
+      !(theta > -std::numbers::pi && theta <= std::numbers::pi) || !(std::abs(norm - 1.0) <= 1e-9))
+    throw std::invalid_argument("SE2::exactly: not a pose");
+  return {x, y, theta, cos_theta, sin_theta};
 }
 
 SE2 SE2::operator*(const SE2& other) const {

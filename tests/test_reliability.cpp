@@ -104,6 +104,46 @@ TEST(Reliability, AKilledRunLeavesItsLastCheckpoint) {
   EXPECT_GE(io::read_g2o(out / "graph.g2o").size(), 50u);
 }
 
+// ... and the run resumed from it ends as the run would have, bit for bit (solves at once, so
+// that both runs are repeatable).
+TEST(Reliability, AKilledRunResumedFromItsCheckpointEndsAsIfNeverStopped) {
+  test::TempDir dir;
+  const std::string repeatable = "--set global.background=false";
+  const auto run = start_long_run(dir, repeatable);
+  ASSERT_NE(run, nullptr);
+  const auto out = dir / "out";
+  ASSERT_TRUE(BackgroundCli::wait_for_file(out / "session.a1s", 60));
+  run->signal(SIGKILL);
+  EXPECT_EQ(run->wait(), 128 + SIGKILL);
+  const std::string log = (dir / "sim/scans.log").string();
+  const std::size_t saved = io::read_tum(out / "online.tum").size();
+  ASSERT_LT(saved, 4000u) << "killed before the end";
+
+  const auto wrong = cli("run " + log + " -q -o " + out.string() + " --resume");
+  EXPECT_NE(wrong.code, 0);
+  EXPECT_NE(
+      wrong.output.find(
+          "settings differ from this command's: global.background: false (here background: true)"),
+      std::string::npos)
+      << wrong.output;
+  const auto resumed = cli("run " + log + " -q -o " + out.string() + " --resume " + repeatable);
+  ASSERT_EQ(resumed.code, 0) << resumed.output;
+  const auto whole = cli("run " + log + " -q -o " + (dir / "whole").string() + " " + repeatable);
+  ASSERT_EQ(whole.code, 0) << whole.output;
+  EXPECT_EQ(io::read_file(out / "trajectory.tum"), io::read_file(dir / "whole/trajectory.tum"))
+      << "resumed after " << saved << " scans";
+  EXPECT_EQ(io::read_file(out / "online.tum"), io::read_file(dir / "whole/online.tum"));
+  const auto stats = nlohmann::json::parse(io::read_file(out / "stats.json"));
+  EXPECT_EQ(stats["scans"]["used"], 4000);
+
+  const auto elsewhere = cli("run " + (dir / "whole/trajectory.tum").string() + " -q -o " +
+                             out.string() + " --resume " + repeatable);
+  EXPECT_NE(elsewhere.output.find("--resume goes on with the same input"), std::string::npos)
+      << elsewhere.output;
+  const auto none = cli("run " + log + " -q -o " + (dir / "empty").string() + " --resume");
+  EXPECT_NE(none.output.find("no session.a1s to resume from"), std::string::npos) << none.output;
+}
+
 TEST(Reliability, AMapThatCannotBeMadeLeavesEveryOtherOutput) {
   test::TempDir dir;
   const std::string sim = (dir / "sim").string(), out = (dir / "out").string();

@@ -77,6 +77,14 @@ struct LoopClosure {
 /// Throws std::invalid_argument naming the bad field.
 void validate(const LoopSettings& settings);
 
+/// What a loop closer remembers, to be saved and restored.
+struct LoopCloserState {
+  std::vector<StoredKeyframe> kept;
+  double travel_at_closure = 0.0;  ///< travel of the newest keyframe at the last closure
+  double travel_at_search = -1e300;
+  LoopStats stats;
+};
+
 class LoopCloser {
  public:
   /// Keeps a reference to `parallel`: it must outlive the closer.
@@ -95,6 +103,8 @@ class LoopCloser {
 
   const std::vector<StoredKeyframe>& keyframes() const { return kept_; }
   const LoopStats& stats() const { return stats_; }
+  LoopCloserState state() const { return {kept_, travel_at_closure_, travel_at_search_, stats_}; }
+  void restore(LoopCloserState state);
 
  private:
   /// Kept keyframes within the search radius of the newest, nearest first, at most

@@ -57,6 +57,13 @@ struct Prediction {
   Eigen::Vector3d twist = Eigen::Vector3d::Zero();  ///< body frame (m/s, m/s, rad/s)
 };
 
+/// What a motion model remembers between scans (besides the graph), to be saved and restored.
+struct MotionState {
+  std::deque<std::pair<double, double>> imu;  ///< (time s, yaw rate rad/s), oldest first
+  std::optional<SE2> last_odometry;
+  bool last_registered = true;
+};
+
 class MotionModel {
  public:
   MotionModel(const MotionSettings& motion, const PriorSettings& prior);
@@ -88,6 +95,8 @@ class MotionModel {
   std::optional<double> scan_period(const PoseGraph& graph) const;
   /// Whether turns are measured (gyro samples, or odometry) rather than guessed.
   bool measures_turns() const;
+  MotionState state() const { return {imu_, last_odometry_, last_registered_}; }
+  void restore(MotionState state);
 
  private:
   double integrate_yaw(double from, double to) const;

@@ -115,10 +115,28 @@ struct PipelineStats {
   void count(const ScanResult& result);
 };
 
+/// Everything a pipeline carries from one scan to the next: what a session file keeps, so that
+/// a run can go on where it stopped.
+struct PipelineState {
+  PoseGraph graph;
+  std::vector<Keyframe> window;  ///< oldest first
+  MotionState motion;
+  LoopCloserState loops;
+  Trajectory online;
+  PipelineStats stats;
+  std::size_t judged_factors = 0;         ///< factors before this id took part in a global solve
+  std::vector<std::size_t> loop_factors;  ///< ids of the loop factors, in order
+  bool global_solve_due = false;          ///< a global solve was asked for and not yet done
+};
+
 class Pipeline {
  public:
   /// Validates the config (std::invalid_argument naming the field).
   explicit Pipeline(SlamConfig config);
+  /// Goes on from a saved state (made with the same config: the config is not in it). Throws
+  /// std::invalid_argument when the parts of the state do not fit together (a pose id beyond
+  /// the graph, a loop factor that is none, a window larger than window.size).
+  Pipeline(SlamConfig config, PipelineState state);
   ~Pipeline();                         ///< waits for a background solve
   Pipeline(const Pipeline&) = delete;  // its parts refer to each other
   Pipeline& operator=(const Pipeline&) = delete;
@@ -146,6 +164,9 @@ class Pipeline {
   const LoopStats& loop_stats() const { return loops_.stats(); }
   /// Every kept keyframe's scan with its current pose estimate, for MapBuilder / build_grid.
   std::vector<MapKeyframe> map_keyframes() const;
+  /// The state to go on from. A background solve still running is not in it: it is asked for
+  /// again when the state is restored (global_solve_due).
+  PipelineState state() const;
 
  private:
   /// Whether the scan's timestamp cannot be used (not finite, not after the last); if so the
@@ -198,6 +219,7 @@ class Pipeline {
   std::size_t judged_factors_ = 0;  // factors before this id took part in a global solve
   std::vector<std::size_t> loop_factors_;
   struct GlobalSolve {
+    std::size_t judged_before = 0;  // judged_factors_ before the copy
     KeptProblem problem;
     GlobalReport report;
     double seconds = 0.0;

@@ -63,6 +63,10 @@ struct PreparedScan {
   std::optional<std::size_t> seen_towards(const Eigen::Vector2d& query) const;
 };
 
+/// Builds what a prepared scan needs to be a registration target from its points: the
+/// nearest-neighbour index and the bearing table (a scan read back from a file needs them).
+void index_points(PreparedScan* scan);
+
 /// Prepares a scan, deskewed with `motion` (none: the beams as measured). Points without
 /// enough neighbours for a covariance are dropped. Never throws on bad ranges: an empty
 /// result is an empty scan.

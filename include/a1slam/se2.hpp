@@ -39,6 +39,13 @@ class SE2 {
   double x() const { return x_; }
   double y() const { return y_; }
   double theta() const { return theta_; }
+  /// The cos θ and sin θ the pose composes with (see above): a file that must give the pose
+  /// back bit for bit keeps them too.
+  double cos_theta() const { return cos_; }
+  double sin_theta() const { return sin_; }
+  /// A pose exactly as kept by cos_theta() and sin_theta(); std::invalid_argument unless θ is
+  /// in (-π, π] and (cos, sin) is within 1e-9 of unit length.
+  static SE2 exactly(double x, double y, double theta, double cos_theta, double sin_theta);
   Eigen::Vector2d translation() const { return {x_, y_}; }
   Eigen::Matrix2d rotation() const;
   /// (x, y, θ).

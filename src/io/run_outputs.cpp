@@ -12,6 +12,7 @@
 #include "a1slam/io/atomic_file.hpp"
 #include "a1slam/io/config_yaml.hpp"
 #include "a1slam/io/g2o.hpp"
+#include "a1slam/io/session.hpp"
 #include "a1slam/io/tum.hpp"
 
 namespace a1slam::io {
@@ -114,9 +115,9 @@ void write_map_outputs(const std::filesystem::path& dir, const OccupancyGrid& gr
 }
 
 const std::vector<std::string>& run_output_names() {
-  static const std::vector<std::string> names{"trajectory.tum", "online.tum",  "graph.g2o",
-                                              "stats.json",     "map.pgm",     "map.yaml",
-                                              "map.png",        "report.html", "ape_over_time.png"};
+  static const std::vector<std::string> names{
+      "trajectory.tum", "online.tum", "graph.g2o",   "stats.json",        "map.pgm",
+      "map.yaml",       "map.png",    "report.html", "ape_over_time.png", kSessionFile};
   return names;
 }
 
@@ -148,10 +149,12 @@ void prepare_output_dir(const std::filesystem::path& dir, bool refuse_existing) 
   for (const auto& name : existing) std::filesystem::remove(dir / name);
 }
 
-void write_checkpoint(const std::filesystem::path& dir, const Pipeline& pipeline) {
+void write_checkpoint(const std::filesystem::path& dir, const Pipeline& pipeline,
+                      const std::string& input) {
   write_tum(dir / "online.tum", pipeline.online_trajectory());
   write_tum(dir / "trajectory.tum", pipeline.trajectory());
   write_g2o(dir / "graph.g2o", pipeline.graph());
+  write_session(dir / kSessionFile, pipeline, input);
 }
 
 void finish_run(const std::filesystem::path& dir, Pipeline& pipeline, MapBuilder& map_builder,
@@ -181,6 +184,7 @@ void write_run_outputs(const std::filesystem::path& dir, const Pipeline& pipelin
   write_tum(dir / "trajectory.tum", trajectory);
   write_tum(dir / "online.tum", pipeline.online_trajectory());
   write_g2o(dir / "graph.g2o", pipeline.graph());
+  write_session(dir / kSessionFile, pipeline, info.input);
   std::vector<Curve> curves{{trajectory, {0.1, 0.35, 0.95}, "a1slam"}};
   Curve closures{{}, {0.1, 0.75, 0.2}, "loop closures", 0.6, true};
   for (const Factor& f : pipeline.graph().factors()) {

@@ -5,8 +5,10 @@
 #pragma once
 
 #include <unistd.h>
+#include <zlib.h>
 
 #include <cstdio>
+#include <cstring>
 #include <filesystem>
 #include <stdexcept>
 #include <string>
@@ -18,6 +20,7 @@
 #include "a1slam/io/config_yaml.hpp"
 #include "a1slam/io/g2o.hpp"
 #include "a1slam/io/log_reader.hpp"
+#include "a1slam/io/session.hpp"
 #include "a1slam/io/sim_files.hpp"
 #include "a1slam/io/tum.hpp"
 
@@ -29,11 +32,28 @@ inline std::filesystem::path input_file() {
          ("a1slam-fuzz-" + std::to_string(::getpid()) + ".input");
 }
 
+// A session with its size and checksum made to match its contents, so that the fuzzer's
+// mutations reach the sections instead of stopping at the checksum.
+inline void parse_session_contents(std::string_view bytes) {
+  constexpr std::size_t kHeader = 24;  // magic 8, version 4, size 8, CRC-32 4
+  std::string fixed(bytes);
+  if (fixed.size() >= kHeader) {
+    const std::uint64_t size = fixed.size() - kHeader;
+    const auto crc = static_cast<std::uint32_t>(
+        crc32(crc32(0L, Z_NULL, 0), reinterpret_cast<const Bytef*>(fixed.data() + kHeader),
+              static_cast<uInt>(size)));
+    std::memcpy(fixed.data() + 12, &size, sizeof size);
+    std::memcpy(fixed.data() + 20, &crc, sizeof crc);
+  }
+  io::restore_pipeline(io::parse_session(fixed, "fuzz.a1s"), "fuzz.a1s");
+}
+
 /// Feeds `bytes` to the parser called `parser`. Returns normally or throws io::InputError;
 /// anything else is a bug.
 inline void parse_as(std::string_view parser, std::string_view bytes) {
   const std::filesystem::path file = input_file();
   if (parser == "bag") return io::check_bag_structure(bytes, "fuzz.bag");
+  if (parser == "session") return parse_session_contents(bytes);
   if (parser == "config") {
     SlamConfig config;
     io::apply_config_yaml(std::string(bytes), "fuzz.yaml", &config);

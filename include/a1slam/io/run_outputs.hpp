@@ -45,8 +45,12 @@ const std::vector<std::string>& run_output_names();
 void prepare_output_dir(const std::filesystem::path& dir, bool refuse_existing);
 
 /// What a run writes as it goes, so that a kill loses at most one interval: the online and the
-/// current trajectories and the graph, each atomically.
-void write_checkpoint(const std::filesystem::path& dir, const Pipeline& pipeline);
+/// current trajectories, the graph and the session (`a1slam run --resume` goes on from it),
+/// each atomically. `input`: what the run reads.
+void write_checkpoint(const std::filesystem::path& dir, const Pipeline& pipeline,
+                      const std::string& input);
+/// The session file in a run's directory.
+inline constexpr const char* kSessionFile = "session.a1s";
 
 /// Percentiles (p50, p90, p99, max, mean) of each stage's time, in µs.
 std::string format_stats_json(const Pipeline& pipeline, const RunInfo& info);
