@@ -2,7 +2,9 @@
 // blocks of 1000 scans (it must stay flat as the trajectory grows), real-time factor, the
 // final batch solve and peak memory. Prints JSON.
 //   bench_pipeline [--scans 10000] [--beams 720] [--rate 10] [--window 12] [--threads 2]
-//                  [--set section.key=value]...   (any setting, as `a1slam run --set`)
+//                  [--still 0] [--set section.key=value]...   (any setting, as `a1slam run --set`)
+// --still N: then N more scans standing still (the last scan seen again), with the memory and
+// the graph's growth over them.
 #include <unistd.h>
 
 #include <algorithm>
@@ -42,7 +44,7 @@ double median(std::vector<double> v) {
 
 int main(int argc, char** argv) {
   using namespace a1slam;
-  std::size_t scans = 10000;
+  std::size_t scans = 10000, still = 0;
   int beams = 720, window = 12, threads = 2;
   double rate = 10.0;
   std::vector<std::string> assignments;
@@ -53,6 +55,8 @@ int main(int argc, char** argv) {
       assignments.emplace_back(argv[i + 1]);
     else if (flag == "--scans")
       scans = static_cast<std::size_t>(value);
+    else if (flag == "--still")
+      still = static_cast<std::size_t>(value);
     else if (flag == "--beams")
       beams = static_cast<int>(value);
     else if (flag == "--rate")
@@ -98,6 +102,20 @@ int main(int argc, char** argv) {
   }
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  nlohmann::json standing;
+  if (still > 0) {
+    const double rss_before = resident_mib();
+    const std::size_t factors_before = pipeline.graph().factors().size();
+    Scan again = run.scans.back();
+    for (std::size_t i = 0; i < still; ++i) {
+      again.timestamp += 1.0 / rate;
+      pipeline.add_scan(again);
+    }
+    standing = {{"scans", still},
+                {"resident_growth_mib", resident_mib() - rss_before},
+                {"factors_added", pipeline.graph().factors().size() - factors_before},
+                {"standing_still_scans", pipeline.stats().standing_still}};
+  }
   const auto batch_start = std::chrono::steady_clock::now();
   const SolveReport batch = pipeline.optimize_all();
   const double batch_seconds =
@@ -143,6 +161,7 @@ int main(int argc, char** argv) {
       {"ms_per_scan", 1000.0 * wall / static_cast<double>(run.scans.size())},
       {"real_time_factor", duration / wall},
       {"blocks_of_1000", blocks},
+      {"standing_still", standing},
       {"batch_solve",
        {{"seconds", batch_seconds},
         {"iterations", batch.iterations},

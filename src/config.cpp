@@ -36,6 +36,8 @@ void SlamConfig::validate() const {
   require(window.size >= 1 && window.size <= 1000, "window.size", "must be between 1 and 1000");
   require(non_negative(window.keyframe_distance), "window.keyframe_distance", "must be >= 0");
   require(non_negative(window.keyframe_angle), "window.keyframe_angle", "must be >= 0");
+  require(non_negative(window.still_distance), "window.still_distance", "must be >= 0");
+  require(non_negative(window.still_angle_deg), "window.still_angle_deg", "must be >= 0");
   require(positive(factors.sigma_x), "factors.sigma_x", "must be > 0");
   require(positive(factors.sigma_y), "factors.sigma_y", "must be > 0");
   require(positive(factors.sigma_theta_deg), "factors.sigma_theta_deg", "must be > 0");

@@ -60,6 +60,7 @@ void PipelineStats::count(const ScanResult& r) {
   if (r.correlative != CorrelativeOutcome::not_run) ++correlative[r.correlative];
   redeskews += r.redeskewed ? 1 : 0;
   motion_only += r.motion_only ? 1 : 0;
+  standing_still += r.standing_still ? 1 : 0;
   turn_hypotheses += r.turn_hypothesis ? 1 : 0;
   kept_keyframes += r.kept ? 1 : 0;
   if (r.inferred_sweep_time > 0.0) {
@@ -158,6 +159,7 @@ ScanResult Pipeline::add_scan(const Scan& as_given, const std::optional<SE2>& od
   if (rejected_points(*prepared, scan, &out)) return out;
   const FrontEndResult registered = front_end_.register_scan(scan, std::move(prepared), predicted);
   out.timings.registration = clock.lap_us();
+  const std::size_t first_factor = graph_.factors().size();
   out.pose = add_pose_and_factors(registered, odom, &out);
   if (jumped) {
     motion_.restart_odometry(*given);
@@ -165,7 +167,7 @@ ScanResult Pipeline::add_scan(const Scan& as_given, const std::optional<SE2>& od
   }
   solve_window(out.pose);
   out.timings.solve = clock.lap_us();
-  update_window(out.pose, registered.scan, scan, &out);
+  update_window(out.pose, first_factor, registered.scan, scan, &out);
   out.timings.total =
       out.timings.preprocess + out.timings.registration + out.timings.solve + clock.lap_us();
   return accept(std::move(out));
@@ -282,10 +284,19 @@ void Pipeline::solve_window(std::size_t pose) {
   stats_.window_iterations += static_cast<std::size_t>(report.iterations);
 }
 
-void Pipeline::update_window(std::size_t pose, std::shared_ptr<const PreparedScan> scan,
-                             const Scan& raw, ScanResult* out) {
+void Pipeline::update_window(std::size_t pose, std::size_t first_factor,
+                             std::shared_ptr<const PreparedScan> scan, const Scan& raw,
+                             ScanResult* out) {
   const SE2 newest = window_.empty() ? SE2() : graph_.pose(window_.keyframes().back().pose);
-  if (!window_.wants_keyframe(graph_.pose(pose), newest)) return;
+  if (!window_.wants_keyframe(graph_.pose(pose), newest)) {
+    if (window_.standing_still(graph_.pose(pose), newest)) {
+      // Its pose is known now; later solves would only hold it where it is, and a robot
+      // standing still for an hour must not fill the graph with them.
+      graph_.remove_factors_from(first_factor);
+      out->standing_still = true;
+    }
+    return;
+  }
   out->keyframe = true;
   graph_.set_keyframe(pose, true);
   window_.add({pose, scan});

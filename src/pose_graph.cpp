@@ -68,6 +68,16 @@ std::size_t PoseGraph::add_factor(const Factor& factor) {
   return id;
 }
 
+void PoseGraph::remove_factors_from(std::size_t first) {
+  while (factors_.size() > first) {
+    const Factor& f = factors_.back();
+    // The newest factor is the newest entry of each of its poses' lists.
+    adjacency_[f.from].pop_back();
+    if (f.to != f.from) adjacency_[f.to].pop_back();
+    factors_.pop_back();
+  }
+}
+
 void PoseGraph::set_kernel(std::size_t factor, RobustKernel kernel, double width) {
   factors_.at(factor).kernel = kernel;
   factors_[factor].kernel_width = width;

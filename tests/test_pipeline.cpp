@@ -150,6 +150,42 @@ TEST(Pipeline, DeterministicWhateverTheThreadCount) {
   }
 }
 
+// A robot that stops (its last scan, seen again and again): every scan keeps its pose, but once
+// it has settled no keyframe and no factor is added while it stands still, so the graph grows by
+// poses alone.
+TEST(Pipeline, StandingStillAddsNothingButPoses) {
+  sim::SimulationSettings s = sim::preset("a1_2");
+  s.path.duration = 5.0;
+  const sim::SimulatedRun sim = sim::simulate(s);
+  Pipeline pipeline{SlamConfig{}};
+  for (const Scan& scan : sim.scans) pipeline.add_scan(scan);
+  Scan still = sim.scans.back();
+  std::size_t factors = 0, keyframes = 0;
+  SE2 settled;
+  const std::size_t seconds = 100, settle = 50;
+  for (std::size_t i = 1; i <= 10 * seconds; ++i) {
+    still.timestamp += 0.1;
+    const ScanResult r = pipeline.add_scan(still);
+    ASSERT_TRUE(r.accepted);
+    if (i == settle) {  // the motion model has stopped too: from here on nothing but poses
+      factors = pipeline.graph().factors().size();
+      keyframes = pipeline.stats().keyframes;
+      settled = r.T_world_scan;
+    } else if (i > settle) {
+      ASSERT_LT((r.T_world_scan.translation() - settled.translation()).norm(), 1e-3) << i;
+      EXPECT_TRUE(r.standing_still) << i;
+    }
+  }
+  EXPECT_EQ(pipeline.graph().factors().size(), factors);
+  EXPECT_EQ(pipeline.stats().keyframes, keyframes);
+  EXPECT_GE(pipeline.stats().standing_still, 10 * seconds - settle);
+  EXPECT_EQ(pipeline.graph().size(), sim.scans.size() + 10 * seconds);
+  pipeline.optimize_all();
+  EXPECT_LT(
+      (pipeline.trajectory().poses().back().pose.translation() - settled.translation()).norm(),
+      1e-3);
+}
+
 TEST(Pipeline, RejectsBadScansWithReasonsAndKeepsGoing) {
   sim::SimulationSettings s = sim::preset("a1_2");
   s.path.duration = 3.0;

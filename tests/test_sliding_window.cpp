@@ -14,10 +14,20 @@ TEST(SlidingWindow, KeepsTheLastNKeyframesInOrder) {
   EXPECT_EQ(window.keyframes().back().pose, 4u);
 }
 
-TEST(SlidingWindow, EveryScanIsAKeyframeWithoutThresholds) {
+TEST(SlidingWindow, EveryScanThatMovedIsAKeyframeWithoutThresholds) {
   SlidingWindow window(WindowSettings{});
   window.add({0, nullptr});
-  EXPECT_TRUE(window.wants_keyframe(SE2(0.001, 0, 0), SE2()));
+  EXPECT_TRUE(window.wants_keyframe(SE2(0.004, 0, 0), SE2()));
+  EXPECT_TRUE(window.wants_keyframe(SE2(0, 0, 0.3 * kRadPerDeg), SE2()));
+  // Standing still (within 3 mm and 0.2 degrees of the newest keyframe): no keyframe.
+  EXPECT_FALSE(window.wants_keyframe(SE2(0.002, 0.002, 0.1 * kRadPerDeg), SE2()));
+  EXPECT_TRUE(window.standing_still(SE2(0.002, 0.002, 0.1 * kRadPerDeg), SE2()));
+  WindowSettings off;
+  off.still_distance = off.still_angle_deg = 0.0;
+  SlidingWindow every(off);
+  every.add({0, nullptr});
+  EXPECT_TRUE(every.wants_keyframe(SE2(0.001, 0, 0), SE2()));
+  EXPECT_FALSE(every.standing_still(SE2(), SE2()));
 }
 
 TEST(SlidingWindow, DistanceAndAngleThresholds) {

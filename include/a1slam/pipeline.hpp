@@ -76,6 +76,8 @@ struct ScanResult {
   bool turn_hypothesis =
       false;  ///< registered under a turn-rate hypothesis (most of the window failed otherwise)
   bool motion_only = false;  ///< no registration made a factor: held by the motion model alone
+  /// Within window.still_* of the newest keyframe: no keyframe, and its factors not kept.
+  bool standing_still = false;
   /// s; the sweep time given to a 360° scan without beam timing (0: none was needed)
   double inferred_sweep_time = 0.0;
   bool kept = false;              ///< kept beyond the window (for loop closures and the map)
@@ -97,6 +99,7 @@ struct PipelineStats {
   std::map<CorrelativeOutcome, std::size_t> correlative;  ///< correlative matcher runs by outcome
   std::size_t redeskews = 0;
   std::size_t motion_only = 0;
+  std::size_t standing_still = 0;     ///< scans that had not moved from the newest keyframe
   std::size_t odometry_jumps = 0;     ///< odometry steps faster than any robot, not used
   std::size_t imu_ignored = 0;        ///< gyro samples not finite, out of order or beyond any gyro
   std::size_t turn_hypotheses = 0;    ///< scans registered under a turn-rate hypothesis
@@ -182,8 +185,10 @@ class Pipeline {
   std::size_t add_pose_and_factors(const FrontEndResult& registered,
                                    const std::optional<SE2>& odometry, ScanResult* out);
   void solve_window(std::size_t pose);
-  void update_window(std::size_t pose, std::shared_ptr<const PreparedScan> scan, const Scan& raw,
-                     ScanResult* out);
+  /// Makes the scan a keyframe when it is due; drops its factors (from `first_factor` on) when
+  /// it stands still.
+  void update_window(std::size_t pose, std::size_t first_factor,
+                     std::shared_ptr<const PreparedScan> scan, const Scan& raw, ScanResult* out);
   /// Keeps the keyframe beyond the window when it is due; adds the loop closures found for it
   /// and solves the whole graph when there are any.
   void keep_and_close_loops(std::size_t pose, const PreparedScan& scan, const Scan& raw,

@@ -1,5 +1,6 @@
 // pose_graph.hpp — SE(2) poses and the factors between them: a prior, skip factors from scan
-// registration, odometry, motion-model and loop factors. The graph never deletes.
+// registration, odometry, motion-model and loop factors. The graph deletes only its newest
+// factors (those of a scan that turned out to stand still), so factor ids never change.
 //
 // A relative factor i → j measures T_i_j = T_i⁻¹ T_j. Its error is
 //   e = [R_iᵀ (t_j − t_i) − t_ij,  wrap(θ_j − θ_i − θ_ij)]
@@ -46,6 +47,8 @@ class PoseGraph {
   /// Adds a factor; throws std::invalid_argument for unknown poses or non-finite values.
   std::size_t add_factor(const Factor& factor);
   void set_keyframe(std::size_t pose, bool keyframe) { keyframe_[pose] = keyframe; }
+  /// Removes the factors from id `first` on (the newest ones).
+  void remove_factors_from(std::size_t first);
   /// Changes a factor's robust kernel (graduated non-convexity widens and narrows it).
   void set_kernel(std::size_t factor, RobustKernel kernel, double width);
 

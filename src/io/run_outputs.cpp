@@ -73,6 +73,7 @@ std::string format_stats_json(const Pipeline& pipeline, const RunInfo& info) {
   j["front_end"] = {{"anchors", by_name(s.anchors)}, {"correlative", by_name(s.correlative)}};
   j["motion"] = {{"redeskews", s.redeskews},
                  {"motion_only_scans", s.motion_only},
+                 {"standing_still_scans", s.standing_still},
                  {"turn_hypotheses", s.turn_hypotheses},
                  {"imu_ignored", s.imu_ignored},
                  {"odometry_jumps", s.odometry_jumps}};

@@ -308,8 +308,9 @@ void write_stats(const PipelineStats& s, Writer* w) {
   w->counts(s.rejected);
   w->counts(s.anchors);
   w->counts(s.correlative);
-  for (const std::size_t n : {s.redeskews, s.motion_only, s.odometry_jumps, s.imu_ignored,
-                              s.turn_hypotheses, s.window_iterations, s.inferred_sweeps})
+  for (const std::size_t n :
+       {s.redeskews, s.motion_only, s.standing_still, s.odometry_jumps, s.imu_ignored,
+        s.turn_hypotheses, s.window_iterations, s.inferred_sweeps})
     w->u64(n);
   w->f64(s.inferred_sweep_time);
   w->u64(s.kept_keyframes);
@@ -333,8 +334,9 @@ PipelineStats read_stats(Reader r) {
   s.rejected = r.counts(kLastRejection);
   s.anchors = r.counts(kLastAnchor);
   s.correlative = r.counts(kLastCorrelative);
-  for (std::size_t* n : {&s.redeskews, &s.motion_only, &s.odometry_jumps, &s.imu_ignored,
-                         &s.turn_hypotheses, &s.window_iterations, &s.inferred_sweeps})
+  for (std::size_t* n :
+       {&s.redeskews, &s.motion_only, &s.standing_still, &s.odometry_jumps, &s.imu_ignored,
+        &s.turn_hypotheses, &s.window_iterations, &s.inferred_sweeps})
     *n = r.u64();
   s.inferred_sweep_time = r.f64();
   s.kept_keyframes = r.u64();
