@@ -93,6 +93,7 @@ int main(int argc, char** argv) {
   std::vector<ScanResult> results;
   results.reserve(run.scans.size());
   std::vector<double> block_rss;  // MiB resident at the start of each block of 1000 scans
+  const double before_run = resident_mib();  // the simulated run itself, held by the benchmark
   const auto start = std::chrono::steady_clock::now();
   for (const Scan& scan : run.scans) {
     if (results.size() % 1000 == 0) block_rss.push_back(resident_mib());
@@ -176,6 +177,8 @@ int main(int argc, char** argv) {
         {"global_solve_seconds", pipeline.stats().global_seconds},
         {"global_lag_scans", pipeline.stats().global_lag_scans}}},
       {"peak_memory_mib", io::peak_memory_mib()},
+      {"resident_before_run_mib", before_run},
+      {"pipeline_peak_mib", io::peak_memory_mib() - before_run},
       {"redeskews", pipeline.stats().redeskews},
       {"window_iterations_per_scan",
        static_cast<double>(pipeline.stats().window_iterations) /
