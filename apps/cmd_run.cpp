@@ -125,16 +125,16 @@ std::string first_difference(const std::string& had, const std::string& wanted) 
   return "";
 }
 
-// The run to go on from (--resume): its session, checked against this command's input and
-// settings, which must be the run's own.
-io::Session session_to_resume(const RunOptions& o, const SlamConfig& config) {
+// The run to go on from (--resume): its session, checked against this command's input (an
+// absolute path) and settings, which must be the run's own.
+io::Session session_to_resume(const RunOptions& o, const std::string& input,
+                              const SlamConfig& config) {
   const std::filesystem::path file = std::filesystem::path(o.output) / io::kSessionFile;
   if (!std::filesystem::exists(file)) {
     throw io::InputError(o.output + ": no " + io::kSessionFile +
                          " to resume from (checkpoints write it; --checkpoint-every 0 does not)");
   }
   io::Session session = io::read_session(file);
-  const std::string input = std::filesystem::absolute(o.input).lexically_normal().string();
   if (session.input != input) {
     throw io::InputError(file.string() + ": the run read " + session.input + ", not " + input +
                          ": --resume goes on with the same input");
@@ -188,7 +188,7 @@ int run(const RunOptions& o) {
   const std::string input = std::filesystem::absolute(o.input).lexically_normal().string();
   std::unique_ptr<Pipeline> owned;
   if (o.resume) {
-    owned = io::restore_pipeline(session_to_resume(o, config), o.output);
+    owned = io::restore_pipeline(session_to_resume(o, input, config), o.output);
   } else {
     io::prepare_output_dir(out, o.no_clobber);
     owned = std::make_unique<Pipeline>(config);

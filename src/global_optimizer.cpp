@@ -124,7 +124,6 @@ KeptProblem GlobalOptimizer::copy_kept(const PoseGraph& graph, std::vector<std::
     throw std::invalid_argument("GlobalOptimizer::copy_kept: the first pose must be kept");
   KeptProblem problem;
   PoseGraph& reduced = problem.reduced;
-  problem.graph_factors = graph.factors().size();
   problem.graph_poses = graph.size();
   std::vector<std::size_t> slot(graph.size(), kept.size());  // full pose id -> reduced id
   for (std::size_t i = 0; i < kept.size(); ++i) {

@@ -330,12 +330,14 @@ bool Pipeline::request_global_solve() {
   copy_global_problem();
   if (!config_.global.background) return collect_global_solve(true);
   GlobalSolve* job = global_solve_.get();
-  global_done_ = std::async(std::launch::async, [this, job] {
-    Stopwatch clock;
-    job->report = global_.solve(job->problem);
-    job->seconds = 1e-6 * clock.lap_us();
-  });
+  global_done_ = std::async(std::launch::async, [this, job] { solve_global_problem(job); });
   return false;
+}
+
+void Pipeline::solve_global_problem(GlobalSolve* job) const {
+  Stopwatch clock;
+  job->report = global_.solve(job->problem);
+  job->seconds = 1e-6 * clock.lap_us();
 }
 
 void Pipeline::copy_global_problem() {
@@ -351,10 +353,8 @@ bool Pipeline::collect_global_solve(bool wait) {
     if (!wait && global_done_.wait_for(std::chrono::seconds(0)) != std::future_status::ready)
       return false;
     global_done_.get();  // rethrows what the solve threw
-  } else {               // synchronous
-    Stopwatch clock;
-    global_solve_->report = global_.solve(global_solve_->problem);
-    global_solve_->seconds = 1e-6 * clock.lap_us();
+  } else {
+    solve_global_problem(global_solve_.get());  // synchronous
   }
   const std::unique_ptr<GlobalSolve> done = std::move(global_solve_);
   GlobalOptimizer::apply(done->problem, graph_);

@@ -55,7 +55,6 @@ struct KeptProblem {
   std::vector<SE2> copied;            ///< their estimates when copied
   std::vector<std::size_t> loop_ids;  ///< full-graph ids of the reduced graph's loop factors
   std::size_t first_graduated = 0;    ///< reduced factor id from which loops are graduated
-  std::size_t graph_factors = 0;      ///< factors in the full graph when copied
   std::size_t graph_poses = 0;        ///< poses in the full graph when copied
 };
 

@@ -229,6 +229,8 @@ class Pipeline {
     GlobalReport report;
     double seconds = 0.0;
   };
+  /// Solves a copied problem, timed (on the solve's thread, or the scan's when synchronous).
+  void solve_global_problem(GlobalSolve* job) const;
   // Owned by the solve's thread from copy to collection; the scan's thread then takes it back.
   std::unique_ptr<GlobalSolve> global_solve_;
   std::future<void> global_done_;

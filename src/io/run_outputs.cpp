@@ -181,11 +181,8 @@ void finish_run(const std::filesystem::path& dir, Pipeline& pipeline, MapBuilder
 
 void write_run_outputs(const std::filesystem::path& dir, const Pipeline& pipeline,
                        const RunInfo& info, const OccupancyGrid* grid) {
+  write_checkpoint(dir, pipeline, info.input);
   const Trajectory trajectory = pipeline.trajectory();
-  write_tum(dir / "trajectory.tum", trajectory);
-  write_tum(dir / "online.tum", pipeline.online_trajectory());
-  write_g2o(dir / "graph.g2o", pipeline.graph());
-  write_session(dir / kSessionFile, pipeline, info.input);
   std::vector<Curve> curves{{trajectory, {0.1, 0.35, 0.95}, "a1slam"}};
   Curve closures{{}, {0.1, 0.75, 0.2}, "loop closures", 0.6, true};
   for (const Factor& f : pipeline.graph().factors()) {
