@@ -47,6 +47,8 @@ TEST(ConfigYaml, UnknownKeysAndBadValuesNameFileLineAndKey) {
       {"threads: [1, 2]\n", "t.yaml:1: 'threads' must be a single value"},
       {"window: [\n", "t.yaml:"},
       {"- 1\n- 2\n", "t.yaml: a config file is a YAML map"},
+      {"window:\n  ? size: 5\n", "t.yaml:2: a key must be a plain name"},
+      {"? [a, b]\n: 1\n", "t.yaml:1: a key must be a plain name"},
   };
   for (const auto& [text, expected] : cases) {
     try {

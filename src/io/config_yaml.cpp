@@ -95,9 +95,11 @@ using SeenKeys = std::map<std::string, int>;
 void apply_node(const YAML::Node& node, const std::string& prefix, const std::string& name,
                 SlamConfig* config, SeenKeys* seen) {
   for (const auto& kv : node) {
-    const std::string key = prefix + kv.first.as<std::string>();
     const int line = kv.first.Mark().line + 1;
     const std::string where = fmt::format("{}:{}: ", name, line);
+    // YAML allows a map or a list as a key ("? a: 1"); a setting's name is always plain text.
+    if (!kv.first.IsScalar()) throw InputError(where + "a key must be a plain name");
+    const std::string key = prefix + kv.first.Scalar();
     if (const auto [first, fresh] = seen->emplace(key, line); !fresh)
       throw InputError(
           fmt::format("{}duplicate key '{}' (first on line {})", where, key, first->second));
@@ -127,7 +129,13 @@ void apply_config_yaml(const std::string& text, const std::string& name, SlamCon
   if (root.IsNull()) return;
   if (!root.IsMap()) throw InputError(name + ": a config file is a YAML map of sections");
   SeenKeys seen;
-  apply_node(root, "", name, config, &seen);
+  // The walk reads only plain keys and values; should yaml-cpp still refuse a node, the
+  // error names the line rather than escaping as a library exception.
+  try {
+    apply_node(root, "", name, config, &seen);
+  } catch (const YAML::Exception& e) {
+    throw InputError(fmt::format("{}:{}: {}", name, e.mark.line + 1, e.msg));
+  }
 }
 
 void load_config(const std::filesystem::path& path, SlamConfig* config) {

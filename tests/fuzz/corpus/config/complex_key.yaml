@@ -1,0 +1,4 @@
+window:
+  ? size: 5
+map:
+  resolution: 0.05
