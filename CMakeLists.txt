@@ -28,6 +28,10 @@ find_package(PNG REQUIRED)
 find_package(Threads REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(CAIRO REQUIRED IMPORTED_TARGET cairo)
+# ROS 2 bags: SQLite3 storage, MCAP chunk compression.
+find_package(SQLite3 REQUIRED)
+pkg_check_modules(ZSTD REQUIRED IMPORTED_TARGET libzstd)
+pkg_check_modules(LZ4 REQUIRED IMPORTED_TARGET liblz4)
 
 add_library(a1slam_warnings INTERFACE)
 target_compile_options(a1slam_warnings INTERFACE -Wall -Wextra -Wpedantic)
@@ -60,9 +64,11 @@ endif()
 add_library(a1slam_io
   src/io/atomic_file.cpp src/io/carmen.cpp src/io/tum.cpp src/io/sim_files.cpp
   src/io/config_yaml.cpp src/io/g2o.cpp src/io/log_reader.cpp src/io/run_outputs.cpp src/io/map_files.cpp
-  src/io/bag_structure.cpp src/io/session.cpp)
+  src/io/bag_structure.cpp src/io/session.cpp src/io/bag_source.cpp
+  src/io/cdr.cpp src/io/ros2_messages.cpp src/io/mcap.cpp src/io/sqlite_bag.cpp src/io/ros2_bag.cpp)
 add_library(a1slam::io ALIAS a1slam_io)
 target_link_libraries(a1slam_io PUBLIC a1slam_core PRIVATE yaml-cpp ZLIB::ZLIB PNG::PNG PkgConfig::CAIRO
+  SQLite::SQLite3 PkgConfig::ZSTD PkgConfig::LZ4
   $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> fmt::fmt $<BUILD_INTERFACE:a1slam_warnings>)
 set_target_properties(a1slam_io PROPERTIES EXPORT_NAME io)
 if(A1SLAM_HAVE_ROS)

@@ -8,6 +8,8 @@
 
 #include "a1slam/io/atomic_file.hpp"
 #include "a1slam/io/carmen.hpp"
+#include "a1slam/io/ros2_bag.hpp"
+#include "a1slam/io/ros2_messages.hpp"
 #include "commands.hpp"
 
 namespace a1slam::app {
@@ -19,7 +21,50 @@ struct InfoOptions {
   bool strict = false;
 };
 
+// What a1slam reads of a ROS 2 bag's topic.
+std::string use_of(const io::Ros2Topic& topic) {
+  const std::string t = io::canonical_ros2_type(topic.type);
+  if (t == io::ros2_types::kLaserScan) return "scans";
+  if (t == io::ros2_types::kImu) return "gyro";
+  if (t == io::ros2_types::kOdometry) return "odometry";
+  if (t == io::ros2_types::kTf && topic.name == "/tf_static") return "laser mount";
+  return "-";
+}
+
+int run_ros2_info(const std::string& path) {
+  const io::Ros2BagContents bag = io::inspect_ros2_bag(path);
+  fmt::print("file:          {}\n", path);
+  fmt::print("format:        rosbag2, {} storage, {} file{}{}\n", bag.storage, bag.files.size(),
+             bag.files.size() == 1 ? "" : "s",
+             bag.metadata_version > 0
+                 ? fmt::format(", metadata.yaml version {}", bag.metadata_version)
+                 : std::string(", no metadata.yaml"));
+  for (std::size_t i = 0; i < bag.files.size(); ++i)
+    fmt::print("  {}: {}\n", bag.files[i].filename().string(), bag.file_descriptions[i]);
+  if (bag.messages > 0) {
+    fmt::print("messages:      {}, log time {:.3f} .. {:.3f} s, duration {:.1f} s\n", bag.messages,
+               static_cast<double>(bag.start_ns) * 1e-9, static_cast<double>(bag.end_ns) * 1e-9,
+               static_cast<double>(bag.end_ns - bag.start_ns) * 1e-9);
+  } else {
+    fmt::print("messages:      0\n");
+  }
+  std::size_t name_width = 5, type_width = 4;
+  for (const auto& t : bag.topics) {
+    name_width = std::max(name_width, t.name.size());
+    type_width = std::max(type_width, t.type.size());
+  }
+  fmt::print("topics:        {}\n", bag.topics.size());
+  fmt::print("  {:<{}}  {:<{}}  {:<12}  {:>8}  {}\n", "topic", name_width, "type", type_width,
+             "format", "messages", "read as");
+  for (const auto& t : bag.topics)
+    fmt::print("  {:<{}}  {:<{}}  {:<12}  {:>8}  {}\n", t.name, name_width, t.type, type_width,
+               t.serialization_format, t.message_count, use_of(t));
+  for (const auto& w : bag.warnings) fmt::print("warning:       {}\n", w);
+  return 0;
+}
+
 int run_info(const InfoOptions& options) {
+  if (io::is_ros2_bag(options.path)) return run_ros2_info(options.path);
   std::size_t warnings = 0;
   io::CarmenOptions reader_options;
   reader_options.strict = options.strict;
@@ -104,8 +149,12 @@ int run_info(const InfoOptions& options) {
 Command add_info_command(CLI::App& parent) {
   auto options = std::make_shared<InfoOptions>();
   CLI::App* sub =
-      parent.add_subcommand("info", "Summarise a log: scans, beams, duration, rate, odometry");
-  sub->add_option("log", options->path, "CARMEN log (.log, .clf, .log.gz)")->required();
+      parent.add_subcommand("info",
+                            "Summarise a log (scans, beams, duration, rate, odometry) or list a "
+                            "ROS 2 bag's topics");
+  sub->add_option("log", options->path,
+                  "CARMEN log (.log, .clf, .log.gz), or ROS 2 bag (rosbag2 folder, .mcap, .db3)")
+      ->required();
   sub->add_flag("--strict", options->strict,
                 "Treat a malformed line as an error instead of skipping it");
   return {sub, [options] { return run_info(*options); }};

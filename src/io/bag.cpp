@@ -12,6 +12,7 @@
 
 #include "a1slam/io/atomic_file.hpp"
 #include "a1slam/io/bag_structure.hpp"
+#include "bag_topics.hpp"
 #include "ros_geometry.hpp"
 
 namespace a1slam::io {
@@ -26,34 +27,6 @@ using ros_geometry::quaternion_of;
 using ros_geometry::yaw_of;
 
 ros::Time stamp(double t) { return ros::Time(std::max(t, 0.0)); }
-
-// Picks the topic of `type`: the requested one (checked), else the only one of that type.
-std::string choose(const std::map<std::string, std::string>& types, const std::string& wanted,
-                   const char* type, bool required, const std::string& bag) {
-  if (!wanted.empty()) {
-    const auto it = types.find(wanted);
-    if (it == types.end()) throw InputError(bag + ": no topic '" + wanted + "' in the bag");
-    if (it->second != type) {
-      throw InputError(bag + ": topic '" + wanted + "' has type " + it->second + ", expected " +
-                       type);
-    }
-    return wanted;
-  }
-  std::vector<std::string> found;
-  for (const auto& [topic, t] : types) {
-    if (t == type) found.push_back(topic);
-  }
-  if (found.empty()) {
-    if (required) throw InputError(bag + ": no " + std::string(type) + " topic in the bag");
-    return {};
-  }
-  if (found.size() > 1) {
-    std::string list;
-    for (const auto& f : found) list += (list.empty() ? "" : ", ") + f;
-    throw InputError(bag + ": several " + std::string(type) + " topics (" + list + "): choose one");
-  }
-  return found.front();
-}
 
 }  // namespace
 
@@ -79,9 +52,9 @@ BagReader::BagReader(const std::filesystem::path& path, const BagTopics& topics)
     std::map<std::string, std::string> types;
     rosbag::View all(b.bag);
     for (const rosbag::ConnectionInfo* c : all.getConnections()) types[c->topic] = c->datatype;
-    b.topics.scan = choose(types, topics.scan, kScanType, true, b.name);
-    b.topics.imu = choose(types, topics.imu, kImuType, false, b.name);
-    b.topics.odometry = choose(types, topics.odometry, kOdomType, false, b.name);
+    b.topics.scan = choose_topic(types, topics.scan, kScanType, true, b.name);
+    b.topics.imu = choose_topic(types, topics.imu, kImuType, false, b.name);
+    b.topics.odometry = choose_topic(types, topics.odometry, kOdomType, false, b.name);
     std::vector<std::string> wanted{b.topics.scan};
     if (!b.topics.imu.empty()) wanted.push_back(b.topics.imu);
     if (!b.topics.odometry.empty()) wanted.push_back(b.topics.odometry);

@@ -61,6 +61,10 @@ LogReader::LogReader(const std::filesystem::path& path, const LogOptions& option
     bag_ = std::make_unique<BagReader>(path, options.topics);
     return;
   }
+  if (is_ros2_bag(path)) {
+    bag_ = std::make_unique<Ros2BagReader>(path, options.topics);
+    return;
+  }
   CarmenOptions carmen;
   carmen.strict = options.strict;
   carmen.sweep_time = options.sweep_time;
@@ -123,11 +127,7 @@ std::size_t LogReader::count_scans() const {
 }
 
 std::string LogReader::summary() const {
-  if (bag_) {
-    const BagTopics t = bag_->topics();
-    return fmt::format("bag: scans on {}, gyro on {}, odometry on {}", t.scan,
-                       t.imu.empty() ? "-" : t.imu, t.odometry.empty() ? "-" : t.odometry);
-  }
+  if (bag_) return bag_->describe();
   const auto& c = carmen_->counts();
   std::size_t skipped = 0;
   for (const auto& [name, n] : c.skipped) skipped += n;

@@ -35,22 +35,34 @@ struct BagImu {
 
 using BagRecord = std::variant<BagScan, BagImu>;
 
-/// Whether bag support was built in.
+/// Whether ROS1 bag support was built in.
 bool bag_support();
 
-class BagReader {
+/// Scans, gyro and odometry from a bag of either ROS (this one's BagReader, or
+/// io/ros2_bag.hpp's Ros2BagReader).
+class BagSource {
+ public:
+  virtual ~BagSource() = default;
+  /// Next scan or gyro sample in bag order.
+  virtual std::optional<BagRecord> next() = 0;
+  /// The topics in use (scan, imu, odometry; empty when absent).
+  virtual BagTopics topics() const = 0;
+  virtual std::size_t scan_count() const = 0;
+  /// What was read, for the run's summary ("bag: scans on /scan, ...").
+  virtual std::string describe() const;
+};
+
+class BagReader final : public BagSource {
  public:
   /// Opens a bag and chooses topics; throws InputError naming the bag (not a bag, no
   /// LaserScan topic, a topic of the wrong type, several candidates and none chosen).
   BagReader(const std::filesystem::path& path, const BagTopics& topics);
-  ~BagReader();
+  ~BagReader() override;
   BagReader(const BagReader&) = delete;
   BagReader& operator=(const BagReader&) = delete;
-  /// Next scan or gyro sample in bag order.
-  std::optional<BagRecord> next();
-  /// The topics in use (scan, imu, odometry; empty when absent).
-  BagTopics topics() const;
-  std::size_t scan_count() const;
+  std::optional<BagRecord> next() override;
+  BagTopics topics() const override;
+  std::size_t scan_count() const override;
 
  private:
   struct Impl;

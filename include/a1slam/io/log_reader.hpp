@@ -1,6 +1,6 @@
-// io/log_reader.hpp — one reader for every input the runner accepts (CARMEN logs, ROS1 bags),
-// yielding scans (with the odometry pose logged with them) and gyro samples in file order.
-// Nothing else needs to know file formats.
+// io/log_reader.hpp — one reader for every input the runner accepts (CARMEN logs, ROS1 and
+// ROS 2 bags), yielding scans (with the odometry pose logged with them) and gyro samples in
+// file order. Nothing else needs to know file formats.
 #pragma once
 
 #include <cmath>
@@ -12,6 +12,7 @@
 
 #include "a1slam/io/bag.hpp"
 #include "a1slam/io/carmen.hpp"
+#include "a1slam/io/ros2_bag.hpp"
 
 namespace a1slam::io {
 
@@ -50,7 +51,8 @@ using LogRecord = std::variant<LogScan, LogImu>;
 
 class LogReader {
  public:
-  /// Opens a ROS1 bag (.bag) or a CARMEN log (anything else); throws InputError naming it.
+  /// Opens a ROS1 bag (.bag), a ROS 2 bag (a rosbag2 folder, .mcap, .db3) or a CARMEN log
+  /// (anything else); throws InputError naming it.
   LogReader(const std::filesystem::path& path, const LogOptions& options);
   std::optional<LogRecord> next();
   /// The next scan, skipping gyro samples.
@@ -72,7 +74,7 @@ class LogReader {
   std::optional<std::size_t> scan_count_;  // known when the timestamps were checked
   std::string timestamp_note_;
   std::unique_ptr<CarmenReader> carmen_;
-  std::unique_ptr<BagReader> bag_;
+  std::unique_ptr<BagSource> bag_;
 };
 
 /// Whether a path names a ROS1 bag (by its extension).
