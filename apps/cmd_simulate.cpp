@@ -8,6 +8,7 @@
 #include "a1slam/io/atomic_file.hpp"
 #include "a1slam/io/bag.hpp"
 #include "a1slam/io/carmen.hpp"
+#include "a1slam/io/ros2_bag.hpp"
 #include "a1slam/io/sim_files.hpp"
 #include "a1slam/io/tum.hpp"
 #include "a1slam/sim/simulator.hpp"
@@ -20,6 +21,8 @@ namespace {
 struct SimulateOptions {
   std::string output;
   bool bag = false;
+  std::string ros2_bag;
+  std::string storage = "mcap";
   std::string preset = "a1_1";
   std::string world;
   std::string shape;
@@ -84,6 +87,9 @@ int run_simulate(const SimulateOptions& options) {
       {"ground_truth_instant", "start of each sweep (the scan timestamp)"}};
   io::write_file_atomic(dir / "simulation.json", info.dump(2) + "\n");
   if (options.bag) io::write_simulation_bag(dir / "run.bag", run);
+  if (!options.ros2_bag.empty())
+    io::write_simulation_ros2_bag(options.ros2_bag, run,
+                                  io::ros2_storage_from_string(options.storage));
   fmt::print("simulated {} scans, {:.2f} m in {:.1f} s ({}{}{})\n", run.scans.size(),
              run.ground_truth.path_length(), settings.path.duration, options.preset,
              options.hard ? ", hard" : "", settings.path.aggressive ? ", aggressive" : "");
@@ -91,6 +97,8 @@ int run_simulate(const SimulateOptions& options) {
       "wrote {}/{{scans.log, ground_truth.tum, odometry.tum, imu.csv, world.yaml, "
       "simulation.json{}}}\n",
       dir.string(), options.bag ? ", run.bag" : "");
+  if (!options.ros2_bag.empty())
+    fmt::print("wrote {} (rosbag2, {} storage)\n", options.ros2_bag, options.storage);
   return 0;
 }
 
@@ -124,6 +132,11 @@ Command add_simulate_command(CLI::App& parent) {
   sub->add_flag("--bag", o->bag,
                 "Also write run.bag (ROS1: LaserScan on /slamware_ros_sdk_server_node/scan, /imu, "
                 "/odom, /ground_truth)");
+  sub->add_option("--ros2-bag", o->ros2_bag,
+                  "Also write a rosbag2 folder here, with the topics of --bag (ROS 2 types)");
+  sub->add_option("--storage", o->storage, "Storage of --ros2-bag: mcap (zstd chunks) or sqlite3")
+      ->check(CLI::IsMember({"mcap", "sqlite3"}))
+      ->capture_default_str();
   return {sub, [o] { return run_simulate(*o); }};
 }
 

@@ -2,6 +2,7 @@
 // MANIFEST.json (written independently) says; the simulator's bags read back as their run, in
 // both storages; corrupt, truncated and foreign input is an error naming the file, never a
 // crash.
+#include <fmt/format.h>
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -10,10 +11,12 @@
 
 #include "a1slam/io/atomic_file.hpp"
 #include "a1slam/io/cdr.hpp"
+#include "a1slam/io/log_reader.hpp"
 #include "a1slam/io/ros2_bag.hpp"
 #include "a1slam/io/ros2_messages.hpp"
 #include "a1slam/io/ros2_storage.hpp"
 #include "a1slam/sim/simulator.hpp"
+#include "cli_process.hpp"
 #include "test_helpers.hpp"
 
 namespace a1slam {
@@ -328,6 +331,81 @@ TEST(Cdr, StampsRoundOnceFromNanoseconds) {
   EXPECT_EQ(io::nanoseconds_of(12.345678), 12345678000);
   EXPECT_EQ(io::canonical_ros2_type("test_msgs/BasicTypes"), "test_msgs/msg/BasicTypes");
   EXPECT_EQ(io::canonical_ros2_type("nav_msgs/msg/Odometry"), "nav_msgs/msg/Odometry");
+}
+
+}  // namespace
+}  // namespace a1slam
+
+namespace a1slam {
+namespace {
+
+// The simulator's CARMEN log and its ROS 2 bag are the same input to the bit: every scan's
+// time, geometry and ranges (so a run on either writes the same trajectory; the CLI test
+// checks that).
+TEST(Ros2Bag, ARunsLogAndItsBagReadAsTheSameScans) {
+  test::TempDir dir;
+  const auto simulated = test::cli(fmt::format("simulate -o {} --duration 3 --ros2-bag {}",
+                                               dir.path().string(), (dir / "bag").string()));
+  ASSERT_EQ(simulated.code, 0) << simulated.output;
+  io::LogReader log(dir / "scans.log", {});
+  io::LogReader bag(dir / "bag", {});
+  std::size_t scans = 0;
+  while (auto a = log.next_scan()) {
+    const auto b = bag.next_scan();
+    ASSERT_TRUE(b.has_value());
+    SCOPED_TRACE(a->where);
+    EXPECT_EQ(a->scan.timestamp, b->scan.timestamp);
+    const ScanMetadata &ma = a->scan.metadata, &mb = b->scan.metadata;
+    EXPECT_EQ(ma.angle_min, mb.angle_min);
+    EXPECT_EQ(ma.angle_increment, mb.angle_increment);
+    // range_min: CARMEN logs have none (the simulator gives no return below it).
+    EXPECT_EQ(ma.range_max, mb.range_max);
+    EXPECT_EQ(ma.scan_time, mb.scan_time);
+    EXPECT_EQ(ma.time_increment, mb.time_increment);
+    ASSERT_EQ(a->scan.size(), b->scan.size());
+    std::size_t differ = 0;
+    for (std::size_t i = 0; i < a->scan.size(); ++i) {
+      // Beams without a return are written as the driver does (+inf, NaN for a dropout).
+      const bool valid = a->scan.beam_valid(i);
+      if (valid != b->scan.beam_valid(i) || (valid && a->scan.ranges[i] != b->scan.ranges[i]))
+        ++differ;
+    }
+    EXPECT_EQ(differ, 0u);
+    ++scans;
+  }
+  EXPECT_FALSE(bag.next_scan().has_value());
+  EXPECT_EQ(scans, 30u);
+}
+
+}  // namespace
+}  // namespace a1slam
+
+namespace a1slam {
+namespace {
+
+// The target of the ROS 2 reader: `a1slam run` on a simulated run's bag, in either storage,
+// writes the trajectory and map its CARMEN log gives, byte for byte.
+TEST(Ros2Bag, ARunOnTheBagWritesWhatItsLogGivesInBothStorages) {
+  test::TempDir dir;
+  const std::string d = dir.path().string();
+  for (const std::string storage : {"mcap", "sqlite3"}) {
+    const auto simulated = test::cli(fmt::format(
+        "simulate -o {0} --duration 8 --ros2-bag {0}/bag_{1} --storage {1}", d, storage));
+    ASSERT_EQ(simulated.code, 0) << simulated.output;
+  }
+  const auto from_log = test::cli(fmt::format("run {0}/scans.log -o {0}/log", d));
+  ASSERT_EQ(from_log.code, 0) << from_log.output;
+  for (const std::string storage : {"mcap", "sqlite3"}) {
+    SCOPED_TRACE(storage);
+    const auto from_bag = test::cli(fmt::format("run {0}/bag_{1} -o {0}/{1}", d, storage));
+    ASSERT_EQ(from_bag.code, 0) << from_bag.output;
+    EXPECT_NE(io::read_file(dir / storage / "stats.json")
+                  .find("ROS 2 bag: scans on /slamware_ros_sdk_server_node/scan, gyro on /imu"),
+              std::string::npos);
+    for (const char* output : {"trajectory.tum", "online.tum", "map.pgm"})
+      EXPECT_EQ(io::read_file(dir / storage / output), io::read_file(dir / "log" / output))
+          << output;
+  }
 }
 
 }  // namespace

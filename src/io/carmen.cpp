@@ -237,12 +237,15 @@ CarmenWriter::CarmenWriter(double sweep_time) {
 }
 
 void CarmenWriter::add_laser(const Scan& scan, const SE2& laser_pose, const SE2& odometry_pose) {
+  // Beam geometry and ranges in single precision, each written with the fewest digits that
+  // read back as the same float: the log then holds what a LaserScan of the scan would.
   const ScanMetadata& m = scan.metadata;
-  const double fov = m.angle_increment * static_cast<double>(scan.size());
+  const auto single = [](double v) { return static_cast<float>(v); };
+  const float fov = single(m.angle_increment) * static_cast<float>(scan.size());
   auto out = std::back_inserter(text_);
-  fmt::format_to(out, "ROBOTLASER1 0 {:.9g} {:.9g} {:.9g} {:.6g} 0.01 0 {}", m.angle_min, fov,
-                 m.angle_increment, m.range_max, scan.size());
-  for (const double r : scan.ranges) fmt::format_to(out, " {:.4f}", r);
+  fmt::format_to(out, "ROBOTLASER1 0 {} {} {} {} 0.01 0 {}", single(m.angle_min), fov,
+                 single(m.angle_increment), single(m.range_max), scan.size());
+  for (const double r : scan.ranges) fmt::format_to(out, " {}", single(r));
   fmt::format_to(out, " {}", scan.intensities.size());
   for (const double v : scan.intensities) fmt::format_to(out, " {:.4g}", v);
   for (const SE2& p : {laser_pose, odometry_pose}) {

@@ -84,7 +84,36 @@ LogReader::LogReader(const std::filesystem::path& path, const LogOptions& option
   }
 }
 
+namespace {
+
+// Every input in single precision, as laser drivers publish scans (sensor_msgs/LaserScan has
+// float32 fields): a run's CARMEN log and its bag are then the same input to the bit.
+Scan in_single_precision(const Scan& scan) {
+  // Through a volatile float: GCC 12's SLP vectoriser (-O3) drops the narrowing of the last
+  // two of these six fields, keeping the doubles (reproduced in a ten-line program).
+  const auto single = [](double v) {
+    const volatile float narrowed = static_cast<float>(v);
+    return static_cast<double>(narrowed);
+  };
+  ScanMetadata m;
+  m.angle_min = single(scan.metadata.angle_min);
+  m.angle_increment = single(scan.metadata.angle_increment);
+  m.range_min = single(scan.metadata.range_min);
+  m.range_max = single(scan.metadata.range_max);
+  m.scan_time = single(scan.metadata.scan_time);
+  m.time_increment = single(scan.metadata.time_increment);
+  std::vector<double> ranges(scan.ranges.size());
+  std::transform(scan.ranges.begin(), scan.ranges.end(), ranges.begin(), single);
+  Scan out = Scan::uniform(scan.timestamp, m, std::move(ranges));
+  out.intensities.resize(scan.intensities.size());
+  std::transform(scan.intensities.begin(), scan.intensities.end(), out.intensities.begin(), single);
+  return out;
+}
+
+}  // namespace
+
 LogScan LogReader::retimed(LogScan scan) {
+  scan.scan = in_single_precision(scan.scan);
   if (!scan_order_) return scan;
   if (std::isnan(first_time_))
     first_time_ = std::isfinite(scan.scan.timestamp) ? scan.scan.timestamp : 0.0;

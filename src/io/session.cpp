@@ -349,7 +349,10 @@ PipelineStats read_stats(Reader r) {
   s.last_global.outliers = r.u64();
   for (std::size_t n = r.count(32); n > 0; --n) {
     ScanTimings t;
-    for (double* v : {&t.preprocess, &t.registration, &t.solve, &t.total}) *v = r.f64();
+    t.preprocess = r.f64();
+    t.registration = r.f64();
+    t.solve = r.f64();
+    t.total = r.f64();
     s.timings.push_back(t);
   }
   r.expect_end();
