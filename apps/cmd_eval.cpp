@@ -26,8 +26,14 @@ struct EvalOptions {
   double max_translation = 0.1;   // m, tracking bound
   double max_rotation_deg = 2.0;  // deg, tracking bound
   double rate = 10.0;             // Hz, CARMEN logs timed in scan order
+  std::string odometry_topic;     // ROS 2 bags: the Odometry topic read as a trajectory
   eval::ConsistencySettings consistency;
 };
+
+// A trajectory argument: TUM file, CARMEN log or ROS 2 bag.
+Trajectory trajectory_of(const std::string& path, const EvalOptions& o) {
+  return io::read_trajectory(path, o.rate, o.odometry_topic);
+}
 
 nlohmann::json to_json(const eval::ErrorStats& s) {
   return {{"count", s.count}, {"rmse", s.rmse}, {"mean", s.mean}, {"median", s.median},
@@ -59,8 +65,8 @@ void write_ape_plots(const std::string& dir, const Trajectory& reference,
 
 int run_ape(const EvalOptions& o) {
   if (o.align != "se2" && o.align != "none") throw std::invalid_argument("--align is se2 or none");
-  const Trajectory reference = io::read_trajectory(o.reference, o.rate),
-                   estimate = io::read_trajectory(o.estimate, o.rate);
+  const Trajectory reference = trajectory_of(o.reference, o),
+                   estimate = trajectory_of(o.estimate, o);
   const auto result = eval::ape(reference, estimate, o.max_dt,
                                 o.align == "se2" ? eval::Alignment::se2 : eval::Alignment::none);
   if (!o.plot.empty()) write_ape_plots(o.plot, reference, estimate, result);
@@ -80,9 +86,9 @@ int run_ape(const EvalOptions& o) {
 
 int run_rpe(const EvalOptions& o) {
   if (o.unit != "frames" && o.unit != "m") throw std::invalid_argument("--unit is frames or m");
-  const auto result = eval::rpe(
-      io::read_trajectory(o.reference, o.rate), io::read_trajectory(o.estimate, o.rate), o.delta,
-      o.unit == "m" ? eval::DeltaUnit::meters : eval::DeltaUnit::frames, o.max_dt);
+  const auto result =
+      eval::rpe(trajectory_of(o.reference, o), trajectory_of(o.estimate, o), o.delta,
+                o.unit == "m" ? eval::DeltaUnit::meters : eval::DeltaUnit::frames, o.max_dt);
   if (o.json) {
     fmt::print("{}\n", nlohmann::json{{"metric", "rpe"},
                                       {"delta", o.delta},
@@ -99,8 +105,8 @@ int run_rpe(const EvalOptions& o) {
 }
 
 int run_relations(const EvalOptions& o) {
-  const auto r = eval::relations(io::read_relations(o.reference),
-                                 io::read_trajectory(o.estimate, o.rate), o.max_dt);
+  const auto r =
+      eval::relations(io::read_relations(o.reference), trajectory_of(o.estimate, o), o.max_dt);
   if (r.used == 0) throw std::invalid_argument("no relation has estimate poses within --max-dt");
   if (o.json) {
     fmt::print("{}\n", nlohmann::json{{"metric", "relations"},
@@ -126,9 +132,8 @@ int run_relations(const EvalOptions& o) {
 }
 
 int run_tracking(const EvalOptions& o) {
-  const auto r = eval::tracking(io::read_trajectory(o.reference, o.rate),
-                                io::read_trajectory(o.estimate, o.rate), o.max_translation,
-                                o.max_rotation_deg, o.max_dt);
+  const auto r = eval::tracking(trajectory_of(o.reference, o), trajectory_of(o.estimate, o),
+                                o.max_translation, o.max_rotation_deg, o.max_dt);
   if (o.json) {
     const auto pair_json = [](const eval::TrackingPair& p) {
       return nlohmann::json{{"t1", p.t1},
@@ -173,7 +178,7 @@ std::vector<eval::TimedPoints> read_scan_points(const std::string& path, double 
 
 int run_consistency(const EvalOptions& o) {
   const std::vector<eval::TimedPoints> scans = read_scan_points(o.reference, o.rate);
-  const auto r = eval::consistency(scans, io::read_trajectory(o.estimate, o.rate), o.consistency);
+  const auto r = eval::consistency(scans, trajectory_of(o.estimate, o), o.consistency);
   const eval::ConsistencySettings& s = o.consistency;
   if (o.json) {
     fmt::print("{}\n", nlohmann::json{{"metric", "consistency"},
@@ -202,7 +207,9 @@ CLI::App* add_pair(CLI::App* parent, const char* name, const char* help, EvalOpt
                    const char* first) {
   CLI::App* sub = parent->add_subcommand(name, help);
   sub->add_option("reference", o.reference, first)->required();
-  sub->add_option("estimate", o.estimate, "Estimated trajectory (TUM)")->required();
+  sub->add_option("estimate", o.estimate,
+                  "Estimated trajectory (TUM, CARMEN log's poses, or a ROS 2 bag's odometry)")
+      ->required();
   sub->add_option("--max-dt", o.max_dt, "Largest time difference when associating poses, s")
       ->capture_default_str()
       ->check(number_at_least(0));
@@ -210,6 +217,9 @@ CLI::App* add_pair(CLI::App* parent, const char* name, const char* help, EvalOpt
                   "CARMEN logs with unusable stamps: the scan rate `run --rate` used (Hz)")
       ->capture_default_str()
       ->check(number_at_least(0, true));
+  sub->add_option("--odom-topic", o.odometry_topic,
+                  "ROS 2 bags: the nav_msgs/msg/Odometry topic read as a trajectory (default: the "
+                  "only one)");
   sub->add_flag("--json", o.json, "Print JSON instead of text");
   return sub;
 }
@@ -221,7 +231,7 @@ Command add_eval_command(CLI::App& parent) {
   CLI::App* sub = parent.add_subcommand(
       "eval", "Trajectory errors: ape, rpe, relations, tracking; map consistency");
   sub->require_subcommand(1);
-  const char* ref = "Reference trajectory (TUM, or a CARMEN log's poses)";
+  const char* ref = "Reference trajectory (TUM, a CARMEN log's poses, or a ROS 2 bag's odometry)";
   CLI::App* ape = add_pair(sub, "ape", "Absolute pose error after SE(2) alignment", *o, ref);
   ape->add_option("--align", o->align, "se2 (Umeyama, no scale) or none")->capture_default_str();
   ape->add_option("--plot", o->plot, "Directory for trajectories.png and ape_over_time.png");

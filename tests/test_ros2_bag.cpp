@@ -15,6 +15,7 @@
 #include "a1slam/io/ros2_bag.hpp"
 #include "a1slam/io/ros2_messages.hpp"
 #include "a1slam/io/ros2_storage.hpp"
+#include "a1slam/io/sim_files.hpp"
 #include "a1slam/sim/simulator.hpp"
 #include "cli_process.hpp"
 #include "test_helpers.hpp"
@@ -148,6 +149,11 @@ TEST(Ros2Bag, TheTurtlebotOdometryDecodesToAContinuousPath) {
   }
   EXPECT_NEAR(odometry.front().time, 928.0, 30.0);  // simulation time
   EXPECT_GT(length, 1.0);
+  // As eval reads it (`--odom-topic /odom`): the same poses, one per message.
+  const Trajectory trajectory = io::read_trajectory(path, 10.0, "/odom");
+  ASSERT_EQ(trajectory.size(), odometry.size());
+  EXPECT_EQ(trajectory.poses().back().pose.x(), odometry.back().pose.x());
+  EXPECT_THROW(io::read_trajectory(path, 10.0, "/tf"), io::InputError);  // not Odometry
 }
 
 void expect_reads_back_as(const std::filesystem::path& bag, const sim::SimulatedRun& run) {
@@ -405,6 +411,11 @@ TEST(Ros2Bag, ARunOnTheBagWritesWhatItsLogGivesInBothStorages) {
     for (const char* output : {"trajectory.tum", "online.tum", "map.pgm"})
       EXPECT_EQ(io::read_file(dir / storage / output), io::read_file(dir / "log" / output))
           << output;
+    // The bag's odometry evaluates as the simulator's odometry file does.
+    const auto of_bag = test::cli(
+        fmt::format("eval ape {0}/ground_truth.tum {0}/bag_{1} --odom-topic /odom", d, storage));
+    EXPECT_EQ(of_bag.output,
+              test::cli(fmt::format("eval ape {0}/ground_truth.tum {0}/odometry.tum", d)).output);
   }
 }
 

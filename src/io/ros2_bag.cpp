@@ -222,6 +222,29 @@ std::string Ros2BagReader::describe() const {
   return out;
 }
 
+Trajectory read_ros2_odometry(const std::filesystem::path& path, const std::string& topic) {
+  const Ros2BagContents contents = inspect_ros2_bag(path);
+  std::map<std::string, std::string> types;
+  for (const Ros2Topic& t : contents.topics) types[t.name] = canonical_ros2_type(t.type);
+  const std::string chosen = choose_topic(types, topic, ros2_types::kOdometry, true, path.string());
+  Trajectory trajectory;
+  std::size_t index = 0;
+  for (const auto& file : contents.files) {
+    const auto storage = open_ros2_storage(file);
+    StoredMessage m;
+    while (storage->next(&m)) {
+      ++index;
+      if (storage->summary().topics[m.topic].name != chosen) continue;
+      const Ros2Odometry odom = decode_odometry(
+          m.data, fmt::format("{}: message {} on {}", path.string(), index, chosen));
+      if (trajectory.empty() || odom.time > trajectory.end_time())
+        trajectory.push_back(odom.time, odom.pose);
+    }
+  }
+  if (trajectory.empty()) throw InputError(path.string() + ": no messages on " + chosen);
+  return trajectory;
+}
+
 Ros2StorageKind ros2_storage_from_string(const std::string& name) {
   if (name == "mcap") return Ros2StorageKind::mcap;
   if (name == "sqlite3") return Ros2StorageKind::sqlite3;

@@ -9,6 +9,7 @@
 #include "a1slam/io/atomic_file.hpp"
 #include "a1slam/io/carmen.hpp"
 #include "a1slam/io/log_reader.hpp"
+#include "a1slam/io/ros2_bag.hpp"
 #include "a1slam/io/text_fields.hpp"
 #include "a1slam/io/tum.hpp"
 #include "a1slam/motion_model.hpp"
@@ -165,7 +166,9 @@ std::vector<eval::Relation> read_relations(const std::filesystem::path& path) {
   return out;
 }
 
-Trajectory read_trajectory(const std::filesystem::path& path, double rate) {
+Trajectory read_trajectory(const std::filesystem::path& path, double rate,
+                           const std::string& odometry_topic) {
+  if (is_ros2_bag(path)) return read_ros2_odometry(path, odometry_topic);
   if (!is_carmen(path)) return read_tum(path);
   LogOptions options;
   options.rate = rate;

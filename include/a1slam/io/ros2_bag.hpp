@@ -12,6 +12,7 @@
 #include "a1slam/io/bag.hpp"
 #include "a1slam/io/ros2_storage.hpp"
 #include "a1slam/sim/simulator.hpp"
+#include "a1slam/trajectory.hpp"
 
 namespace a1slam::io {
 
@@ -68,6 +69,10 @@ class Ros2BagReader final : public BagSource {
   std::string scan_frame_;
   std::optional<LaserMount> mount_;
 };
+
+/// The poses of a bag's nav_msgs/msg/Odometry topic (`topic`, or the only one) at their header
+/// stamps, projected to the plane; a pose whose stamp does not advance is dropped.
+Trajectory read_ros2_odometry(const std::filesystem::path& path, const std::string& topic = "");
 
 enum class Ros2StorageKind { mcap, sqlite3 };
 /// Parses "mcap" or "sqlite3"; std::invalid_argument otherwise.

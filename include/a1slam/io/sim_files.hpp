@@ -29,9 +29,11 @@ std::vector<sim::ImuSample> read_imu_csv(const std::filesystem::path& path);
 /// Relation files of the SLAM benchmark: "t1 t2 x y z roll pitch yaw" per line.
 std::vector<eval::Relation> read_relations(const std::filesystem::path& path);
 
-/// A trajectory from a TUM file, or from a CARMEN log's laser pose fields (.log, .clf,
-/// .log.gz), timed as LogReader times the log (broken stamps: scan order at `rate` Hz); scans
-/// whose timestamp does not advance are dropped.
-Trajectory read_trajectory(const std::filesystem::path& path, double rate = 10.0);
+/// A trajectory from a TUM file, from a CARMEN log's laser pose fields (.log, .clf, .log.gz),
+/// timed as LogReader times the log (broken stamps: scan order at `rate` Hz), or from a ROS 2
+/// bag's nav_msgs/msg/Odometry topic (`odometry_topic`, or the only one); poses whose time does
+/// not advance are dropped.
+Trajectory read_trajectory(const std::filesystem::path& path, double rate = 10.0,
+                           const std::string& odometry_topic = "");
 
 }  // namespace a1slam::io
