@@ -307,7 +307,9 @@ Command add_run_command(CLI::App& parent) {
   auto o = std::make_shared<RunOptions>();
   CLI::App* sub = parent.add_subcommand(
       "run", "Run SLAM on a log; write trajectories, graph, stats, map and report");
-  sub->add_option("log", o->input, "Input: ROS1 bag (.bag) or CARMEN log (.log, .clf, .log.gz)");
+  sub->add_option("log", o->input,
+                  "Input: CARMEN log (.log, .clf, .log.gz), ROS1 bag (.bag) or ROS 2 bag "
+                  "(rosbag2 folder, .mcap, .db3)");
   sub->add_option("-o,--output", o->output, "Output directory");
   sub->add_option("-c,--config", o->config_file,
                   "YAML config overriding the defaults (see --dump-config)");
@@ -320,11 +322,10 @@ Command add_run_command(CLI::App& parent) {
       "--imu", o->imu_file,
       "Gyro yaw rates (CSV time,yaw_rate, as simulate writes) for prediction and deskewing");
   sub->add_option("--scan-topic", o->topics.scan,
-                  "Bags: sensor_msgs/LaserScan topic (default: the only one)");
-  sub->add_option("--imu-topic", o->topics.imu,
-                  "Bags: sensor_msgs/Imu topic (default: the only one)");
+                  "Bags: the LaserScan topic (default: the only one)");
+  sub->add_option("--imu-topic", o->topics.imu, "Bags: the Imu topic (default: the only one)");
   sub->add_option("--odom-topic", o->topics.odometry,
-                  "Bags: nav_msgs/Odometry topic (default: the only one)");
+                  "Bags: the Odometry topic (default: the only one)");
   sub->add_flag("--bag-imu", o->bag_imu, "Bags: use the bag's gyro for prediction and deskewing");
   sub->add_option("--threads", o->threads, "Registration threads (default: config threads)")
       ->check(CLI::Range(1, 256));

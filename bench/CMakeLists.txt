@@ -42,3 +42,6 @@ if(Ceres_FOUND)
   target_link_libraries(bench_solver PRIVATE a1slam_core Ceres::ceres benchmark::benchmark a1slam_warnings)
   message(STATUS "bench_solver: comparing against Ceres ${Ceres_VERSION}")
 endif()
+
+add_executable(bench_ros2_bag bench_ros2_bag.cpp)
+target_link_libraries(bench_ros2_bag PRIVATE a1slam_io benchmark::benchmark a1slam_warnings)

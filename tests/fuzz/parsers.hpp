@@ -20,6 +20,9 @@
 #include "a1slam/io/config_yaml.hpp"
 #include "a1slam/io/g2o.hpp"
 #include "a1slam/io/log_reader.hpp"
+#include "a1slam/io/ros2_bag.hpp"
+#include "a1slam/io/ros2_messages.hpp"
+#include "a1slam/io/ros2_storage.hpp"
 #include "a1slam/io/session.hpp"
 #include "a1slam/io/sim_files.hpp"
 #include "a1slam/io/tum.hpp"
@@ -48,6 +51,37 @@ inline void parse_session_contents(std::string_view bytes) {
   io::restore_pipeline(io::parse_session(fixed, "fuzz.a1s"), "fuzz.a1s");
 }
 
+// A ROS 2 message of the kind the first byte names, decoded from the rest.
+inline void decode_ros2_message(std::string_view bytes) {
+  if (bytes.empty()) return;
+  const std::string_view cdr = bytes.substr(1);
+  switch (static_cast<unsigned char>(bytes[0]) % 4) {
+    case 0:
+      io::decode_laser_scan(cdr, "fuzz");
+      break;
+    case 1:
+      io::decode_imu(cdr, "fuzz");
+      break;
+    case 2:
+      io::decode_odometry(cdr, "fuzz");
+      break;
+    default:
+      io::decode_tf(cdr, "fuzz");
+  }
+}
+
+// Every message of a storage file, and each of a type a1slam reads decoded.
+inline void read_ros2_storage(io::Ros2StorageReader& storage) {
+  io::StoredMessage m;
+  while (storage.next(&m)) {
+    const std::string type = io::canonical_ros2_type(storage.summary().topics.at(m.topic).type);
+    if (type == io::ros2_types::kLaserScan) io::decode_laser_scan(m.data, "fuzz");
+    if (type == io::ros2_types::kImu) io::decode_imu(m.data, "fuzz");
+    if (type == io::ros2_types::kOdometry) io::decode_odometry(m.data, "fuzz");
+    if (type == io::ros2_types::kTf) io::decode_tf(m.data, "fuzz");
+  }
+}
+
 /// Feeds `bytes` to the parser called `parser`. Returns normally or throws io::InputError;
 /// anything else is a bug.
 inline void parse_as(std::string_view parser, std::string_view bytes) {
@@ -65,7 +99,20 @@ inline void parse_as(std::string_view parser, std::string_view bytes) {
     std::fwrite(bytes.data(), 1, bytes.size(), f);
     std::fclose(f);
   }
-  if (parser == "carmen") {
+  if (parser == "mcap") {
+    read_ros2_storage(*io::open_mcap(file));
+  } else if (parser == "db3") {
+    read_ros2_storage(*io::open_sqlite_bag(file));
+  } else if (parser == "ros2msg") {
+    decode_ros2_message(bytes);
+  } else if (parser == "metadata") {
+    // A rosbag2 folder with this metadata.yaml and no storage files beside it.
+    const std::filesystem::path dir = file.string() + ".bag";
+    std::filesystem::create_directories(dir);
+    std::filesystem::copy_file(file, dir / "metadata.yaml",
+                               std::filesystem::copy_options::overwrite_existing);
+    io::inspect_ros2_bag(dir);
+  } else if (parser == "carmen") {
     io::LogReader reader(file, {});
     while (reader.next()) {
     }
