@@ -421,3 +421,73 @@ TEST(Ros2Bag, ARunOnTheBagWritesWhatItsLogGivesInBothStorages) {
 
 }  // namespace
 }  // namespace a1slam
+
+namespace a1slam {
+namespace {
+
+// `a1slam info` on every reference bag: exit 0, each topic listed with its message count.
+TEST(Ros2Bag, InfoListsEveryReferenceBagsTopics) {
+  A1SLAM_REQUIRE_SHARED(manifest_path, "ros2/MANIFEST.json");
+  const auto manifest = nlohmann::json::parse(io::read_file(manifest_path));
+  for (const auto& [relative, entry] : manifest.items()) {
+    if (!entry.contains("mcap") && !entry.contains("db3")) continue;
+    SCOPED_TRACE(relative);
+    const auto info = test::cli("info " + (manifest_path.parent_path() / relative).string());
+    ASSERT_EQ(info.code, 0) << info.output;
+    const auto& topics =
+        entry.contains("mcap") ? entry["mcap"]["channels"] : entry["db3"]["topics"];
+    for (const auto& t : topics) {
+      const std::string name = t.contains("topic") ? t["topic"] : t["name"];
+      const std::size_t at = info.output.find(fmt::format("  {} ", name));
+      ASSERT_NE(at, std::string::npos) << info.output;
+      const std::string line = info.output.substr(at, info.output.find('\n', at) - at);
+      EXPECT_NE(line.find(fmt::format(" {}  ", t["messages"].get<std::uint64_t>())),
+                std::string::npos)
+          << line;
+    }
+  }
+}
+
+// A WAL-mode database (rosbag2 writes them) read where it lies leaves nothing beside it: no
+// -shm or -wal file appears, so a bag in a read-only folder reads too.
+TEST(Ros2Bag, AWalDatabaseIsReadWithoutWritingBesideIt) {
+  A1SLAM_REQUIRE_SHARED(original, "ros2/rosbag2/sqlite3/talker/talker.db3");
+  test::TempDir dir;
+  std::filesystem::copy_file(original, dir / "talker.db3");
+  EXPECT_EQ(read_every_message(dir / "talker.db3").messages, 20u);
+  EXPECT_FALSE(std::filesystem::exists(dir / "talker.db3-shm"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "talker.db3-wal"));
+}
+
+// A flipped byte in an uncompressed chunk fails its CRC; a compression a1slam does not know is
+// named.
+TEST(Ros2Bag, ABadChunkCrcAndAnUnknownCompressionAreNamed) {
+  test::TempDir dir;
+  const auto file = dir / "x.mcap";
+  for (const auto compression : {io::McapCompression::none, io::McapCompression::zstd}) {
+    auto writer = io::create_mcap(file, compression);
+    const std::size_t topic = writer->add_topic("/imu", io::ros2_types::kImu, "");
+    for (int k = 0; k < 20; ++k) writer->write(topic, k, io::encode_imu(k, 0.25 * k, "imu"));
+    writer->finish();
+    std::string bytes = io::read_file(file);
+    if (compression == io::McapCompression::none) {
+      const std::size_t at = bytes.find(io::encode_imu(7, 0.25 * 7, "imu"));
+      ASSERT_NE(at, std::string::npos);
+      bytes[at + 30] = static_cast<char>(bytes[at + 30] ^ 1);
+      io::write_file_atomic(dir / "crc.mcap", bytes);
+      EXPECT_NE(error_reading(dir / "crc.mcap").find("chunk CRC"), std::string::npos)
+          << error_reading(dir / "crc.mcap");
+    } else {
+      const std::size_t at = bytes.find("zstd");
+      ASSERT_NE(at, std::string::npos);
+      bytes.replace(at, 4, "zstX");
+      io::write_file_atomic(dir / "codec.mcap", bytes);
+      EXPECT_NE(error_reading(dir / "codec.mcap").find("unknown compression 'zstX'"),
+                std::string::npos)
+          << error_reading(dir / "codec.mcap");
+    }
+  }
+}
+
+}  // namespace
+}  // namespace a1slam
