@@ -5,6 +5,7 @@ option(A1SLAM_WITH_ROS "Build the ROS1 bag reader and node (needs Debian's ROS1 
 option(A1SLAM_BUILD_TESTS "Build the unit and end-to-end tests" ON)
 option(A1SLAM_BUILD_BENCH "Build the benchmarks in bench/" ON)
 option(A1SLAM_FUZZ "Build the libFuzzer targets of the parsers (clang; see make fuzz)" OFF)
+option(A1SLAM_WITH_PYTHON "Build the Python module (when pybind11 and Python 3 are found)" ON)
 option(A1SLAM_PARALLEL_STD_THREADS "Parallel on plain threads instead of TBB (make tsan)" OFF)
 
 set(CMAKE_CXX_STANDARD 20)
@@ -83,6 +84,10 @@ else()
 endif()
 
 add_subdirectory(apps)
+set(A1SLAM_HAVE_PYTHON OFF)
+if(A1SLAM_WITH_PYTHON)
+  add_subdirectory(python)
+endif()
 if(A1SLAM_HAVE_ROS)
   add_subdirectory(ros)
 endif()

@@ -28,7 +28,8 @@ format-check:
 
 # The whole test suite under AddressSanitizer + UndefinedBehaviorSanitizer (gcc), and the
 # multithreaded tests under ThreadSanitizer. -O1 keeps the build short and the stacks honest;
-# tools/sanitizers/ holds the suppressions, each with its reason.
+# tools/sanitizers/ holds the suppressions, each with its reason. No Python module there: an
+# instrumented extension cannot load into Debian's uninstrumented interpreter.
 SAN_BUILD ?= build-asan
 TSAN_BUILD ?= build-tsan
 SAN_FLAGS = -O1 -g1 -fno-omit-frame-pointer
@@ -40,7 +41,7 @@ export UBSAN_OPTIONS ?= print_stacktrace=1:halt_on_error=1
 export LSAN_OPTIONS ?= suppressions=$(CURDIR)/tools/sanitizers/lsan.supp:print_suppressions=0
 export TSAN_OPTIONS ?= suppressions=$(CURDIR)/tools/sanitizers/tsan.supp:halt_on_error=1:second_deadlock_stack=1
 sanitize: deps
-	@cmake -S . -B $(SAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=None -DA1SLAM_BUILD_BENCH=OFF \
+	@cmake -S . -B $(SAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=None -DA1SLAM_BUILD_BENCH=OFF -DA1SLAM_WITH_PYTHON=OFF \
 	  -DCMAKE_CXX_FLAGS="$(SAN_FLAGS) -fsanitize=address,undefined -fno-sanitize-recover=undefined" \
 	  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" \
 	  -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
@@ -48,7 +49,7 @@ sanitize: deps
 	@cd $(SAN_BUILD) && ctest --output-on-failure -j $(JOBS) -E '$(SAN_EXCLUDE)'
 
 tsan: deps
-	@cmake -S . -B $(TSAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=None -DA1SLAM_BUILD_BENCH=OFF \
+	@cmake -S . -B $(TSAN_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=None -DA1SLAM_BUILD_BENCH=OFF -DA1SLAM_WITH_PYTHON=OFF \
 	  -DA1SLAM_WITH_ROS=OFF -DA1SLAM_PARALLEL_STD_THREADS=ON -DCMAKE_CXX_FLAGS="$(SAN_FLAGS) -fsanitize=thread" \
 	  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=thread" -DCMAKE_SHARED_LINKER_FLAGS="-fsanitize=thread" >/dev/null
 	@cmake --build $(TSAN_BUILD) -j $(JOBS)
@@ -63,7 +64,7 @@ FUZZ_PARSERS = $(shell sed -n 's/^set(A1SLAM_FUZZ_PARSERS \(.*\))/\1/p' tests/fu
 fuzz:
 	@bash scripts/install-deps.sh --fuzz
 	@CC=clang CXX=clang++ cmake -S . -B $(FUZZ_BUILD) -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-	  -DA1SLAM_WITH_ROS=OFF -DA1SLAM_BUILD_TESTS=OFF -DA1SLAM_BUILD_BENCH=OFF -DA1SLAM_FUZZ=ON \
+	  -DA1SLAM_WITH_ROS=OFF -DA1SLAM_WITH_PYTHON=OFF -DA1SLAM_BUILD_TESTS=OFF -DA1SLAM_BUILD_BENCH=OFF -DA1SLAM_FUZZ=ON \
 	  -DCMAKE_CXX_FLAGS="-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined" \
 	  -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" >/dev/null
 	@cmake --build $(FUZZ_BUILD) -j $(JOBS) --target $(addprefix fuzz_,$(FUZZ_PARSERS))

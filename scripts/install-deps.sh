@@ -11,6 +11,8 @@ packages=(
   nlohmann-json3-dev zlib1g-dev libpng-dev libcairo2-dev libgtest-dev libgmock-dev libbenchmark-dev
   # ROS 2 bags (read without ROS 2): SQLite3 storage, zstd / lz4 compressed MCAP chunks.
   libsqlite3-dev libzstd-dev liblz4-dev
+  # The Python module and its tests.
+  python3-dev python3-pybind11 python3-numpy python3-pytest
   # ROS1 (Debian's own packages): node, bag reading and the end-to-end test.
   ros-core libroscpp-dev librosbag-storage-dev libsensor-msgs-dev libnav-msgs-dev
   libgeometry-msgs-dev libtf2-ros-dev libtf2-msgs-dev libstd-srvs-dev

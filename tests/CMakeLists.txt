@@ -37,3 +37,13 @@ if(A1SLAM_HAVE_ROS AND ROSCORE)
   add_test(NAME RosNode.LaunchFileResolvesTheBuiltNode
            COMMAND sh -c "ROS_HOME=$(mktemp -d) ROS_PACKAGE_PATH=${CMAKE_BINARY_DIR}/ros_package roslaunch --args /a1slam ${PROJECT_SOURCE_DIR}/ros/launch/a1slam.launch | grep -q ros_package/a1slam/a1slam_node")
 endif()
+
+# The Python module (pytest, Debian's python3-pytest), importable from build/python.
+if(A1SLAM_HAVE_PYTHON)
+  add_test(NAME Python.Module
+           COMMAND ${A1SLAM_PYTHON_EXECUTABLE} -m pytest -q -p no:cacheprovider
+                   ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties(Python.Module PROPERTIES
+    ENVIRONMENT "PYTHONPATH=${CMAKE_BINARY_DIR}/python;A1SLAM_CLI=$<TARGET_FILE:a1slam>"
+    TIMEOUT 600)
+endif()
