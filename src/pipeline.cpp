@@ -28,6 +28,7 @@ void add(const RegistrationCounts& from, RegistrationCounts* to) {
   to->degenerate += from.degenerate;
   to->poor_fit += from.poor_fit;
   to->iterations += from.iterations;
+  to->fitness_sum += from.fitness_sum;
   for (const auto& [status, n] : from.failed) to->failed[status] += n;
 }
 
@@ -67,7 +68,20 @@ void PipelineStats::count(const ScanResult& r) {
     ++inferred_sweeps;
     inferred_sweep_time = r.inferred_sweep_time;
   }
-  timings.push_back(r.timings);
+  ScanRecord record;
+  record.time = r.timestamp;
+  record.timings = r.timings;
+  const RegistrationCounts& c = r.registrations;
+  record.registrations = static_cast<std::uint32_t>(c.total);
+  record.factors = static_cast<std::uint32_t>(c.factors);
+  record.iterations = static_cast<std::uint32_t>(c.iterations);
+  record.fitness = c.factors > 0 ? c.fitness_sum / static_cast<double>(c.factors) : 0.0;
+  record.anchor = r.anchor;
+  record.keyframe = r.keyframe;
+  record.motion_only = r.motion_only;
+  record.turn_hypothesis = r.turn_hypothesis;
+  record.loop_closures = static_cast<std::uint32_t>(r.loop_closures);
+  records.push_back(record);
 }
 
 Pipeline::Pipeline(SlamConfig config)
@@ -243,6 +257,7 @@ std::size_t Pipeline::add_pose_and_factors(const FrontEndResult& registered,
       case RegistrationOutcome::factor:
         graph_.add_factor(policy_.skip(keyframes[i].pose, pose, r));
         ++counts.factors;
+        counts.fitness_sum += r.fitness;
         break;
       case RegistrationOutcome::failed:
         ++counts.failed[r.status];

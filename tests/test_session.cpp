@@ -89,8 +89,11 @@ TEST(Session, BadFilesAreClearErrors) {
   flipped[good.size() / 2] = static_cast<char>(flipped[good.size() / 2] ^ 0x10);
   EXPECT_NE(error(flipped).find("checksum does not match"), std::string::npos);
   std::string newer = good;
-  newer[8] = 2;  // the version, little-endian
+  newer[8] = static_cast<char>(io::kSessionVersion + 1);  // the version, little-endian
   EXPECT_NE(error(newer).find("written by a newer a1slam"), std::string::npos);
+  std::string older = good;
+  older[8] = static_cast<char>(io::kSessionVersion - 1);
+  EXPECT_NE(error(older).find("written by an older a1slam"), std::string::npos);
   EXPECT_NE(error("# a TUM file\n1 0 0 0 0 0 0 1\n").find("not an a1slam session file"),
             std::string::npos);
 

@@ -54,6 +54,7 @@ struct RegistrationCounts {
   std::size_t degenerate = 0;  ///< dropped as degenerate
   std::size_t poor_fit = 0;    ///< dropped for fitness above factors.max_fitness
   std::size_t iterations = 0;  ///< GICP iterations, all of them
+  double fitness_sum = 0.0;    ///< m, fitness summed over the registrations that made factors
   std::map<RegistrationStatus, std::size_t> failed;  ///< by status
 };
 
@@ -88,6 +89,25 @@ struct ScanResult {
   ScanTimings timings;
 };
 
+/// One used scan in brief, as the run report plots it.
+struct ScanRecord {
+  double time = 0.0;  ///< s, start of the sweep
+  ScanTimings timings;
+  std::uint32_t registrations = 0;  ///< against the window's keyframes
+  std::uint32_t factors = 0;        ///< skip factors made
+  std::uint32_t iterations = 0;     ///< GICP iterations, all registrations
+  double fitness = 0.0;  ///< m, mean fitness of the registrations that made factors (0: none)
+  Anchor anchor = Anchor::none;
+  bool keyframe = false;
+  bool motion_only = false;
+  bool turn_hypothesis = false;
+  std::uint32_t loop_closures = 0;
+  /// Placed by a recovery: the correlative matcher, a yaw search or a turn-rate hypothesis.
+  bool recovered() const {
+    return anchor == Anchor::correlative || anchor == Anchor::yaw_search || turn_hypothesis;
+  }
+};
+
 /// Totals over a run, counted from the scans' results.
 struct PipelineStats {
   std::size_t scans = 0;     ///< given to add_scan
@@ -111,8 +131,8 @@ struct PipelineStats {
   double global_seconds = 0.0;        ///< wall time of those solves
   /// Most scans added between a background solve's copy of the graph and its correction.
   std::size_t global_lag_scans = 0;
-  GlobalReport last_global;          ///< the newest whole-graph solve
-  std::vector<ScanTimings> timings;  ///< per accepted scan
+  GlobalReport last_global;         ///< the newest whole-graph solve
+  std::vector<ScanRecord> records;  ///< per accepted scan, in order
 
   /// Adds one scan's result.
   void count(const ScanResult& result);

@@ -53,7 +53,8 @@ double peak_memory_mib() {
 std::string format_stats_json(const Pipeline& pipeline, const RunInfo& info) {
   const PipelineStats& s = pipeline.stats();
   std::vector<double> pre, reg, solve, total;
-  for (const auto& t : s.timings) {
+  for (const auto& record : s.records) {
+    const ScanTimings& t = record.timings;
     pre.push_back(t.preprocess);
     reg.push_back(t.registration);
     solve.push_back(t.solve);

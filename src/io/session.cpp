@@ -271,6 +271,7 @@ std::shared_ptr<const MapScan> read_map_scan(Reader& r) {
 void write_counts(const RegistrationCounts& c, Writer* w) {
   for (const std::size_t n : {c.total, c.factors, c.degenerate, c.poor_fit, c.iterations})
     w->u64(n);
+  w->f64(c.fitness_sum);
   w->counts(c.failed);
 }
 
@@ -278,8 +279,50 @@ RegistrationCounts read_counts(Reader& r) {
   RegistrationCounts c;
   for (std::size_t* n : {&c.total, &c.factors, &c.degenerate, &c.poor_fit, &c.iterations})
     *n = r.u64();
+  c.fitness_sum = r.f64();
   c.failed = r.counts(kLastStatus);
   return c;
+}
+
+void write_record(const ScanRecord& s, Writer* w) {
+  w->f64(s.time);
+  w->f64(s.timings.preprocess);
+  w->f64(s.timings.registration);
+  w->f64(s.timings.solve);
+  w->f64(s.timings.total);
+  for (const std::uint32_t n : {s.registrations, s.factors, s.iterations, s.loop_closures})
+    w->u64(n);
+  w->f64(s.fitness);
+  w->u8(static_cast<std::uint8_t>(s.anchor));
+  w->flag(s.keyframe);
+  w->flag(s.motion_only);
+  w->flag(s.turn_hypothesis);
+}
+
+constexpr std::size_t kRecordBytes = 5 * 8 + 4 * 8 + 8 + 4;
+
+ScanRecord read_record(Reader& r) {
+  ScanRecord s;
+  s.time = r.f64();
+  s.timings.preprocess = r.f64();
+  s.timings.registration = r.f64();
+  s.timings.solve = r.f64();
+  s.timings.total = r.f64();
+  const auto u32 = [&r] {
+    const std::uint64_t n = r.u64();
+    if (n > std::numeric_limits<std::uint32_t>::max()) r.fail("a per-scan count too large");
+    return static_cast<std::uint32_t>(n);
+  };
+  s.registrations = u32();
+  s.factors = u32();
+  s.iterations = u32();
+  s.loop_closures = u32();
+  s.fitness = r.f64();
+  s.anchor = r.enumeration(kLastAnchor);
+  s.keyframe = r.flag();
+  s.motion_only = r.flag();
+  s.turn_hypothesis = r.flag();
+  return s;
 }
 
 void write_solve(const SolveReport& s, Writer* w) {
@@ -321,10 +364,8 @@ void write_stats(const PipelineStats& s, Writer* w) {
   w->raw(static_cast<std::int32_t>(s.last_global.stages));
   w->u64(s.last_global.loops);
   w->u64(s.last_global.outliers);
-  w->u64(s.timings.size());
-  for (const ScanTimings& t : s.timings) {
-    for (const double v : {t.preprocess, t.registration, t.solve, t.total}) w->f64(v);
-  }
+  w->u64(s.records.size());
+  for (const ScanRecord& record : s.records) write_record(record, w);
 }
 
 PipelineStats read_stats(Reader r) {
@@ -347,14 +388,7 @@ PipelineStats read_stats(Reader r) {
   s.last_global.stages = r.raw<std::int32_t>();
   s.last_global.loops = r.u64();
   s.last_global.outliers = r.u64();
-  for (std::size_t n = r.count(32); n > 0; --n) {
-    ScanTimings t;
-    t.preprocess = r.f64();
-    t.registration = r.f64();
-    t.solve = r.f64();
-    t.total = r.f64();
-    s.timings.push_back(t);
-  }
+  for (std::size_t n = r.count(kRecordBytes); n > 0; --n) s.records.push_back(read_record(r));
   r.expect_end();
   return s;
 }
@@ -441,10 +475,10 @@ Session parse_session(std::string_view bytes, const std::string& name) {
   for (char& c : magic) c = header.raw<char>();
   if (std::memcmp(magic, kMagic, sizeof(kMagic)) != 0) header.fail("not an a1slam session file");
   const std::uint32_t version = header.u32();
-  if (version == 0 || version > kSessionVersion) {
-    header.fail("session format version " + std::to_string(version) +
-                ", written by a newer a1slam; this one reads up to version " +
-                std::to_string(kSessionVersion));
+  if (version != kSessionVersion) {
+    header.fail("session format version " + std::to_string(version) + ", written by " +
+                (version > kSessionVersion ? "a newer" : "an older") +
+                " a1slam; this one reads version " + std::to_string(kSessionVersion));
   }
   const std::uint64_t size = header.u64();
   const std::uint32_t crc = header.u32();
