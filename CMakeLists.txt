@@ -66,7 +66,8 @@ add_library(a1slam_io
   src/io/atomic_file.cpp src/io/carmen.cpp src/io/tum.cpp src/io/sim_files.cpp
   src/io/config_yaml.cpp src/io/g2o.cpp src/io/log_reader.cpp src/io/run_outputs.cpp src/io/map_files.cpp
   src/io/bag_structure.cpp src/io/session.cpp src/io/bag_source.cpp
-  src/io/cdr.cpp src/io/ros2_messages.cpp src/io/mcap.cpp src/io/sqlite_bag.cpp src/io/ros2_bag.cpp)
+  src/io/cdr.cpp src/io/ros2_messages.cpp src/io/mcap.cpp src/io/sqlite_bag.cpp src/io/ros2_bag.cpp
+  src/io/scan_records.cpp src/io/report.cpp)
 add_library(a1slam::io ALIAS a1slam_io)
 target_link_libraries(a1slam_io PUBLIC a1slam_core PRIVATE yaml-cpp ZLIB::ZLIB PNG::PNG PkgConfig::CAIRO
   SQLite::SQLite3 PkgConfig::ZSTD PkgConfig::LZ4

@@ -11,9 +11,9 @@ int main(int argc, char** argv) {
   CLI::App app{"a1slam: fast 2D LiDAR SLAM with sliding-window GICP skip factors"};
   app.set_version_flag("--version", std::string("a1slam ") + A1SLAM_VERSION);
   app.require_subcommand(1);
-  const std::vector<Command> commands{add_run_command(app), add_simulate_command(app),
-                                      add_eval_command(app), add_map_command(app),
-                                      add_info_command(app)};
+  const std::vector<Command> commands{add_run_command(app),    add_simulate_command(app),
+                                      add_eval_command(app),   add_map_command(app),
+                                      add_report_command(app), add_info_command(app)};
   CLI11_PARSE(app, argc, argv);
   try {
     for (const auto& command : commands) {

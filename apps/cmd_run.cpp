@@ -164,7 +164,10 @@ int run(const RunOptions& o) {
       o.imu_file.empty() ? std::vector<sim::ImuSample>{} : io::read_imu_csv(o.imu_file);
   io::RunInfo info;
   // Read before the run: a bad reference must not cost a finished run its outputs.
-  if (!o.ground_truth.empty()) info.ground_truth = io::read_trajectory(o.ground_truth, o.rate);
+  if (!o.ground_truth.empty()) {
+    info.ground_truth = io::read_trajectory(o.ground_truth, o.rate);
+    info.ground_truth_name = o.ground_truth;
+  }
   std::size_t warnings = 0;
   io::LogOptions log_options;
   log_options.strict = o.strict;
@@ -289,8 +292,8 @@ int run(const RunOptions& o) {
     for (const auto& [why, n] : stats.rejected) rejected += n;
     if (rejected > 0) fmt::print("skipped scans: {}\n", rejected);
     fmt::print(
-        "wrote {}/{{trajectory.tum, online.tum, graph.g2o, stats.json, map.pgm, map.yaml, map.png, "
-        "report.html}}\n",
+        "wrote {}/{{trajectory.tum, online.tum, graph.g2o, session.a1s, scans.tsv, stats.json, "
+        "map.pgm, map.yaml, map.png, report.html}}\n",
         out.string());
   }
   if (2 * stats.accepted < stats.scans) {

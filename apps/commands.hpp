@@ -33,5 +33,6 @@ Command add_simulate_command(CLI::App& parent);
 Command add_eval_command(CLI::App& parent);
 Command add_run_command(CLI::App& parent);
 Command add_map_command(CLI::App& parent);
+Command add_report_command(CLI::App& parent);
 
 }  // namespace a1slam::app

@@ -13,6 +13,8 @@ packages=(
   libsqlite3-dev libzstd-dev liblz4-dev
   # The Python module and its tests.
   python3-dev python3-pybind11 python3-numpy python3-pytest
+  # The run report's test in a real browser (headless).
+  chromium
   # ROS1 (Debian's own packages): node, bag reading and the end-to-end test.
   ros-core libroscpp-dev librosbag-storage-dev libsensor-msgs-dev libnav-msgs-dev
   libgeometry-msgs-dev libtf2-ros-dev libtf2-msgs-dev libstd-srvs-dev

@@ -27,7 +27,7 @@ TEST(Cli, SimulateRunEvalEndToEnd) {
                          " --ground-truth " + sim + "/ground_truth.tum");
   ASSERT_EQ(run.code, 0) << run.output;
   EXPECT_NE(run.output.find("60 scans (60 used"), std::string::npos) << run.output;
-  for (const char* file : {"map.pgm", "map.yaml", "map.png", "report.html", "ape_over_time.png"}) {
+  for (const char* file : {"map.pgm", "map.yaml", "map.png", "report.html", "scans.tsv"}) {
     EXPECT_TRUE(std::filesystem::exists(out + "/" + file)) << file;
   }
   const std::string report = io::read_file(out + "/report.html");
@@ -139,6 +139,7 @@ TEST(Cli, LoopClosuresAreReported) {
   const std::string report = io::read_file(out + "/report.html");
   EXPECT_NE(report.find(fmt::format("loop closures</th><td>{} accepted of", accepted)),
             std::string::npos);
+  EXPECT_EQ(test::report_data(report)["loops"].size(), static_cast<std::size_t>(accepted));
   const std::string graph = io::read_file(out + "/graph.g2o");
   std::size_t edges = 0;
   for (auto at = graph.find("EDGE_SE2_LOOP"); at != std::string::npos;

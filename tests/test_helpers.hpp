@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <string>
 
@@ -29,6 +30,16 @@ class TempDir {
 inline std::filesystem::path shared_data(const std::string& relative) {
   const std::filesystem::path p = std::filesystem::path(A1SLAM_SHARED_DATA) / relative;
   return std::filesystem::exists(p) ? p : std::filesystem::path();
+}
+
+/// The data a report.html draws its map from (its a1slam-data script), parsed; null when the
+/// page has none.
+inline nlohmann::json report_data(const std::string& html) {
+  const std::string open = "<script type=\"application/json\" id=\"a1slam-data\">";
+  const auto begin = html.find(open);
+  if (begin == std::string::npos) return nullptr;
+  const auto end = html.find("</script>", begin);
+  return nlohmann::json::parse(html.substr(begin + open.size(), end - begin - open.size()));
 }
 
 }  // namespace a1slam::test

@@ -62,7 +62,8 @@ TEST(Reliability, AStopSignalSavesTheEstimatesAsTheyAreAndExits130) {
   EXPECT_EQ(io::read_tum(out / "online.tum").size(), used);
   EXPECT_EQ(io::read_g2o(out / "graph.g2o").size(), used);
   EXPECT_TRUE(std::filesystem::exists(out / "map.png"));
-  EXPECT_NE(io::read_file(out / "report.html").find("interrupted"), std::string::npos);
+  EXPECT_NE(io::read_file(out / "report.html").find("This run was stopped by a signal"),
+            std::string::npos);
 }
 
 TEST(Reliability, ASecondSignalExitsAtOnceWithTheOnlineTrajectory) {

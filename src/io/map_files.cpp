@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "a1slam/io/atomic_file.hpp"
+#include "plot_ticks.hpp"
 
 namespace a1slam::io {
 
@@ -30,6 +31,36 @@ std::uint8_t map_server_value(OccupancyGrid::Cell c) {
   return 205;
 }
 
+// The PNG encoding of an image surface.
+std::string png_bytes(cairo_surface_t* surface) {
+  cairo_surface_flush(surface);
+  std::string bytes;
+  const auto status = cairo_surface_write_to_png_stream(
+      surface,
+      [](void* closure, const unsigned char* data, unsigned int length) {
+        static_cast<std::string*>(closure)->append(reinterpret_cast<const char*>(data), length);
+        return CAIRO_STATUS_SUCCESS;
+      },
+      &bytes);
+  if (status != CAIRO_STATUS_SUCCESS) throw std::runtime_error("PNG encoding failed");
+  return bytes;
+}
+
+// A block of cells drawn as one pixel shows its most telling cell: a wall over free space over
+// unknown.
+OccupancyGrid::Cell more_telling(OccupancyGrid::Cell shown, OccupancyGrid::Cell cell) {
+  if (cell == OccupancyGrid::Cell::occupied ||
+      (cell == OccupancyGrid::Cell::free && shown == OccupancyGrid::Cell::unknown))
+    return cell;
+  return shown;
+}
+
+std::uint32_t pixel_colour(OccupancyGrid::Cell shown) {
+  return shown == OccupancyGrid::Cell::free       ? 0xffffff
+         : shown == OccupancyGrid::Cell::occupied ? 0x000000
+                                                  : 0xcccccc;
+}
+
 // Owns a cairo image surface and its context; writes the PNG atomically.
 class Canvas {
  public:
@@ -47,20 +78,7 @@ class Canvas {
   Canvas& operator=(const Canvas&) = delete;
   cairo_t* cr() { return cr_; }
   cairo_surface_t* surface() { return surface_; }
-  void save(const std::filesystem::path& path) {
-    cairo_surface_flush(surface_);
-    std::string bytes;
-    const auto status = cairo_surface_write_to_png_stream(
-        surface_,
-        [](void* closure, const unsigned char* data, unsigned int length) {
-          static_cast<std::string*>(closure)->append(reinterpret_cast<const char*>(data), length);
-          return CAIRO_STATUS_SUCCESS;
-        },
-        &bytes);
-    if (status != CAIRO_STATUS_SUCCESS)
-      throw std::runtime_error(path.string() + ": PNG encoding failed");
-    write_file_atomic(path, bytes);
-  }
+  void save(const std::filesystem::path& path) { write_file_atomic(path, png_bytes(surface_)); }
 
  private:
   cairo_surface_t* surface_;
@@ -127,16 +145,6 @@ void draw_text(cairo_t* cr, double x, double y, double size, const std::string& 
   cairo_show_text(cr, text.c_str());
 }
 
-// A "nice" tick spacing for a span: 1, 2 or 5 times a power of ten, about 5 ticks.
-double tick_step(double span) {
-  const double raw = span / 5.0;
-  const double p = std::pow(10.0, std::floor(std::log10(raw)));
-  for (double m : {1.0, 2.0, 5.0}) {
-    if (raw <= m * p) return m * p;
-  }
-  return 10.0 * p;
-}
-
 void draw_axes(cairo_t* cr, const View& v, const Eigen::Vector2d& lo, const Eigen::Vector2d& hi,
                double width, const std::string& x_label, const std::string& y_label,
                double y_scale) {
@@ -156,46 +164,6 @@ void draw_axes(cairo_t* cr, const View& v, const Eigen::Vector2d& lo, const Eige
   }
   draw_text(cr, v.left + width / 2 - 20, v.top + v.height + 36, 14, x_label);
   draw_text(cr, 8, v.top - 10, 14, y_label);
-}
-
-std::string base64(const std::string& in) {
-  static constexpr char table[] =
-      "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-  std::string out;
-  out.reserve((in.size() + 2) / 3 * 4);
-  for (std::size_t i = 0; i < in.size(); i += 3) {
-    std::uint32_t n = static_cast<std::uint8_t>(in[i]) << 16;
-    if (i + 1 < in.size()) n |= static_cast<std::uint8_t>(in[i + 1]) << 8;
-    if (i + 2 < in.size()) n |= static_cast<std::uint8_t>(in[i + 2]);
-    out += table[(n >> 18) & 63];
-    out += table[(n >> 12) & 63];
-    out += i + 1 < in.size() ? table[(n >> 6) & 63] : '=';
-    out += i + 2 < in.size() ? table[n & 63] : '=';
-  }
-  return out;
-}
-
-std::string html_escape(const std::string& s) {
-  std::string out;
-  for (char c : s) {
-    switch (c) {
-      case '<':
-        out += "&lt;";
-        break;
-      case '>':
-        out += "&gt;";
-        break;
-      case '&':
-        out += "&amp;";
-        break;
-      case '"':
-        out += "&quot;";
-        break;
-      default:
-        out += c;
-    }
-  }
-  return out;
 }
 
 }  // namespace
@@ -260,6 +228,45 @@ MapServerMap read_map_server(const std::filesystem::path& yaml_path) {
   return map;
 }
 
+std::string map_server_png(const MapServerMap& map, int max_side, int* block) {
+  const int b = std::max(1, (std::max(map.width, map.height) + max_side - 1) / max_side);
+  const int cols = (map.width + b - 1) / b, rows = (map.height + b - 1) / b;
+  cairo_surface_t* image = cairo_image_surface_create(CAIRO_FORMAT_RGB24, cols, rows);
+  const int stride = cairo_image_surface_get_stride(image);
+  unsigned char* data = cairo_image_surface_get_data(image);
+  // map_server's trinary reading of a pixel (negate 0): darker is more likely occupied.
+  const auto cell = [&](int x, int y) {
+    const double occupancy =
+        (255.0 - map.pixels[static_cast<std::size_t>(y) * map.width + x]) / 255.0;
+    if (occupancy > map.occupied_thresh) return OccupancyGrid::Cell::occupied;
+    if (occupancy < map.free_thresh) return OccupancyGrid::Cell::free;
+    return OccupancyGrid::Cell::unknown;
+  };
+  for (int row = 0; row < rows; ++row) {
+    auto* pixels =
+        reinterpret_cast<std::uint32_t*>(data + static_cast<std::ptrdiff_t>(row) * stride);
+    for (int col = 0; col < cols; ++col) {
+      auto shown = OccupancyGrid::Cell::unknown;
+      for (int y = row * b; y < std::min(map.height, (row + 1) * b); ++y) {
+        for (int x = col * b; x < std::min(map.width, (col + 1) * b); ++x)
+          shown = more_telling(shown, cell(x, y));
+      }
+      pixels[col] = pixel_colour(shown);
+    }
+  }
+  cairo_surface_mark_dirty(image);
+  std::string bytes;
+  try {
+    bytes = png_bytes(image);
+  } catch (...) {
+    cairo_surface_destroy(image);
+    throw;
+  }
+  cairo_surface_destroy(image);
+  if (block != nullptr) *block = b;
+  return bytes;
+}
+
 void write_map_png(const std::filesystem::path& path, const OccupancyGrid& grid,
                    const std::vector<Curve>& curves, int size) {
   if (grid.empty()) throw std::invalid_argument("write_map_png: the map is empty");
@@ -299,19 +306,12 @@ void write_map_png(const std::filesystem::path& path, const OccupancyGrid& grid,
     auto* pixels = reinterpret_cast<std::uint32_t*>(
         data + static_cast<std::ptrdiff_t>(rows - 1 - row) * stride);
     for (int col = 0; col < cols; ++col) {
-      // A block shows its most telling cell: a wall over free space over unknown.
       auto shown = OccupancyGrid::Cell::unknown;
       for (int y = y0 + row * block; y < std::min(y1 + 1, y0 + (row + 1) * block); ++y) {
-        for (int x = x0 + col * block; x < std::min(x1 + 1, x0 + (col + 1) * block); ++x) {
-          const auto state = grid.state(x, y);
-          if (state == OccupancyGrid::Cell::occupied ||
-              (state == OccupancyGrid::Cell::free && shown == OccupancyGrid::Cell::unknown))
-            shown = state;
-        }
+        for (int x = x0 + col * block; x < std::min(x1 + 1, x0 + (col + 1) * block); ++x)
+          shown = more_telling(shown, grid.state(x, y));
       }
-      pixels[col] = shown == OccupancyGrid::Cell::free       ? 0xffffff
-                    : shown == OccupancyGrid::Cell::occupied ? 0x000000
-                                                             : 0xcccccc;
+      pixels[col] = pixel_colour(shown);
     }
   }
   cairo_surface_mark_dirty(cells);
@@ -387,31 +387,6 @@ void write_error_plot(const std::filesystem::path& path, const std::vector<doubl
   draw_axes(cr, view, lo, hi, width, "time (s)", "error (m)", y_scale);
   draw_text(cr, left + 250, 24, 16, title);
   canvas.save(path);
-}
-
-void write_report(const std::filesystem::path& path, const std::string& title,
-                  const std::vector<std::pair<std::string, std::string>>& figures,
-                  const std::vector<ReportImage>& images, const std::string& stats_json) {
-  std::string html = fmt::format(
-      "<!DOCTYPE html>\n<html><head><meta charset=\"utf-8\"><title>{0}</title>\n<style>"
-      "body{{font-family:sans-serif;margin:2em;max-width:1100px;color:#222}}table{{border-collapse:"
-      "collapse}}"
-      "td,th{{border:1px solid #ccc;padding:4px "
-      "10px;text-align:left}}img{{max-width:100%;border:1px solid #ddd}}"
-      "pre{{background:#f6f6f6;padding:1em;overflow:auto;font-size:12px}}</style></"
-      "head><body>\n<h1>{0}</h1>\n<table>\n",
-      html_escape(title));
-  for (const auto& [name, value] : figures) {
-    html += fmt::format("<tr><th>{}</th><td>{}</td></tr>\n", html_escape(name), html_escape(value));
-  }
-  html += "</table>\n";
-  for (const auto& image : images) {
-    html += fmt::format("<h2>{}</h2>\n<img alt=\"{}\" src=\"data:image/png;base64,{}\">\n",
-                        html_escape(image.caption), html_escape(image.caption),
-                        base64(read_file(image.png)));
-  }
-  html += "<h2>Run statistics</h2>\n<pre>" + html_escape(stats_json) + "</pre>\n</body></html>\n";
-  write_file_atomic(path, html);
 }
 
 }  // namespace a1slam::io

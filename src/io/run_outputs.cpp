@@ -12,6 +12,8 @@
 #include "a1slam/io/atomic_file.hpp"
 #include "a1slam/io/config_yaml.hpp"
 #include "a1slam/io/g2o.hpp"
+#include "a1slam/io/report.hpp"
+#include "a1slam/io/scan_records.hpp"
 #include "a1slam/io/session.hpp"
 #include "a1slam/io/tum.hpp"
 
@@ -42,6 +44,34 @@ nlohmann::json by_name(const std::map<Enum, std::size_t>& counts) {
   return j;
 }
 
+// What map.png shows over the grid: the reference (aligned onto the map: it need not share
+// the estimate's frame) below the trajectory, and the loop closures.
+std::vector<Curve> map_curves(const Pipeline& pipeline, const RunInfo& info) {
+  const Trajectory trajectory = pipeline.trajectory();
+  std::vector<Curve> curves;
+  if (info.ground_truth) {
+    try {
+      const SE2 to_map = eval::ape(*info.ground_truth, trajectory, 0.05).alignment.inverse();
+      Trajectory reference_in_map;
+      for (const auto& p : info.ground_truth->poses())
+        reference_in_map.push_back(p.time, to_map * p.pose);
+      curves.push_back({reference_in_map, {0.95, 0.55, 0.1}, "ground truth", 3.0});
+    } catch (const std::invalid_argument&) {
+      // No pose in common: the report says so; the map shows the estimate alone.
+    }
+  }
+  curves.push_back({trajectory, {0.1, 0.35, 0.95}, "a1slam"});
+  Curve closures{{}, {0.1, 0.75, 0.2}, "loop closures", 0.6, true};
+  for (const Factor& f : pipeline.graph().factors()) {
+    if (f.kind != FactorKind::loop) continue;
+    for (const std::size_t pose : {f.from, f.to})  // times only order the segments' ends
+      closures.trajectory.push_back(static_cast<double>(closures.trajectory.size()),
+                                    pipeline.graph().pose(pose));
+  }
+  if (!closures.trajectory.empty()) curves.push_back(std::move(closures));
+  return curves;
+}
+
 }  // namespace
 
 double peak_memory_mib() {
@@ -62,6 +92,7 @@ std::string format_stats_json(const Pipeline& pipeline, const RunInfo& info) {
   }
   nlohmann::json j;
   j["input"] = info.input;
+  j["ground_truth"] = info.ground_truth_name;
   j["reader"] = info.reader_summary;
   const RegistrationCounts& r = s.registrations;
   j["scans"] = {{"read", s.scans},
@@ -117,9 +148,12 @@ void write_map_outputs(const std::filesystem::path& dir, const OccupancyGrid& gr
 }
 
 const std::vector<std::string>& run_output_names() {
-  static const std::vector<std::string> names{
-      "trajectory.tum", "online.tum", "graph.g2o",   "stats.json",        "map.pgm",
-      "map.yaml",       "map.png",    "report.html", "ape_over_time.png", kSessionFile};
+  static const std::vector<std::string>
+      names{
+          "trajectory.tum", "online.tum", "graph.g2o",        "stats.json",
+          "scans.tsv",      "map.pgm",    "map.yaml",         "map.png",
+          "report.html",    kSessionFile, "ape_over_time.png"};  // the last: written by earlier
+                                                                 // versions, removed with the rest
   return names;
 }
 
@@ -183,72 +217,11 @@ void finish_run(const std::filesystem::path& dir, Pipeline& pipeline, MapBuilder
 void write_run_outputs(const std::filesystem::path& dir, const Pipeline& pipeline,
                        const RunInfo& info, const OccupancyGrid* grid) {
   write_checkpoint(dir, pipeline, info.input);
-  const Trajectory trajectory = pipeline.trajectory();
-  std::vector<Curve> curves{{trajectory, {0.1, 0.35, 0.95}, "a1slam"}};
-  Curve closures{{}, {0.1, 0.75, 0.2}, "loop closures", 0.6, true};
-  for (const Factor& f : pipeline.graph().factors()) {
-    if (f.kind != FactorKind::loop) continue;
-    for (const std::size_t pose : {f.from, f.to})  // times only order the segments' ends
-      closures.trajectory.push_back(static_cast<double>(closures.trajectory.size()),
-                                    pipeline.graph().pose(pose));
-  }
-  if (!closures.trajectory.empty()) curves.push_back(std::move(closures));
-  std::vector<std::pair<std::string, std::string>> figures{
-      {"input", info.input},
-      {"scans used", fmt::format("{} of {}", pipeline.stats().accepted, pipeline.stats().scans)},
-      {"keyframes", std::to_string(pipeline.stats().keyframes)},
-      {"speed",
-       fmt::format("{:.0f}x real time, {:.2f} ms per scan",
-                   info.wall_time > 0 ? info.log_duration / info.wall_time : 0.0,
-                   1000.0 * info.wall_time /
-                       static_cast<double>(std::max<std::size_t>(pipeline.stats().accepted, 1)))}};
-  const LoopStats& loops = pipeline.loop_stats();
-  if (loops.searches > 0) {
-    std::string rejected;
-    for (const auto& [why, n] : loops.rejected)
-      rejected += fmt::format(", {} {}", n, to_string(why));
-    figures.emplace_back(
-        "loop closures",
-        fmt::format("{} accepted of {} candidates{}; {} weighed out by the back end; {} global "
-                    "solves, {:.2f} s",
-                    loops.accepted, loops.candidates, rejected,
-                    pipeline.stats().last_global.outliers, pipeline.stats().global_solves,
-                    pipeline.stats().global_seconds));
-  }
-  std::vector<ReportImage> images;
-  if (info.ground_truth) {
-    // A reference need not share the estimate's frame: align it onto the map for drawing.
-    const eval::ApeResult ape = eval::ape(*info.ground_truth, trajectory, 0.05);
-    Trajectory reference_in_map;
-    const SE2 to_map = ape.alignment.inverse();
-    for (const auto& p : info.ground_truth->poses())
-      reference_in_map.push_back(p.time, to_map * p.pose);
-    curves.insert(
-        curves.begin(),
-        Curve{reference_in_map, {0.95, 0.55, 0.1}, "ground truth", 3.0});  // drawn first, below
-    figures.emplace_back("APE (final)", fmt::format("rmse {:.4f} m, max {:.4f} m over {} poses",
-                                                    ape.translation.rmse, ape.translation.max,
-                                                    ape.translation.count));
-    write_error_plot(dir / "ape_over_time.png", ape.times, ape.translation_errors,
-                     "APE of the final trajectory (m)");
-    images.push_back({dir / "ape_over_time.png", "Error over time"});
-  }
-  if (info.interrupted)
-    figures.emplace_back("interrupted", "stopped by a signal: the estimates as they were");
-  if (!info.map_error.empty()) figures.emplace_back("map", "none: " + info.map_error);
-  if (info.map_left_out.count > 0) {
-    figures.emplace_back("map", fmt::format("{} keyframes left out: {}", info.map_left_out.count,
-                                            info.map_left_out.reason));
-  }
-  if (grid != nullptr) {
-    write_map_outputs(dir, *grid, curves);
-    images.insert(images.begin(), ReportImage{dir / "map.png", "Map and trajectory"});
-  }
-  // Last, so that the peak memory includes drawing the map.
-  figures.emplace_back("peak memory", fmt::format("{:.0f} MiB", peak_memory_mib()));
-  const std::string stats = format_stats_json(pipeline, info);
-  write_file_atomic(dir / "stats.json", stats);
-  write_report(dir / "report.html", "a1slam run: " + info.input, figures, images, stats);
+  write_scan_records(dir / "scans.tsv", pipeline.stats().records);
+  if (grid != nullptr) write_map_outputs(dir, *grid, map_curves(pipeline, info));
+  // After the map is drawn, so that the peak memory includes it.
+  write_file_atomic(dir / "stats.json", format_stats_json(pipeline, info));
+  write_run_report(dir, ReportOptions{info.ground_truth, info.ground_truth_name});
 }
 
 }  // namespace a1slam::io

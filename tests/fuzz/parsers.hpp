@@ -23,6 +23,7 @@
 #include "a1slam/io/ros2_bag.hpp"
 #include "a1slam/io/ros2_messages.hpp"
 #include "a1slam/io/ros2_storage.hpp"
+#include "a1slam/io/scan_records.hpp"
 #include "a1slam/io/session.hpp"
 #include "a1slam/io/sim_files.hpp"
 #include "a1slam/io/tum.hpp"
@@ -88,6 +89,10 @@ inline void parse_as(std::string_view parser, std::string_view bytes) {
   const std::filesystem::path file = input_file();
   if (parser == "bag") return io::check_bag_structure(bytes, "fuzz.bag");
   if (parser == "session") return parse_session_contents(bytes);
+  if (parser == "scans") {
+    io::parse_scan_records(std::string(bytes), "fuzz.tsv");
+    return;
+  }
   if (parser == "config") {
     SlamConfig config;
     io::apply_config_yaml(std::string(bytes), "fuzz.yaml", &config);

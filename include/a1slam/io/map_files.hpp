@@ -1,6 +1,5 @@
 // io/map_files.hpp — maps and pictures: ROS map_server files (PGM + YAML, trinary), PNG
-// renderings of the map with trajectories drawn over it, trajectory and error plots, and the
-// self-contained HTML report of a run.
+// renderings of the map with trajectories drawn over it, and trajectory and error plots.
 #pragma once
 
 #include <array>
@@ -28,6 +27,12 @@ struct MapServerMap {
 };
 MapServerMap read_map_server(const std::filesystem::path& yaml);
 
+/// A map_server map as PNG bytes: free white, occupied black, unknown grey, top row first,
+/// one pixel per cell, or per block of cells (its most telling cell shown: a wall over free
+/// space over unknown) when a side would exceed `max_side`; `block` receives the cells per
+/// pixel.
+std::string map_server_png(const MapServerMap& map, int max_side, int* block);
+
 /// A trajectory to draw, with a colour (r, g, b in 0..1) and a legend label.
 struct Curve {
   Trajectory trajectory;
@@ -47,14 +52,5 @@ void write_trajectory_plot(const std::filesystem::path& path, const std::vector<
 /// PNG plot of an error (y, m) over time (x, s).
 void write_error_plot(const std::filesystem::path& path, const std::vector<double>& times,
                       const std::vector<double>& errors, const std::string& title);
-
-/// A self-contained HTML report (images inlined, no network): title, key figures, images.
-struct ReportImage {
-  std::filesystem::path png;
-  std::string caption;
-};
-void write_report(const std::filesystem::path& path, const std::string& title,
-                  const std::vector<std::pair<std::string, std::string>>& figures,
-                  const std::vector<ReportImage>& images, const std::string& stats_json);
 
 }  // namespace a1slam::io

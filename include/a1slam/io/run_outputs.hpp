@@ -14,6 +14,7 @@ namespace a1slam::io {
 
 struct RunInfo {
   std::optional<Trajectory> ground_truth;  ///< drawn on the map and scored when given
+  std::string ground_truth_name;           ///< where it was read from (stats.json keeps it)
   std::string input;                       ///< the log that was run
   double log_duration = 0.0;               ///< s between the first and the last used scan
   double wall_time = 0.0;                  ///< s spent in the pipeline
@@ -57,9 +58,9 @@ std::string format_stats_json(const Pipeline& pipeline, const RunInfo& info);
 /// Peak resident memory of this process so far (MiB).
 double peak_memory_mib();
 
-/// Writes trajectory.tum (current estimates), online.tum, graph.g2o, stats.json, and from
-/// `grid` (when there is one) map.pgm + map.yaml, map.png (trajectory, and ground truth if
-/// given) and report.html.
+/// Writes trajectory.tum (current estimates), online.tum, graph.g2o, session.a1s, scans.tsv,
+/// stats.json, from `grid` (when there is one) map.pgm + map.yaml and map.png (trajectory,
+/// loop closures and ground truth if given), and last report.html from those files.
 void write_run_outputs(const std::filesystem::path& dir, const Pipeline& pipeline,
                        const RunInfo& info, const OccupancyGrid* grid);
 
