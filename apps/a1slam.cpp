@@ -13,7 +13,8 @@ int main(int argc, char** argv) {
   app.require_subcommand(1);
   const std::vector<Command> commands{add_run_command(app),    add_simulate_command(app),
                                       add_eval_command(app),   add_map_command(app),
-                                      add_report_command(app), add_info_command(app)};
+                                      add_report_command(app), add_localize_command(app),
+                                      add_info_command(app)};
   CLI11_PARSE(app, argc, argv);
   try {
     for (const auto& command : commands) {

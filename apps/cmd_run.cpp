@@ -95,12 +95,8 @@ SlamConfig build_config(const RunOptions& o) {
   if (o.odometry) config.motion.use_odometry = true;
   if (!o.imu_file.empty() || o.bag_imu) config.motion.use_imu = true;
   if (!o.initial_pose.empty()) {
-    double x = 0, y = 0, theta = 0;
-    if (std::sscanf(o.initial_pose.c_str(), "%lf,%lf,%lf", &x, &y, &theta) != 3) {
-      throw std::invalid_argument("--initial-pose expects x,y,theta_deg, got '" + o.initial_pose +
-                                  "'");
-    }
-    config.prior.x = x, config.prior.y = y, config.prior.theta_deg = theta;
+    const auto [x, y, theta_deg] = parse_initial_pose(o.initial_pose);
+    config.prior.x = x, config.prior.y = y, config.prior.theta_deg = theta_deg;
   }
   config.validate();
   return config;

@@ -5,8 +5,12 @@
 #include <fmt/core.h>
 
 #include <CLI/CLI.hpp>
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <functional>
+#include <stdexcept>
+#include <string>
 
 namespace a1slam::app {
 
@@ -28,11 +32,21 @@ inline CLI::Validator number_at_least(double min, bool strict = false) {
       strict ? "NUMBER > " + fmt::format("{:g}", min) : "NUMBER >= " + fmt::format("{:g}", min));
 }
 
+/// --initial-pose's "x,y,theta_deg" (m, m, deg); std::invalid_argument when it is not that.
+inline std::array<double, 3> parse_initial_pose(const std::string& text) {
+  std::array<double, 3> pose{};
+  char end = 0;
+  if (std::sscanf(text.c_str(), "%lf,%lf,%lf%c", &pose[0], &pose[1], &pose[2], &end) != 3)
+    throw std::invalid_argument("--initial-pose expects x,y,theta_deg, got '" + text + "'");
+  return pose;
+}
+
 Command add_info_command(CLI::App& parent);
 Command add_simulate_command(CLI::App& parent);
 Command add_eval_command(CLI::App& parent);
 Command add_run_command(CLI::App& parent);
 Command add_map_command(CLI::App& parent);
 Command add_report_command(CLI::App& parent);
+Command add_localize_command(CLI::App& parent);
 
 }  // namespace a1slam::app

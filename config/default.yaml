@@ -130,3 +130,13 @@ map:
   occupied_threshold: 0.65  # P above which a cell is occupied (map_server)
   free_threshold: 0.196  # P below which a cell is free (map_server)
   max_memory_mib: 512  # MiB the grid may take (4 bytes a cell); a scan that would grow it beyond is left out
+
+localization:
+  submap_radius: 8  # m; saved keyframes within this of a scan's predicted pose ...
+  submap_keyframes: 6  # ... the nearest this many of them are its registration target
+  max_fitness: 0.05  # m, GICP mean point-to-line distance beyond which a scan is not localized (a miss)
+  min_inlier_ratio: 0.5  # share of the scan's points the registration must match (0..1)
+  lost_after: 3  # misses in a row after which tracking is lost and the whole map is searched
+  search_resolution: 0.05  # m, finest cell of the whole map's likelihood grid (global localization)
+  search_min_score: 0.4  # 0..1, score a whole-map match needs
+  search_max_ambiguity: 0.9  # a clearly different pose scoring above this share of the best: ambiguous, searched again with the next scan (0..1)

@@ -81,6 +81,7 @@ void SlamConfig::validate() const {
   a1slam::validate(correlative);
   a1slam::validate(loop);
   a1slam::validate(global);
+  a1slam::validate(localization);
   require(solver.window_iterations >= 1, "solver.window_iterations", "must be >= 1");
   require(solver.batch_iterations >= 0, "solver.batch_iterations", "must be >= 0");
   require(positive(solver.tolerance), "solver.tolerance", "must be > 0");

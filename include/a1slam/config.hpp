@@ -10,6 +10,7 @@
 #include "a1slam/frontend.hpp"
 #include "a1slam/gicp.hpp"
 #include "a1slam/global_optimizer.hpp"
+#include "a1slam/localizer.hpp"
 #include "a1slam/loop_closure.hpp"
 #include "a1slam/motion_model.hpp"
 #include "a1slam/occupancy_grid.hpp"
@@ -33,6 +34,7 @@ struct SlamConfig {
   GlobalSettings global;
   SolverSettings solver;
   GridSettings map;  ///< occupancy grid made from the keyframes (by the CLI and the node)
+  LocalizationSettings localization;  ///< a1slam localize: in a saved map
 
   /// Throws std::invalid_argument naming the first bad field ("window.size must be >= 1").
   void validate() const;
@@ -240,6 +242,23 @@ void visit_fields(Config& c, Visitor&& v) {
   v("map.free_threshold", g2.free_threshold, "P below which a cell is free (map_server)");
   v("map.max_memory_mib", g2.max_memory_mib,
     "MiB the grid may take (4 bytes a cell); a scan that would grow it beyond is left out");
+  auto& lo = c.localization;
+  v("localization.submap_radius", lo.submap_radius,
+    "m; saved keyframes within this of a scan's predicted pose ...");
+  v("localization.submap_keyframes", lo.submap_keyframes,
+    "... the nearest this many of them are its registration target");
+  v("localization.max_fitness", lo.max_fitness,
+    "m, GICP mean point-to-line distance beyond which a scan is not localized (a miss)");
+  v("localization.min_inlier_ratio", lo.min_inlier_ratio,
+    "share of the scan's points the registration must match (0..1)");
+  v("localization.lost_after", lo.lost_after,
+    "misses in a row after which tracking is lost and the whole map is searched");
+  v("localization.search_resolution", lo.search_resolution,
+    "m, finest cell of the whole map's likelihood grid (global localization)");
+  v("localization.search_min_score", lo.search_min_score, "0..1, score a whole-map match needs");
+  v("localization.search_max_ambiguity", lo.search_max_ambiguity,
+    "a clearly different pose scoring above this share of the best: ambiguous, searched again "
+    "with the next scan (0..1)");
 }
 
 }  // namespace a1slam

@@ -228,28 +228,43 @@ MapServerMap read_map_server(const std::filesystem::path& yaml_path) {
   return map;
 }
 
+OccupancyImage occupancy_image(const MapServerMap& map) {
+  OccupancyImage image;
+  image.width = map.width;
+  image.height = map.height;
+  image.resolution = map.resolution;
+  image.origin = Eigen::Vector2d(map.origin[0], map.origin[1]);
+  image.cells.resize(map.pixels.size());
+  for (int y = 0; y < map.height; ++y) {
+    for (int x = 0; x < map.width; ++x) {
+      // map_server's trinary reading of a pixel (negate 0): darker is more likely occupied;
+      // the image's top row is the grid's last.
+      const std::size_t pixel = static_cast<std::size_t>(map.height - 1 - y) * map.width + x;
+      const double occupancy = (255.0 - map.pixels[pixel]) / 255.0;
+      image.cells[static_cast<std::size_t>(y) * map.width + x] =
+          occupancy > map.occupied_thresh ? OccupancyGrid::Cell::occupied
+          : occupancy < map.free_thresh   ? OccupancyGrid::Cell::free
+                                          : OccupancyGrid::Cell::unknown;
+    }
+  }
+  return image;
+}
+
 std::string map_server_png(const MapServerMap& map, int max_side, int* block) {
+  const OccupancyImage grid = occupancy_image(map);
   const int b = std::max(1, (std::max(map.width, map.height) + max_side - 1) / max_side);
   const int cols = (map.width + b - 1) / b, rows = (map.height + b - 1) / b;
   cairo_surface_t* image = cairo_image_surface_create(CAIRO_FORMAT_RGB24, cols, rows);
   const int stride = cairo_image_surface_get_stride(image);
   unsigned char* data = cairo_image_surface_get_data(image);
-  // map_server's trinary reading of a pixel (negate 0): darker is more likely occupied.
-  const auto cell = [&](int x, int y) {
-    const double occupancy =
-        (255.0 - map.pixels[static_cast<std::size_t>(y) * map.width + x]) / 255.0;
-    if (occupancy > map.occupied_thresh) return OccupancyGrid::Cell::occupied;
-    if (occupancy < map.free_thresh) return OccupancyGrid::Cell::free;
-    return OccupancyGrid::Cell::unknown;
-  };
   for (int row = 0; row < rows; ++row) {
-    auto* pixels =
-        reinterpret_cast<std::uint32_t*>(data + static_cast<std::ptrdiff_t>(row) * stride);
+    auto* pixels = reinterpret_cast<std::uint32_t*>(
+        data + static_cast<std::ptrdiff_t>(rows - 1 - row) * stride);  // top row first
     for (int col = 0; col < cols; ++col) {
       auto shown = OccupancyGrid::Cell::unknown;
       for (int y = row * b; y < std::min(map.height, (row + 1) * b); ++y) {
         for (int x = col * b; x < std::min(map.width, (col + 1) * b); ++x)
-          shown = more_telling(shown, cell(x, y));
+          shown = more_telling(shown, grid.at(x, y));
       }
       pixels[col] = pixel_colour(shown);
     }

@@ -141,6 +141,48 @@ std::string format_stats_json(const Pipeline& pipeline, const RunInfo& info) {
   return j.dump(2) + "\n";
 }
 
+void write_localization_outputs(const std::filesystem::path& dir, const Localizer& localizer,
+                                const std::vector<LocalizationResult>& results,
+                                const LocalizationInfo& info, const SlamConfig& config) {
+  write_tum(dir / "trajectory.tum", localizer.trajectory());
+  std::string table =
+      "time\tstatus\tx\ty\ttheta_deg\tfitness_m\tinlier_ratio\tsearched\tsearch_score\t"
+      "search_rival_score\tmicroseconds\n";
+  std::vector<double> micros;
+  for (const LocalizationResult& r : results) {
+    const bool placed = r.status != LocalizationStatus::lost;
+    fmt::format_to(
+        std::back_inserter(table),
+        "{:.6f}\t{}\t{:.4f}\t{:.4f}\t{:.3f}\t{:.5f}\t{:.3f}\t{:d}\t{:.3f}\t{:.3f}\t{:.0f}\n",
+        r.time, to_string(r.status), placed ? r.pose.x() : 0.0, placed ? r.pose.y() : 0.0,
+        placed ? r.pose.theta() * 180.0 / M_PI : 0.0, r.registration.fitness,
+        r.registration.inlier_ratio, r.searched, r.search.score, r.search.distinct_score,
+        1e6 * r.seconds);
+    micros.push_back(1e6 * r.seconds);
+  }
+  write_file_atomic(dir / "localization.tsv", table);
+  const LocalizationStats& s = localizer.stats();
+  nlohmann::json j;
+  j["input"] = info.input;
+  j["map"] = info.map;
+  j["map_keyframes"] = localizer.map().size();
+  j["scans"] = {{"total", s.scans},
+                {"tracked", s.tracked},
+                {"found_by_search", s.found},
+                {"predicted", s.predicted},
+                {"lost", s.lost}};
+  j["searches"] = s.searches;
+  j["relocalizations"] = s.relocalized;
+  j["timing_us"] = percentiles(micros);
+  j["log_duration_s"] = info.log_duration;
+  j["wall_time_s"] = info.wall_time;
+  j["real_time_factor"] = info.wall_time > 0.0 ? info.log_duration / info.wall_time : 0.0;
+  j["peak_memory_mib"] = peak_memory_mib();
+  j["interrupted"] = info.interrupted;
+  j["config"] = dump_config(config);
+  write_file_atomic(dir / "stats.json", j.dump(2) + "\n");
+}
+
 void write_map_outputs(const std::filesystem::path& dir, const OccupancyGrid& grid,
                        const std::vector<Curve>& curves) {
   write_map_server(dir / "map", grid);

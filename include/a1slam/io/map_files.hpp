@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "a1slam/localizer.hpp"
 #include "a1slam/occupancy_grid.hpp"
 #include "a1slam/trajectory.hpp"
 
@@ -26,6 +27,9 @@ struct MapServerMap {
   std::vector<std::uint8_t> pixels;  ///< row-major, top row first
 };
 MapServerMap read_map_server(const std::filesystem::path& yaml);
+
+/// A map_server map's cells as map_server reads them (trinary, by its thresholds).
+OccupancyImage occupancy_image(const MapServerMap& map);
 
 /// A map_server map as PNG bytes: free white, occupied black, unknown grey, top row first,
 /// one pixel per cell, or per block of cells (its most telling cell shown: a wall over free

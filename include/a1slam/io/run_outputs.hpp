@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "a1slam/io/map_files.hpp"
+#include "a1slam/localizer.hpp"
 #include "a1slam/pipeline.hpp"
 
 namespace a1slam::io {
@@ -63,6 +64,19 @@ double peak_memory_mib();
 /// loop closures and ground truth if given), and last report.html from those files.
 void write_run_outputs(const std::filesystem::path& dir, const Pipeline& pipeline,
                        const RunInfo& info, const OccupancyGrid* grid);
+
+/// What `a1slam localize` writes into `dir`: trajectory.tum (every scan not lost, in the
+/// map's frame), localization.tsv (each scan's status, pose, registration and whole-map
+/// search) and stats.json.
+struct LocalizationInfo {
+  std::string input, map;     ///< the log, and the session or map_server map localized in
+  double log_duration = 0.0;  ///< s
+  double wall_time = 0.0;     ///< s
+  bool interrupted = false;
+};
+void write_localization_outputs(const std::filesystem::path& dir, const Localizer& localizer,
+                                const std::vector<LocalizationResult>& results,
+                                const LocalizationInfo& info, const SlamConfig& config);
 
 /// map.pgm, map.yaml and map.png in dir; the curves are drawn on map.png.
 void write_map_outputs(const std::filesystem::path& dir, const OccupancyGrid& grid,

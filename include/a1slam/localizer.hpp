@@ -1,0 +1,138 @@
+// localizer.hpp — localization in a saved map: the map stays fixed and nothing is added to it.
+// Each scan is registered by GICP against the saved keyframes near its predicted pose (a
+// scan-to-map match); when the start is unknown or tracking is lost (the robot was carried
+// off: a kidnapping), the correlative matcher searches the whole map, every turn, for the
+// scan, and GICP refines what it finds.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <vector>
+
+#include "a1slam/correlative_matcher.hpp"
+#include "a1slam/gicp.hpp"
+#include "a1slam/motion_model.hpp"
+#include "a1slam/occupancy_grid.hpp"
+#include "a1slam/parallel.hpp"
+#include "a1slam/trajectory.hpp"
+
+namespace a1slam {
+
+struct SlamConfig;
+
+/// An occupancy grid as cells: row 0 at the origin's y, x to the right.
+struct OccupancyImage {
+  int width = 0, height = 0;
+  double resolution = 0.05;                          ///< m per cell
+  Eigen::Vector2d origin = Eigen::Vector2d::Zero();  ///< m, corner of cell (0, 0)
+  std::vector<OccupancyGrid::Cell> cells;            ///< row by row
+  OccupancyGrid::Cell at(int x, int y) const {
+    return cells[static_cast<std::size_t>(y) * static_cast<std::size_t>(width) +
+                 static_cast<std::size_t>(x)];
+  }
+};
+
+/// How scans are localized (the other settings used: preprocess, gicp, motion, correlative).
+struct LocalizationSettings {
+  double submap_radius = 8.0;     ///< m; saved keyframes within this of the prediction ...
+  int submap_keyframes = 6;       ///< ... the nearest this many of them are the scan's target
+  double max_fitness = 0.05;      ///< m; a registration further off is a miss
+  double min_inlier_ratio = 0.5;  ///< share of the scan's points a registration must match
+  int lost_after = 3;  ///< misses in a row after which tracking is lost: the whole map is searched
+  double search_resolution = 0.05;  ///< m, finest cell of the whole map's likelihood grid
+  double search_min_score = 0.4;    ///< 0..1, score a whole-map match needs
+  /// A clearly different pose scoring above this share of the best: the match is ambiguous
+  /// (a symmetric room, a corridor) and not used; the next scan is searched again.
+  double search_max_ambiguity = 0.9;
+};
+void validate(const LocalizationSettings& settings);
+
+/// A saved map to localize in: keyframes, each a pose in the map frame and its points (sensor
+/// frame, in sweep order, as the run deskewed them).
+struct LocalizationMap {
+  std::vector<SE2> poses;
+  std::vector<std::vector<Eigen::Vector2d>> scans;
+
+  std::size_t size() const { return poses.size(); }
+  /// From a run's map keyframes (a session's, or Pipeline::map_keyframes()).
+  static LocalizationMap from_keyframes(const std::vector<MapKeyframe>& keyframes);
+  /// From an occupancy grid (a map_server map of any SLAM system): views rendered from free
+  /// cells every `spacing` m, each the occupied cells a 360° scan of `beams` beams there would
+  /// hit within `range_max`, as keyframes.
+  static LocalizationMap from_grid(const OccupancyImage& grid, double spacing = 1.0,
+                                   double range_max = 20.0, int beams = 720);
+};
+
+enum class LocalizationStatus : std::uint8_t {
+  tracked,    ///< registered against the saved keyframes near the prediction
+  found,      ///< placed by a search of the whole map (the start, or after tracking was lost)
+  predicted,  ///< registration failed: the motion model's pose
+  lost,       ///< no pose: the whole-map search found nothing certain
+};
+const char* to_string(LocalizationStatus status);
+
+struct LocalizationResult {
+  double time = 0.0;
+  LocalizationStatus status = LocalizationStatus::lost;
+  SE2 pose;                         ///< T_map_scan (not meaningful when lost)
+  RegistrationResult registration;  ///< against the nearby keyframes (tracked, found)
+  CorrelativeMatch search;          ///< the whole-map search, when one ran
+  bool searched = false;            ///< a whole-map search ran for this scan
+  double seconds = 0.0;             ///< wall time of add_scan
+};
+
+/// Counts over a localization run.
+struct LocalizationStats {
+  std::size_t scans = 0, tracked = 0, found = 0, predicted = 0, lost = 0;
+  std::size_t searches = 0;     ///< whole-map searches run
+  std::size_t relocalized = 0;  ///< found again after tracking had been lost (kidnappings)
+};
+
+class Localizer {
+ public:
+  /// `initial`: the first scan's pose in the map when known; otherwise the first scan is
+  /// searched for in the whole map. Throws std::invalid_argument for an empty map or invalid
+  /// settings.
+  Localizer(LocalizationMap map, const SlamConfig& config,
+            std::optional<SE2> initial = std::nullopt);
+  ~Localizer();
+
+  /// Localizes one scan; `odometry` as for Pipeline::add_scan (used with motion.use_odometry).
+  LocalizationResult add_scan(const Scan& scan, const std::optional<SE2>& odometry = std::nullopt);
+  /// A gyro sample, as for Pipeline::add_imu.
+  void add_imu(double time, double yaw_rate);
+  /// The next scan's pose, known from outside (RViz's /initialpose): tracking goes on from it.
+  void set_pose(const SE2& pose);
+
+  /// Every scan's pose that was not lost, in order.
+  const Trajectory& trajectory() const { return trajectory_; }
+  const LocalizationStats& stats() const { return stats_; }
+  const LocalizationMap& map() const { return map_; }
+
+ private:
+  struct Submap;
+  std::optional<RegistrationResult> register_near(const PreparedScan& scan, const SE2& guess);
+  std::optional<SE2> search_whole_map(const PreparedScan& scan, LocalizationResult* result);
+  void remember(double time, const SE2& pose, const std::optional<SE2>& odometry, bool registered);
+  void count(LocalizationStatus status);
+
+  LocalizationMap map_;
+  LocalizationSettings settings_;
+  PreprocessSettings preprocess_;
+  GicpSettings gicp_;
+  Parallel parallel_;
+  MotionModel motion_;
+  PoseGraph recent_;  // the last poses, for the motion model's prediction
+  std::unique_ptr<CorrelativeTarget> whole_map_;
+  CorrelativeSettings whole_map_settings_;
+  Eigen::Vector2d map_centre_ = Eigen::Vector2d::Zero();
+  std::unique_ptr<Submap> submap_;   // the target of the last registration, reused while it fits
+  std::optional<SE2> pending_pose_;  // given by set_pose, for the next scan
+  bool known_ = false;               // a pose to predict from
+  int misses_ = 0;                   // registrations failed in a row
+  bool tracking_lost_ = false;       // since the last whole-map match
+  Trajectory trajectory_;
+  LocalizationStats stats_;
+};
+
+}  // namespace a1slam

@@ -1,0 +1,315 @@
+#include "a1slam/localizer.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+
+#include "a1slam/config.hpp"
+#include "settings_check.hpp"
+
+namespace a1slam {
+
+namespace {
+
+// Poses the motion model looks back over; older ones are dropped so memory stays flat.
+constexpr std::size_t kRecentPoses = 32;
+
+}  // namespace
+
+void validate(const LocalizationSettings& s) {
+  using settings_check::positive;
+  const auto share = settings_check::unit_interval;
+  const auto require = [](bool ok, const char* field, const char* rule) {
+    settings_check::require(ok, (std::string("localization.") + field).c_str(), rule);
+  };
+  require(positive(s.submap_radius), "submap_radius", "must be > 0");
+  require(s.submap_keyframes >= 1, "submap_keyframes", "must be >= 1");
+  require(positive(s.max_fitness), "max_fitness", "must be > 0");
+  require(share(s.min_inlier_ratio), "min_inlier_ratio", "must be in 0..1");
+  require(s.lost_after >= 1, "lost_after", "must be >= 1");
+  require(positive(s.search_resolution) && s.search_resolution >= 0.01, "search_resolution",
+          "must be at least 0.01");
+  require(share(s.search_min_score), "search_min_score", "must be in 0..1");
+  require(share(s.search_max_ambiguity), "search_max_ambiguity", "must be in 0..1");
+}
+
+const char* to_string(LocalizationStatus status) {
+  switch (status) {
+    case LocalizationStatus::tracked:
+      return "tracked";
+    case LocalizationStatus::found:
+      return "found";
+    case LocalizationStatus::predicted:
+      return "predicted";
+    case LocalizationStatus::lost:
+      break;
+  }
+  return "lost";
+}
+
+LocalizationMap LocalizationMap::from_keyframes(const std::vector<MapKeyframe>& keyframes) {
+  LocalizationMap map;
+  for (const auto& k : keyframes) {
+    if (!k.scan || k.scan->points.empty()) continue;
+    std::vector<Eigen::Vector2d> points;
+    points.reserve(k.scan->points.size());
+    for (const auto& p : k.scan->points) points.push_back(p.cast<double>());
+    map.poses.push_back(k.pose);
+    map.scans.push_back(std::move(points));
+  }
+  return map;
+}
+
+LocalizationMap LocalizationMap::from_grid(const OccupancyImage& grid, double spacing,
+                                           double range_max, int beams) {
+  if (!(spacing > 0.0) || !(range_max > 0.0) || beams < 8)
+    throw std::invalid_argument("from_grid: spacing and range_max must be > 0, beams >= 8");
+  if (grid.width <= 0 || grid.height <= 0 ||
+      grid.cells.size() != static_cast<std::size_t>(grid.width) * grid.height)
+    throw std::invalid_argument("from_grid: the grid's cells do not match its size");
+  using Cell = OccupancyGrid::Cell;
+  const int step = std::max(1, static_cast<int>(std::lround(spacing / grid.resolution)));
+  const int max_steps = static_cast<int>(std::ceil(range_max / grid.resolution));
+  LocalizationMap map;
+  for (int vy = step / 2; vy < grid.height; vy += step) {
+    for (int vx = step / 2; vx < grid.width; vx += step) {
+      if (grid.at(vx, vy) != Cell::free) continue;
+      const Eigen::Vector2d view =
+          grid.origin + grid.resolution * Eigen::Vector2d(vx + 0.5, vy + 0.5);
+      std::vector<Eigen::Vector2d> points;
+      int last_x = -1, last_y = -1;
+      for (int b = 0; b < beams; ++b) {
+        const double angle = 2.0 * M_PI * b / beams;
+        const double dx = std::cos(angle), dy = std::sin(angle);
+        // Cell by cell along the ray (Amanatides and Woo): the first occupied cell is the hit;
+        // unknown space ends the ray unseen.
+        int x = vx, y = vy;
+        const int sx = dx > 0 ? 1 : -1, sy = dy > 0 ? 1 : -1;
+        // In cells along the ray: to the next vertical and horizontal border (half a cell
+        // from the centre), and between borders.
+        const double dt_x = std::abs(dx) > 1e-12 ? 1.0 / std::abs(dx) : 1e300;
+        const double dt_y = std::abs(dy) > 1e-12 ? 1.0 / std::abs(dy) : 1e300;
+        double t_x = 0.5 * dt_x, t_y = 0.5 * dt_y;
+        for (int n = 0; n < 2 * max_steps; ++n) {
+          if (t_x < t_y) {
+            x += sx;
+            if (t_x > max_steps) break;
+            t_x += dt_x;
+          } else {
+            y += sy;
+            if (t_y > max_steps) break;
+            t_y += dt_y;
+          }
+          if (x < 0 || y < 0 || x >= grid.width || y >= grid.height) break;
+          const Cell c = grid.at(x, y);
+          if (c == Cell::unknown) break;
+          if (c == Cell::occupied) {
+            if (x != last_x || y != last_y) {  // neighbouring beams often hit the same cell
+              points.push_back(grid.origin + grid.resolution * Eigen::Vector2d(x + 0.5, y + 0.5) -
+                               view);
+              last_x = x;
+              last_y = y;
+            }
+            break;
+          }
+        }
+      }
+      if (points.size() < 20) continue;  // a view of almost nothing is no target
+      map.poses.emplace_back(view.x(), view.y(), 0.0);
+      map.scans.push_back(std::move(points));
+    }
+  }
+  return map;
+}
+
+// The registration target made of the saved keyframes nearest a pose, in the frame of the
+// nearest of them (a frame near the scans, as a registration target's bearing table expects).
+struct Localizer::Submap {
+  std::vector<std::size_t> keyframes;  // sorted
+  SE2 T_map_submap;
+  PreparedScan target;
+};
+
+Localizer::Localizer(LocalizationMap map, const SlamConfig& config, std::optional<SE2> initial)
+    : map_(std::move(map)),
+      settings_(config.localization),
+      preprocess_(config.preprocess),
+      gicp_(config.gicp),
+      parallel_(config.threads),
+      motion_(config.motion, config.prior) {
+  config.validate();
+  if (map_.size() == 0) throw std::invalid_argument("the map to localize in has no keyframes");
+  // The whole map as one correlative target, searched around its centre far enough to
+  // cover all of it, at every turn.
+  std::vector<Eigen::Vector2d> points;
+  Eigen::Vector2d lo = Eigen::Vector2d::Constant(1e300), hi = -lo;
+  for (std::size_t i = 0; i < map_.size(); ++i) {
+    for (const auto& p : map_.scans[i]) {
+      const Eigen::Vector2d q = map_.poses[i] * p;
+      points.push_back(q);
+      lo = lo.cwiseMin(q);
+      hi = hi.cwiseMax(q);
+    }
+  }
+  if (points.empty()) throw std::invalid_argument("the map to localize in has no points");
+  map_centre_ = 0.5 * (lo + hi);
+  whole_map_settings_ = config.correlative;
+  whole_map_settings_.resolution = settings_.search_resolution;
+  whole_map_settings_.linear_window = 0.5 * (hi - lo).maxCoeff() + 1.0;
+  whole_map_settings_.angular_window_deg = 180.0;
+  whole_map_settings_.min_score = settings_.search_min_score;
+  whole_map_ = std::make_unique<CorrelativeTarget>(points, whole_map_settings_);
+  if (initial) set_pose(*initial);
+}
+
+Localizer::~Localizer() = default;
+
+void Localizer::add_imu(double time, double yaw_rate) {
+  motion_.add_imu(time, yaw_rate, recent_.size() > 0 ? recent_.time(recent_.size() - 1) : time);
+}
+
+void Localizer::set_pose(const SE2& pose) {
+  pending_pose_ = pose;
+  known_ = true;
+  misses_ = 0;
+  recent_ = PoseGraph();
+  motion_.set_last_scan(std::nullopt, false);  // no velocity across the jump
+}
+
+void Localizer::remember(double time, const SE2& pose, const std::optional<SE2>& odometry,
+                         bool registered) {
+  if (recent_.size() >= kRecentPoses) {
+    PoseGraph kept;
+    for (std::size_t i = recent_.size() - kRecentPoses / 2; i < recent_.size(); ++i)
+      kept.add_pose(recent_.time(i), recent_.pose(i), false);
+    recent_ = std::move(kept);
+  }
+  recent_.add_pose(time, pose, false);
+  motion_.set_last_scan(odometry, registered);
+}
+
+std::optional<RegistrationResult> Localizer::register_near(const PreparedScan& scan,
+                                                           const SE2& guess) {
+  // The nearest saved keyframes within the radius.
+  std::vector<std::pair<double, std::size_t>> near;
+  for (std::size_t i = 0; i < map_.size(); ++i) {
+    const double d = (map_.poses[i].translation() - guess.translation()).norm();
+    if (d <= settings_.submap_radius) near.emplace_back(d, i);
+  }
+  if (near.empty()) return std::nullopt;
+  const std::size_t n = std::min(near.size(), static_cast<std::size_t>(settings_.submap_keyframes));
+  std::partial_sort(near.begin(), near.begin() + static_cast<std::ptrdiff_t>(n), near.end());
+  std::vector<std::size_t> chosen;
+  for (std::size_t i = 0; i < n; ++i) chosen.push_back(near[i].second);
+  const std::size_t nearest = chosen.front();
+  std::sort(chosen.begin(), chosen.end());
+  if (!submap_ || submap_->keyframes != chosen) {
+    auto submap = std::make_unique<Submap>();
+    submap->keyframes = chosen;
+    submap->T_map_submap = map_.poses[nearest];
+    const SE2 T_submap_map = submap->T_map_submap.inverse();
+    std::vector<std::vector<Eigen::Vector2d>> sweeps;
+    for (const std::size_t k : chosen) {
+      const SE2 T_submap_k = T_submap_map * map_.poses[k];
+      std::vector<Eigen::Vector2d> sweep;
+      sweep.reserve(map_.scans[k].size());
+      for (const auto& p : map_.scans[k]) sweep.push_back(T_submap_k * p);
+      sweeps.push_back(std::move(sweep));
+    }
+    submap->target = prepare_submap(sweeps, preprocess_);
+    submap_ = std::move(submap);
+  }
+  RegistrationResult r = register_scans(submap_->target, scan,
+                                        submap_->T_map_submap.inverse() * guess, gicp_, &parallel_);
+  r.T_target_source = submap_->T_map_submap * r.T_target_source;  // into the map frame
+  return r;
+}
+
+std::optional<SE2> Localizer::search_whole_map(const PreparedScan& scan,
+                                               LocalizationResult* result) {
+  ++stats_.searches;
+  result->searched = true;
+  result->search = match(*whole_map_, scan.points, SE2(map_centre_.x(), map_centre_.y(), 0.0));
+  const CorrelativeMatch& m = result->search;
+  if (!m.found || m.distinct_score > settings_.search_max_ambiguity * m.score) return std::nullopt;
+  return m.T_target_source;
+}
+
+LocalizationResult Localizer::add_scan(const Scan& scan, const std::optional<SE2>& odometry) {
+  const auto start = std::chrono::steady_clock::now();
+  if (recent_.size() > 0 && !(scan.timestamp > recent_.time(recent_.size() - 1)))
+    throw std::invalid_argument("scan timestamps must increase");
+  LocalizationResult result;
+  result.time = scan.timestamp;
+  const auto good = [&](const std::optional<RegistrationResult>& r) {
+    return r && r->ok() && r->fitness <= settings_.max_fitness &&
+           r->inlier_ratio >= settings_.min_inlier_ratio;
+  };
+  if (known_) {
+    const Prediction prediction = pending_pose_
+                                      ? Prediction{*pending_pose_, Eigen::Vector3d::Zero()}
+                                      : motion_.predict(recent_, scan.timestamp, odometry);
+    pending_pose_.reset();
+    const PreparedScan prepared =
+        preprocess(scan, preprocess_, motion_.sweep_motion(prediction.twist, scan));
+    const auto registered = register_near(prepared, prediction.pose);
+    if (registered) result.registration = *registered;
+    if (good(registered)) {
+      result.status = LocalizationStatus::tracked;
+      result.pose = registered->T_target_source;
+      misses_ = 0;
+    } else {
+      result.status = LocalizationStatus::predicted;
+      result.pose = prediction.pose;
+      if (++misses_ >= settings_.lost_after) {  // lost: the next scan searches the whole map
+        known_ = false;
+        tracking_lost_ = true;
+      }
+    }
+  } else {
+    const PreparedScan prepared = preprocess(scan, preprocess_);
+    const auto found = search_whole_map(prepared, &result);
+    const auto refined = found ? register_near(prepared, *found) : std::nullopt;
+    if (refined) result.registration = *refined;
+    if (good(refined)) {
+      result.status = LocalizationStatus::found;
+      result.pose = refined->T_target_source;
+      known_ = true;
+      misses_ = 0;
+      if (tracking_lost_) ++stats_.relocalized;
+      tracking_lost_ = false;
+      recent_ = PoseGraph();  // no velocity across a search
+      motion_.set_last_scan(odometry, false);
+    } else {
+      result.status = LocalizationStatus::lost;
+    }
+  }
+  count(result.status);
+  if (result.status != LocalizationStatus::lost) {
+    remember(scan.timestamp, result.pose, odometry, result.status != LocalizationStatus::predicted);
+    trajectory_.push_back(scan.timestamp, result.pose);
+  }
+  result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  return result;
+}
+
+void Localizer::count(LocalizationStatus status) {
+  ++stats_.scans;
+  switch (status) {
+    case LocalizationStatus::tracked:
+      ++stats_.tracked;
+      break;
+    case LocalizationStatus::found:
+      ++stats_.found;
+      break;
+    case LocalizationStatus::predicted:
+      ++stats_.predicted;
+      break;
+    case LocalizationStatus::lost:
+      ++stats_.lost;
+      break;
+  }
+}
+
+}  // namespace a1slam

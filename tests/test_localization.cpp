@@ -1,0 +1,198 @@
+// Localization in a saved map: a second simulated run in the mapped world, on another path,
+// tracked scan to map; found from an unknown start; a kidnapping detected and recovered.
+#include <fmt/core.h>
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "a1slam/config.hpp"
+#include "a1slam/eval/metrics.hpp"
+#include "a1slam/io/atomic_file.hpp"
+#include "a1slam/io/tum.hpp"
+#include "a1slam/localizer.hpp"
+#include "a1slam/pipeline.hpp"
+#include "a1slam/sim/simulator.hpp"
+#include "cli_process.hpp"
+#include "test_helpers.hpp"
+
+namespace a1slam {
+namespace {
+
+// A preset's run mapped by the pipeline: the map, and where the map frame lies in the world.
+struct MappedWorld {
+  LocalizationMap map;
+  SE2 T_world_map;
+};
+
+MappedWorld map_run(const std::string& preset) {
+  SlamConfig config;
+  config.global.background = false;
+  Pipeline pipeline(config);
+  const sim::SimulatedRun run = sim::simulate(sim::preset(preset));
+  for (const Scan& scan : run.scans) pipeline.add_scan(scan);
+  pipeline.optimize_all();
+  const auto ape = eval::ape(run.ground_truth, pipeline.trajectory(), 1e-6);
+  return {LocalizationMap::from_keyframes(pipeline.map_keyframes()), ape.alignment};
+}
+
+const MappedWorld& mocap_room_map() {
+  static const MappedWorld mapped = map_run("a1_1");
+  return mapped;
+}
+
+// Every scan of `run` localized; the poses in the world frame (through the map's placement,
+// no alignment of their own) against the run's ground truth, from scan `settled` on.
+struct Localized {
+  std::vector<LocalizationResult> results;
+  double max_error = 0.0, rmse = 0.0;
+};
+
+Localized localize(const MappedWorld& mapped, const std::vector<Scan>& scans,
+                   const Trajectory& truth, std::optional<SE2> initial, std::size_t settled) {
+  SlamConfig config;
+  Localizer localizer(mapped.map, config, initial);
+  Localized out;
+  double sum = 0.0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < scans.size(); ++i) {
+    out.results.push_back(localizer.add_scan(scans[i]));
+    const auto& r = out.results.back();
+    if (i < settled || r.status == LocalizationStatus::lost) continue;
+    const auto reference = truth.interpolate(r.time);
+    const double e =
+        ((mapped.T_world_map * r.pose).translation() - reference->translation()).norm();
+    out.max_error = std::max(out.max_error, e);
+    sum += e * e;
+    ++n;
+  }
+  out.rmse = n > 0 ? std::sqrt(sum / static_cast<double>(n)) : 0.0;
+  return out;
+}
+
+TEST(Localization, ASecondRunOnAnotherPathIsTrackedInTheMap) {
+  const MappedWorld& mapped = mocap_room_map();
+  for (const char* preset : {"a1_2", "a1_3", "a1_4"}) {
+    const sim::SimulatedRun run = sim::simulate(sim::preset(preset));
+    const SE2 start = mapped.T_world_map.inverse() * run.ground_truth[0].pose;
+    const Localized known = localize(mapped, run.scans, run.ground_truth, start, 0);
+    std::size_t tracked = 0;
+    for (const auto& r : known.results) tracked += r.status == LocalizationStatus::tracked;
+    fmt::print("{}: rmse {:.4f} max {:.4f} tracked {}/{}\n", preset, known.rmse, known.max_error,
+               tracked, known.results.size());
+    EXPECT_LT(known.rmse, 0.01) << preset;
+    EXPECT_EQ(tracked, known.results.size()) << preset;
+    // From an unknown start: found by the whole-map search within 3 scans.
+    const Localized unknown = localize(mapped, run.scans, run.ground_truth, std::nullopt, 3);
+    std::size_t first = 0;
+    while (first < unknown.results.size() &&
+           unknown.results[first].status == LocalizationStatus::lost)
+      ++first;
+    fmt::print("{}: unknown start found at scan {}, rmse after {:.4f} max {:.4f}\n", preset, first,
+               unknown.rmse, unknown.max_error);
+    EXPECT_LT(first, 3u) << preset;
+    EXPECT_LT(unknown.rmse, 0.01) << preset;
+  }
+}
+
+// The robot carried off mid-run: after 200 scans of one run, the scans of another run
+// continue (in time) from far across the room.
+TEST(Localization, AKidnappingIsDetectedAndRecoveredWithinTenScans) {
+  const MappedWorld& mapped = mocap_room_map();
+  const sim::SimulatedRun first = sim::simulate(sim::preset("a1_4"));
+  const sim::SimulatedRun second = sim::simulate(sim::preset("a1_2"));
+  const std::size_t before = 200;
+  const Eigen::Vector2d there = first.ground_truth[before - 1].pose.translation();
+  std::size_t from = 0;  // the second run's scan furthest from where the robot was taken
+  for (std::size_t i = 0; i < second.scans.size() / 2; ++i) {
+    if ((second.ground_truth[i].pose.translation() - there).norm() >
+        (second.ground_truth[from].pose.translation() - there).norm())
+      from = i;
+  }
+  const double carried = (second.ground_truth[from].pose.translation() - there).norm();
+  ASSERT_GT(carried, 1.5);
+  std::vector<Scan> scans(first.scans.begin(), first.scans.begin() + before);
+  Trajectory truth;
+  for (std::size_t i = 0; i < before; ++i)
+    truth.push_back(first.ground_truth[i].time, first.ground_truth[i].pose);
+  const double shift = second.scans[from].timestamp - first.scans[before - 1].timestamp - 0.1;
+  for (std::size_t i = from; i < second.scans.size(); ++i) {
+    scans.push_back(second.scans[i]);
+    scans.back().timestamp -= shift;
+    truth.push_back(second.ground_truth[i].time - shift, second.ground_truth[i].pose);
+  }
+  SlamConfig config;
+  Localizer localizer(mapped.map, config,
+                      mapped.T_world_map.inverse() * first.ground_truth[0].pose);
+  std::size_t recovered_at = 0;
+  double max_error_after = 0.0;
+  for (std::size_t i = 0; i < scans.size(); ++i) {
+    const LocalizationResult r = localizer.add_scan(scans[i]);
+    if (i < before) {
+      ASSERT_EQ(r.status, LocalizationStatus::tracked) << i;
+      continue;
+    }
+    if (recovered_at == 0 && r.status == LocalizationStatus::found) recovered_at = i;
+    if (recovered_at == 0) continue;
+    ASSERT_NE(r.status, LocalizationStatus::lost) << i;
+    const double e =
+        ((mapped.T_world_map * r.pose).translation() - truth.interpolate(r.time)->translation())
+            .norm();
+    max_error_after = std::max(max_error_after, e);
+  }
+  fmt::print("carried {:.2f} m; found again {} scans after; max error after {:.4f} m\n", carried,
+             recovered_at - before, max_error_after);
+  ASSERT_GT(recovered_at, 0u);
+  EXPECT_LE(recovered_at - before, 10u);
+  EXPECT_LT(max_error_after, 0.03);
+  EXPECT_EQ(localizer.stats().relocalized, 1u);
+  EXPECT_EQ(localizer.stats().searches, localizer.stats().found + localizer.stats().lost);
+}
+
+// The tool: a run's session, or its map_server map, as the map; what a user gets wrong.
+TEST(Localization, TheLocalizeCommandInASessionOrAMapServerMap) {
+  using test::cli;
+  test::TempDir dir;
+  const std::string mapped = (dir / "mapped").string(), second = (dir / "second").string(),
+                    map = (dir / "map").string();
+  ASSERT_EQ(cli("simulate --preset a1_1 -o " + mapped).code, 0);
+  ASSERT_EQ(cli("simulate --preset a1_3 -o " + second).code, 0);
+  ASSERT_EQ(cli("run -q " + mapped + "/scans.log -o " + map).code, 0);
+  const Trajectory truth = io::read_tum(second + "/ground_truth.tum");
+  for (const std::string& source :
+       {"--session " + map + "/session.a1s", "--map " + map + "/map.yaml"}) {
+    const std::string out = (dir / "out").string();
+    const auto run = cli("localize " + second + "/scans.log " + source + " -o " + out);
+    ASSERT_EQ(run.code, 0) << run.output;
+    EXPECT_NE(run.output.find(fmt::format("{} scans localized", truth.size())), std::string::npos)
+        << run.output;
+    const auto stats = nlohmann::json::parse(io::read_file(out + "/stats.json"));
+    EXPECT_EQ(stats["scans"]["total"], truth.size());
+    EXPECT_EQ(stats["scans"]["lost"], 0);
+    EXPECT_GE(stats["scans"]["tracked"].get<double>(), 0.99 * static_cast<double>(truth.size()));
+    EXPECT_GE(stats["searches"], 1);  // no --initial-pose: the start was searched for
+    const Trajectory localized = io::read_tum(out + "/trajectory.tum");
+    ASSERT_EQ(localized.size(), truth.size());
+    const double rmse = eval::ape(truth, localized, 1e-6).translation.rmse;
+    EXPECT_LT(rmse, 0.01) << source;
+    const std::string table = io::read_file(out + "/localization.tsv");
+    EXPECT_EQ(std::count(table.begin(), table.end(), '\n'), static_cast<long>(truth.size()) + 1);
+    EXPECT_NE(table.find("\tfound\t"), std::string::npos);
+  }
+  const auto none = cli("localize " + second + "/scans.log -o " + (dir / "x").string());
+  EXPECT_EQ(none.code, 1);
+  EXPECT_NE(none.output.find("give one of --session or --map"), std::string::npos) << none.output;
+  const auto both = cli("localize " + second + "/scans.log --session " + map +
+                        "/session.a1s --map " + map + "/map.yaml -o " + (dir / "x").string());
+  EXPECT_NE(both.output.find("give one of --session or --map"), std::string::npos) << both.output;
+  const auto foreign = cli("localize " + second + "/scans.log --session " + map +
+                           "/trajectory.tum -o " + (dir / "x").string());
+  EXPECT_EQ(foreign.code, 1);
+  EXPECT_NE(foreign.output.find(map + "/trajectory.tum"), std::string::npos) << foreign.output;
+  EXPECT_NE(foreign.output.find("not an a1slam session file"), std::string::npos);
+  const auto pose = cli("localize " + second + "/scans.log --map " + map +
+                        "/map.yaml --initial-pose 1,2 -o " + (dir / "x").string());
+  EXPECT_NE(pose.output.find("--initial-pose expects x,y,theta_deg"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace a1slam
