@@ -92,6 +92,8 @@ int run_localize(const LocalizeOptions& o) {
         "{} scans localized in {} keyframes of {}: {} tracked, {} found by a whole-map search, {} "
         "on the motion model alone, {} lost; {} relocalizations after tracking was lost\n",
         s.scans, keyframes, info.map, s.tracked, s.found, s.predicted, s.lost, s.relocalized);
+    if (s.skipped > 0)
+      fmt::print("{} scans skipped: not after the scan before them in time\n", s.skipped);
     fmt::print("{:.2f} ms per scan, {:.0f}x real time\n",
                s.scans > 0 ? 1000.0 * info.wall_time / static_cast<double>(s.scans) : 0.0,
                info.wall_time > 0.0 ? info.log_duration / info.wall_time : 0.0);

@@ -45,3 +45,6 @@ endif()
 
 add_executable(bench_ros2_bag bench_ros2_bag.cpp)
 target_link_libraries(bench_ros2_bag PRIVATE a1slam_io benchmark::benchmark a1slam_warnings)
+
+add_executable(bench_localization bench_localization.cpp)
+target_link_libraries(bench_localization PRIVATE a1slam_core fmt::fmt benchmark::benchmark a1slam_warnings)

@@ -139,4 +139,5 @@ localization:
   lost_after: 3  # misses in a row after which tracking is lost and the whole map is searched
   search_resolution: 0.05  # m, finest cell of the whole map's likelihood grid (global localization)
   search_min_score: 0.4  # 0..1, score a whole-map match needs
-  search_max_ambiguity: 0.9  # a clearly different pose scoring above this share of the best: ambiguous, searched again with the next scan (0..1)
+  search_max_ambiguity: 0.9  # a clearly different pose scoring above this share of the best: ambiguous, searched again (0..1)
+  search_interval: 5  # while lost, the whole map is searched with the first scan and then every this many scans (bounds the per-scan cost)

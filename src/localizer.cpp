@@ -32,6 +32,7 @@ void validate(const LocalizationSettings& s) {
           "must be at least 0.01");
   require(share(s.search_min_score), "search_min_score", "must be in 0..1");
   require(share(s.search_max_ambiguity), "search_max_ambiguity", "must be in 0..1");
+  require(s.search_interval >= 1, "search_interval", "must be >= 1");
 }
 
 const char* to_string(LocalizationStatus status) {
@@ -42,6 +43,8 @@ const char* to_string(LocalizationStatus status) {
       return "found";
     case LocalizationStatus::predicted:
       return "predicted";
+    case LocalizationStatus::skipped:
+      return "skipped";
     case LocalizationStatus::lost:
       break;
   }
@@ -238,10 +241,14 @@ std::optional<SE2> Localizer::search_whole_map(const PreparedScan& scan,
 
 LocalizationResult Localizer::add_scan(const Scan& scan, const std::optional<SE2>& odometry) {
   const auto start = std::chrono::steady_clock::now();
-  if (recent_.size() > 0 && !(scan.timestamp > recent_.time(recent_.size() - 1)))
-    throw std::invalid_argument("scan timestamps must increase");
   LocalizationResult result;
   result.time = scan.timestamp;
+  if (!std::isfinite(scan.timestamp) ||
+      (recent_.size() > 0 && !(scan.timestamp > recent_.time(recent_.size() - 1)))) {
+    result.status = LocalizationStatus::skipped;
+    count(result.status);
+    return result;
+  }
   const auto good = [&](const std::optional<RegistrationResult>& r) {
     return r && r->ok() && r->fitness <= settings_.max_fitness &&
            r->inlier_ratio >= settings_.min_inlier_ratio;
@@ -265,8 +272,11 @@ LocalizationResult Localizer::add_scan(const Scan& scan, const std::optional<SE2
       if (++misses_ >= settings_.lost_after) {  // lost: the next scan searches the whole map
         known_ = false;
         tracking_lost_ = true;
+        scans_since_search_ = 0;
       }
     }
+  } else if (scans_since_search_++ % settings_.search_interval != 0) {
+    result.status = LocalizationStatus::lost;
   } else {
     const PreparedScan prepared = preprocess(scan, preprocess_);
     const auto found = search_whole_map(prepared, &result);
@@ -286,7 +296,7 @@ LocalizationResult Localizer::add_scan(const Scan& scan, const std::optional<SE2
     }
   }
   count(result.status);
-  if (result.status != LocalizationStatus::lost) {
+  if (result.status != LocalizationStatus::lost) {  // (skipped scans returned above)
     remember(scan.timestamp, result.pose, odometry, result.status != LocalizationStatus::predicted);
     trajectory_.push_back(scan.timestamp, result.pose);
   }
@@ -308,6 +318,9 @@ void Localizer::count(LocalizationStatus status) {
       break;
     case LocalizationStatus::lost:
       ++stats_.lost;
+      break;
+    case LocalizationStatus::skipped:
+      ++stats_.skipped;
       break;
   }
 }

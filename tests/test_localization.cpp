@@ -145,7 +145,7 @@ TEST(Localization, AKidnappingIsDetectedAndRecoveredWithinTenScans) {
   EXPECT_LE(recovered_at - before, 10u);
   EXPECT_LT(max_error_after, 0.03);
   EXPECT_EQ(localizer.stats().relocalized, 1u);
-  EXPECT_EQ(localizer.stats().searches, localizer.stats().found + localizer.stats().lost);
+  EXPECT_EQ(localizer.stats().searches, 1u);  // the first search after the loss found it
 }
 
 // The tool: a run's session, or its map_server map, as the map; what a user gets wrong.

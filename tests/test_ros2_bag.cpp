@@ -324,10 +324,12 @@ TEST(Cdr, FieldsAlignAndBothByteOrdersRead) {
   io::CdrReader b(big, "m");
   EXPECT_EQ(b.u32(), 2u);
   EXPECT_EQ(b.f64(), 2.5);
-  io::CdrReader shorter(bytes.substr(0, 14), "short message");
+  const std::string cut = bytes.substr(0, 14);  // the reader views its bytes: they must live on
+  io::CdrReader shorter(cut, "short message");
   shorter.string();
   EXPECT_THROW(shorter.f64(), io::InputError);
-  io::CdrReader huge(std::string("\x00\x01\x00\x00\xff\xff\xff\x7f", 8), "m");
+  const std::string huge_count("\x00\x01\x00\x00\xff\xff\xff\x7f", 8);
+  io::CdrReader huge(huge_count, "m");
   EXPECT_THROW(huge.sequence_size(4), io::InputError);
   EXPECT_THROW(io::CdrReader(std::string("\x00\x03\x00\x00", 4), "m"), io::InputError);
 }

@@ -7,7 +7,8 @@ mkdir -p out/bench
 "$build/bench/bench_correlative" --benchmark_out=out/bench/correlative.json --benchmark_out_format=json
 "$build/bench/bench_pipeline" > out/bench/pipeline.json
 "$build/bench/bench_ros2_bag" --benchmark_out=out/bench/ros2_bag.json --benchmark_out_format=json
-results="out/bench/gicp.json, out/bench/correlative.json, out/bench/pipeline.json, out/bench/ros2_bag.json"
+"$build/bench/bench_localization" --benchmark_out=out/bench/localization.json --benchmark_out_format=json
+results="out/bench/gicp.json, out/bench/correlative.json, out/bench/pipeline.json, out/bench/ros2_bag.json, out/bench/localization.json"
 if [ -x "$build/bench/bench_solver" ]; then  # built only when Ceres is installed (make bench-deps)
   "$build/bench/bench_solver" --benchmark_out=out/bench/solver.json --benchmark_out_format=json
   results="$results, out/bench/solver.json"

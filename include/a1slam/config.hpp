@@ -258,7 +258,10 @@ void visit_fields(Config& c, Visitor&& v) {
   v("localization.search_min_score", lo.search_min_score, "0..1, score a whole-map match needs");
   v("localization.search_max_ambiguity", lo.search_max_ambiguity,
     "a clearly different pose scoring above this share of the best: ambiguous, searched again "
-    "with the next scan (0..1)");
+    "(0..1)");
+  v("localization.search_interval", lo.search_interval,
+    "while lost, the whole map is searched with the first scan and then every this many scans "
+    "(bounds the per-scan cost)");
 }
 
 }  // namespace a1slam

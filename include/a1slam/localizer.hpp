@@ -44,6 +44,9 @@ struct LocalizationSettings {
   /// A clearly different pose scoring above this share of the best: the match is ambiguous
   /// (a symmetric room, a corridor) and not used; the next scan is searched again.
   double search_max_ambiguity = 0.9;
+  /// While lost, the whole map is searched with the first scan and then with every this many
+  /// (a search of a building costs tens of scans' time: the per-scan cost stays bounded).
+  int search_interval = 5;
 };
 void validate(const LocalizationSettings& settings);
 
@@ -67,7 +70,8 @@ enum class LocalizationStatus : std::uint8_t {
   tracked,    ///< registered against the saved keyframes near the prediction
   found,      ///< placed by a search of the whole map (the start, or after tracking was lost)
   predicted,  ///< registration failed: the motion model's pose
-  lost,       ///< no pose: the whole-map search found nothing certain
+  lost,       ///< no pose: the whole-map search found nothing certain (or did not run)
+  skipped,    ///< not after the previous scan in time: not localized
 };
 const char* to_string(LocalizationStatus status);
 
@@ -83,7 +87,7 @@ struct LocalizationResult {
 
 /// Counts over a localization run.
 struct LocalizationStats {
-  std::size_t scans = 0, tracked = 0, found = 0, predicted = 0, lost = 0;
+  std::size_t scans = 0, tracked = 0, found = 0, predicted = 0, lost = 0, skipped = 0;
   std::size_t searches = 0;     ///< whole-map searches run
   std::size_t relocalized = 0;  ///< found again after tracking had been lost (kidnappings)
 };
@@ -131,6 +135,7 @@ class Localizer {
   bool known_ = false;               // a pose to predict from
   int misses_ = 0;                   // registrations failed in a row
   bool tracking_lost_ = false;       // since the last whole-map match
+  int scans_since_search_ = 0;       // while lost
   Trajectory trajectory_;
   LocalizationStats stats_;
 };

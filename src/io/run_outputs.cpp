@@ -150,7 +150,8 @@ void write_localization_outputs(const std::filesystem::path& dir, const Localize
       "search_rival_score\tmicroseconds\n";
   std::vector<double> micros;
   for (const LocalizationResult& r : results) {
-    const bool placed = r.status != LocalizationStatus::lost;
+    const bool placed =
+        r.status != LocalizationStatus::lost && r.status != LocalizationStatus::skipped;
     fmt::format_to(
         std::back_inserter(table),
         "{:.6f}\t{}\t{:.4f}\t{:.4f}\t{:.3f}\t{:.5f}\t{:.3f}\t{:d}\t{:.3f}\t{:.3f}\t{:.0f}\n",
@@ -166,11 +167,9 @@ void write_localization_outputs(const std::filesystem::path& dir, const Localize
   j["input"] = info.input;
   j["map"] = info.map;
   j["map_keyframes"] = localizer.map().size();
-  j["scans"] = {{"total", s.scans},
-                {"tracked", s.tracked},
-                {"found_by_search", s.found},
-                {"predicted", s.predicted},
-                {"lost", s.lost}};
+  j["scans"] = {
+      {"total", s.scans},         {"tracked", s.tracked}, {"found_by_search", s.found},
+      {"predicted", s.predicted}, {"lost", s.lost},       {"skipped_out_of_order", s.skipped}};
   j["searches"] = s.searches;
   j["relocalizations"] = s.relocalized;
   j["timing_us"] = percentiles(micros);
