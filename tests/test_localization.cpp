@@ -148,6 +148,48 @@ TEST(Localization, AKidnappingIsDetectedAndRecoveredWithinTenScans) {
   EXPECT_EQ(localizer.stats().searches, 1u);  // the first search after the loss found it
 }
 
+// A grid becomes keyframes by views rendered from its free space: a 4 m x 3 m room, walls one
+// cell thick, seen from every free cell a metre apart, each view the wall cells in its beams.
+TEST(Localization, AGridIsRenderedIntoViewsOfItsWalls) {
+  OccupancyImage grid;
+  grid.resolution = 0.05;
+  grid.width = 80;
+  grid.height = 60;
+  grid.origin = Eigen::Vector2d(-2.0, -1.5);
+  grid.cells.assign(static_cast<std::size_t>(grid.width * grid.height), OccupancyGrid::Cell::free);
+  for (int x = 0; x < grid.width; ++x) {
+    for (int y = 0; y < grid.height; ++y) {
+      if (x == 0 || y == 0 || x == grid.width - 1 || y == grid.height - 1)
+        grid.cells[static_cast<std::size_t>(y * grid.width + x)] = OccupancyGrid::Cell::occupied;
+    }
+  }
+  const LocalizationMap map = LocalizationMap::from_grid(grid, 1.0, 20.0, 720);
+  ASSERT_EQ(map.size(), 12u);  // 4 x 3 views, one per metre
+  for (std::size_t i = 0; i < map.size(); ++i) {
+    EXPECT_GT(map.scans[i].size(), 150u);
+    for (const auto& p : map.scans[i]) {
+      const Eigen::Vector2d w = map.poses[i] * p;  // on a wall's cell centre
+      const double to_wall = std::min({std::abs(w.x() + 1.975), std::abs(w.x() - 1.975),
+                                       std::abs(w.y() + 1.475), std::abs(w.y() - 1.475)});
+      EXPECT_LT(to_wall, 1e-9) << w.transpose();
+    }
+  }
+  // Unknown space ends a beam unseen: with the room's walls unknown, nothing is in view.
+  OccupancyImage unknown = grid;
+  for (auto& c : unknown.cells) {
+    if (c == OccupancyGrid::Cell::occupied) c = OccupancyGrid::Cell::unknown;
+  }
+  EXPECT_EQ(LocalizationMap::from_grid(unknown).size(), 0u);
+  EXPECT_THROW(LocalizationMap::from_grid(grid, 0.0), std::invalid_argument);
+  OccupancyImage wrong = grid;
+  wrong.cells.pop_back();
+  EXPECT_THROW(LocalizationMap::from_grid(wrong), std::invalid_argument);
+  EXPECT_THROW(Localizer(LocalizationMap{}, SlamConfig{}), std::invalid_argument);
+  SlamConfig bad;
+  bad.localization.search_interval = 0;
+  EXPECT_THROW(Localizer(map, bad), std::invalid_argument);
+}
+
 // The tool: a run's session, or its map_server map, as the map; what a user gets wrong.
 TEST(Localization, TheLocalizeCommandInASessionOrAMapServerMap) {
   using test::cli;
