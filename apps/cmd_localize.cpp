@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <chrono>
+#include <filesystem>
 
 #include "a1slam/io/atomic_file.hpp"
 #include "a1slam/io/config_yaml.hpp"
@@ -45,6 +46,14 @@ LocalizationMap load_map(const LocalizeOptions& o, SlamConfig* config) {
 int run_localize(const LocalizeOptions& o) {
   if (o.session.empty() == o.map.empty())
     throw std::invalid_argument("localize needs a map: give one of --session or --map");
+  const std::filesystem::path map_file = o.session.empty() ? o.map : o.session;
+  std::error_code error;
+  if (std::filesystem::equivalent(std::filesystem::absolute(map_file).parent_path(), o.output,
+                                  error)) {
+    throw std::invalid_argument(o.output +
+                                ": holds the map localized in, and a run's outputs there would "
+                                "be replaced: write the localization to another directory");
+  }
   SlamConfig config;
   LocalizationMap map = load_map(o, &config);
   if (!o.config_file.empty()) io::load_config(o.config_file, &config);

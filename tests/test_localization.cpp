@@ -231,6 +231,12 @@ TEST(Localization, TheLocalizeCommandInASessionOrAMapServerMap) {
   EXPECT_EQ(foreign.code, 1);
   EXPECT_NE(foreign.output.find(map + "/trajectory.tum"), std::string::npos) << foreign.output;
   EXPECT_NE(foreign.output.find("not an a1slam session file"), std::string::npos);
+  const auto into_map =
+      cli("localize " + second + "/scans.log --session " + map + "/session.a1s -o " + map);
+  EXPECT_EQ(into_map.code, 1);
+  EXPECT_NE(into_map.output.find("holds the map localized in"), std::string::npos)
+      << into_map.output;
+  EXPECT_TRUE(std::filesystem::exists(map + "/session.a1s"));
   const auto pose = cli("localize " + second + "/scans.log --map " + map +
                         "/map.yaml --initial-pose 1,2 -o " + (dir / "x").string());
   EXPECT_NE(pose.output.find("--initial-pose expects x,y,theta_deg"), std::string::npos);
