@@ -53,7 +53,7 @@ class Checkpoints {
 };
 
 struct RunOptions {
-  std::string input, output, config_file, imu_file, initial_pose, ground_truth;
+  std::string input, output, config_file, imu_file, initial_pose, ground_truth, save_session;
   io::BagTopics topics;
   bool bag_imu = false;
   std::vector<std::string> assignments;
@@ -258,6 +258,7 @@ int run(const RunOptions& o) {
   const bool interrupted = signals.received() != 0;
   io::finish_run(out, pipeline, map_builder,
                  interrupted ? io::RunEnd::current : io::RunEnd::complete, &info);
+  if (!o.save_session.empty()) io::write_session(o.save_session, pipeline, input);
   warn_about_inputs(imu, online, stats);
   if (!info.map_error.empty()) fmt::print(stderr, "warning: no map: {}\n", info.map_error);
   if (info.map_left_out.count > 0) {
@@ -352,6 +353,9 @@ Command add_run_command(CLI::App& parent) {
   sub->add_flag("--resume", o->resume,
                 "Go on from the output directory's last checkpoint (session.a1s): the same input "
                 "and options, read on from where the run stopped");
+  sub->add_option("--save-session", o->save_session,
+                  "Also write the session (the map and all it needs to localize in it or go on) "
+                  "here; DIR/session.a1s is written either way");
   sub->add_flag("--no-clobber", o->no_clobber,
                 "Refuse an output directory holding an earlier run's outputs (default: replace "
                 "them)");

@@ -9,8 +9,10 @@
 //   (PoseWithCovarianceStamped), /registered_scan (PointCloud2, map frame), /traj_estimate
 //   (Path, ~traj_rate Hz), /map (OccupancyGrid, latched, ~map_rate Hz), both also as soon as a
 //   loop closure's solve has moved the poses, tf map → odom (with odometry) or map → base_link.
-// Services: ~save (std_srvs/Trigger): writes trajectory, graph, stats, map and report into
-//   ~output_dir. SIGINT saves the same before exiting.
+// Services: ~save (std_srvs/Trigger): writes trajectory, graph, stats, map, report and session
+//   into ~output_dir (and the session to ~session_file when set). SIGINT saves the same before
+//   exiting. ~save_session (std_srvs/Trigger): the session alone, as it is now, to
+//   ~session_file (default ~output_dir/session.a1s), for `a1slam localize --session`.
 // Parameters: every setting of config/default.yaml under the same name, '.' as '/'
 //   (~gicp/max_correspondence_distance), and ~config_file to load a YAML first.
 #include <geometry_msgs/PoseStamped.h>
@@ -38,6 +40,7 @@
 
 #include "a1slam/io/config_yaml.hpp"
 #include "a1slam/io/run_outputs.hpp"
+#include "a1slam/io/session.hpp"
 #include "a1slam/pipeline.hpp"
 #include "ros_geometry.hpp"
 
@@ -143,6 +146,7 @@ class SlamNode {
     if (config_.motion.use_odometry)
       odom_sub_ = nh.subscribe(odom_topic_, 2000, &SlamNode::on_odometry, this);
     save_srv_ = pnh.advertiseService("save", &SlamNode::on_save, this);
+    save_session_srv_ = pnh.advertiseService("save_session", &SlamNode::on_save_session, this);
     traj_timer_ = nh.createTimer(ros::Duration(1.0 / std::max(traj_rate_, 0.01)),
                                  [this](const ros::TimerEvent&) { publish_trajectory(); });
     map_timer_ = nh.createTimer(ros::Duration(1.0 / std::max(map_rate_, 0.01)),
@@ -165,7 +169,23 @@ class SlamNode {
     std::filesystem::create_directories(dir);
     io::finish_run(dir, pipeline_, map_builder_, io::RunEnd::complete, &info);
     if (!info.map_error.empty()) ROS_WARN("a1slam: no map: %s", info.map_error.c_str());
+    std::string session;
+    if (pnh_.getParam("session_file", session) && !session.empty())
+      io::write_session(session, pipeline_, info.input);
     return "saved " + std::to_string(pipeline_.stats().accepted) + " poses and the map to " + dir;
+  }
+
+  /// Writes the session as it is now (no final solve) to ~session_file.
+  std::string save_session() {
+    if (pipeline_.stats().accepted == 0) return "nothing to save yet: no scan processed";
+    std::string dir, file;
+    pnh_.param<std::string>("output_dir", dir, "a1slam_output");
+    pnh_.param<std::string>("session_file", file, dir + "/" + io::kSessionFile);
+    const std::filesystem::path parent = std::filesystem::path(file).parent_path();
+    if (!parent.empty()) std::filesystem::create_directories(parent);
+    io::write_session(file, pipeline_, "ROS topic " + scan_sub_.getTopic());
+    return "saved the session of " + std::to_string(pipeline_.stats().accepted) + " poses to " +
+           file;
   }
 
  private:
@@ -340,6 +360,17 @@ class SlamNode {
     return true;
   }
 
+  bool on_save_session(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& response) {
+    try {
+      response.message = save_session();
+      response.success = pipeline_.stats().accepted > 0;
+    } catch (const std::exception& e) {
+      response.success = false;
+      response.message = e.what();
+    }
+    return true;
+  }
+
   ros::NodeHandle pnh_;
   SlamConfig config_;
   Pipeline pipeline_;
@@ -351,7 +382,7 @@ class SlamNode {
   std::optional<SE2> laser_to_base_;
   ros::Publisher pose_pub_, pose_cov_pub_, traj_pub_, map_pub_, cloud_pub_;
   ros::Subscriber scan_sub_, imu_sub_, odom_sub_;
-  ros::ServiceServer save_srv_;
+  ros::ServiceServer save_srv_, save_session_srv_;
   ros::Timer traj_timer_, map_timer_;
   tf2_ros::Buffer tf_buffer_;
   tf2_ros::TransformListener tf_listener_;

@@ -43,7 +43,7 @@ rostopic list > /dev/null 2>&1 || fail "rosmaster did not start on port $port"
 for _ in $(seq 1 20); do rosparam set use_sim_time true 2> "$work/rosparam.log" && break; sleep 0.5; done
 [ "$(rosparam get use_sim_time 2>/dev/null)" = "true" ] || fail "could not set use_sim_time"
 
-setsid "$node" _output_dir:="$work/saved" _motion/use_imu:=true _map_rate:=2.0 > "$work/node.log" 2>&1 &
+setsid "$node" _output_dir:="$work/saved" _session_file:="$work/live/session.a1s" _motion/use_imu:=true _map_rate:=2.0 > "$work/node.log" 2>&1 &
 node_pid=$!
 pids+=($node_pid)
 for _ in $(seq 1 300); do  # generous: CI runs other tests beside this one
@@ -68,6 +68,10 @@ for _ in $(seq 1 300); do
 done
 rosbag play --clock -q "$work/sim/run.bag" > "$work/play.log" 2>&1 || fail "rosbag play failed"
 sleep 2
+# The session as it is, on request, to a file of its own.
+rosservice call /a1slam/save_session > "$work/save_session.txt" 2>&1 || fail "save_session failed: $(cat "$work/save_session.txt")"
+grep -q "success: True" "$work/save_session.txt" || fail "save_session: $(cat "$work/save_session.txt")"
+[ "$(head -c 8 "$work/live/session.a1s")" = "A1SLAMSN" ] || fail "no session at ~session_file"
 
 map_frame=$(timeout 20 rostopic echo -n 1 /map/header/frame_id 2>/dev/null || true)
 map_frame=$(sed -n '1s/"//gp' <<< "$map_frame")
@@ -106,7 +110,18 @@ PY
 kill -INT "$node_pid"
 for _ in $(seq 1 100); do kill -0 "$node_pid" 2>/dev/null || break; sleep 0.1; done
 kill -0 "$node_pid" 2>/dev/null && fail "node did not exit on SIGINT"
-for f in trajectory.tum online.tum graph.g2o stats.json map.pgm map.yaml report.html; do
+for f in trajectory.tum online.tum graph.g2o stats.json map.pgm map.yaml report.html session.a1s; do
   [ -s "$work/saved/$f" ] || fail "node did not save $f on SIGINT"
 done
+# The node's map serves to localize in: the simulated run's scans, searched for from an unknown
+# start, in the session the node saved.
+"$cli" localize "$work/sim/scans.log" --session "$work/saved/session.a1s" -o "$work/localized" > "$work/localize.log" 2>&1 ||
+  fail "localize in the node's session failed: $(cat "$work/localize.log")"
+"$cli" eval ape "$work/sim/ground_truth.tum" "$work/localized/trajectory.tum" --json > "$work/ape_localized.json" || fail "eval failed"
+python3 - "$work/ape_localized.json" <<'PY' || fail "localized poses too far from ground truth: $(cat "$work/ape_localized.json")"
+import json, sys
+ape = json.load(open(sys.argv[1]))["translation_m"]
+print(f"localized in the node's session: APE rmse {ape['rmse']:.4f} m over {ape['count']} poses")
+assert ape["count"] >= 140 and ape["rmse"] <= 0.02, ape
+PY
 echo "1 passed, 0 failed"

@@ -198,7 +198,9 @@ TEST(Localization, TheLocalizeCommandInASessionOrAMapServerMap) {
                     map = (dir / "map").string();
   ASSERT_EQ(cli("simulate --preset a1_1 -o " + mapped).code, 0);
   ASSERT_EQ(cli("simulate --preset a1_3 -o " + second).code, 0);
-  ASSERT_EQ(cli("run -q " + mapped + "/scans.log -o " + map).code, 0);
+  const std::string saved = (dir / "saved.a1s").string();
+  ASSERT_EQ(cli("run -q " + mapped + "/scans.log -o " + map + " --save-session " + saved).code, 0);
+  EXPECT_EQ(io::read_file(saved), io::read_file(map + "/session.a1s"));
   const Trajectory truth = io::read_tum(second + "/ground_truth.tum");
   for (const std::string& source :
        {"--session " + map + "/session.a1s", "--map " + map + "/map.yaml"}) {
