@@ -350,23 +350,22 @@ class SlamNode {
   }
 
   bool on_save(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& response) {
-    try {
-      response.message = save();
-      response.success = pipeline_.stats().accepted > 0;
-    } catch (const std::exception& e) {
-      response.success = false;
-      response.message = e.what();
-    }
-    return true;
+    return answer([this] { return save(); }, &response);
   }
 
   bool on_save_session(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& response) {
+    return answer([this] { return save_session(); }, &response);
+  }
+
+  // A Trigger service's answer: what `saving` said, or the error it threw.
+  template <class Saving>
+  bool answer(Saving saving, std_srvs::Trigger::Response* response) {
     try {
-      response.message = save_session();
-      response.success = pipeline_.stats().accepted > 0;
+      response->message = saving();
+      response->success = pipeline_.stats().accepted > 0;
     } catch (const std::exception& e) {
-      response.success = false;
-      response.message = e.what();
+      response->success = false;
+      response->message = e.what();
     }
     return true;
   }

@@ -157,12 +157,12 @@ Localizer::Localizer(LocalizationMap map, const SlamConfig& config, std::optiona
   }
   if (points.empty()) throw std::invalid_argument("the map to localize in has no points");
   map_centre_ = 0.5 * (lo + hi);
-  whole_map_settings_ = config.correlative;
-  whole_map_settings_.resolution = settings_.search_resolution;
-  whole_map_settings_.linear_window = 0.5 * (hi - lo).maxCoeff() + 1.0;
-  whole_map_settings_.angular_window_deg = 180.0;
-  whole_map_settings_.min_score = settings_.search_min_score;
-  whole_map_ = std::make_unique<CorrelativeTarget>(points, whole_map_settings_);
+  CorrelativeSettings search = config.correlative;
+  search.resolution = settings_.search_resolution;
+  search.linear_window = 0.5 * (hi - lo).maxCoeff() + 1.0;
+  search.angular_window_deg = 180.0;
+  search.min_score = settings_.search_min_score;
+  whole_map_ = std::make_unique<CorrelativeTarget>(points, search);
   if (initial) set_pose(*initial);
 }
 
@@ -289,8 +289,7 @@ LocalizationResult Localizer::add_scan(const Scan& scan, const std::optional<SE2
       misses_ = 0;
       if (tracking_lost_) ++stats_.relocalized;
       tracking_lost_ = false;
-      recent_ = PoseGraph();  // no velocity across a search
-      motion_.set_last_scan(odometry, false);
+      recent_ = PoseGraph();  // no velocity across a search (remember() below sets the rest)
     } else {
       result.status = LocalizationStatus::lost;
     }

@@ -128,7 +128,6 @@ class Localizer {
   MotionModel motion_;
   PoseGraph recent_;  // the last poses, for the motion model's prediction
   std::unique_ptr<CorrelativeTarget> whole_map_;
-  CorrelativeSettings whole_map_settings_;
   Eigen::Vector2d map_centre_ = Eigen::Vector2d::Zero();
   std::unique_ptr<Submap> submap_;   // the target of the last registration, reused while it fits
   std::optional<SE2> pending_pose_;  // given by set_pose, for the next scan
