@@ -46,14 +46,7 @@ LocalizationMap load_map(const LocalizeOptions& o, SlamConfig* config) {
 int run_localize(const LocalizeOptions& o) {
   if (o.session.empty() == o.map.empty())
     throw std::invalid_argument("localize needs a map: give one of --session or --map");
-  const std::filesystem::path map_file = o.session.empty() ? o.map : o.session;
-  std::error_code error;
-  if (std::filesystem::equivalent(std::filesystem::absolute(map_file).parent_path(), o.output,
-                                  error)) {
-    throw std::invalid_argument(o.output +
-                                ": holds the map localized in, and a run's outputs there would "
-                                "be replaced: write the localization to another directory");
-  }
+  refuse_output_holding(o.session.empty() ? o.map : o.session, o.output);
   SlamConfig config;
   LocalizationMap map = load_map(o, &config);
   if (!o.config_file.empty()) io::load_config(o.config_file, &config);
@@ -65,10 +58,7 @@ int run_localize(const LocalizeOptions& o) {
                          ": holds no keyframe (or free space with walls in view) to localize in");
   }
   std::optional<SE2> initial;
-  if (!o.initial_pose.empty()) {
-    const auto [x, y, theta_deg] = parse_initial_pose(o.initial_pose);
-    initial = SE2(x, y, theta_deg * M_PI / 180.0);
-  }
+  if (!o.initial_pose.empty()) initial = pose_in_map(o.initial_pose);
   const std::size_t keyframes = map.size();
   Localizer localizer(std::move(map), config, initial);
   io::prepare_output_dir(o.output, false);

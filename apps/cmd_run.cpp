@@ -15,6 +15,7 @@
 #include "a1slam/io/session.hpp"
 #include "a1slam/io/sim_files.hpp"
 #include "a1slam/io/tum.hpp"
+#include "a1slam/localizer.hpp"
 #include "a1slam/pipeline.hpp"
 #include "commands.hpp"
 #include "progress.hpp"
@@ -53,7 +54,8 @@ class Checkpoints {
 };
 
 struct RunOptions {
-  std::string input, output, config_file, imu_file, initial_pose, ground_truth, save_session;
+  std::string input, output, config_file, imu_file, initial_pose, ground_truth, save_session,
+      session;
   io::BagTopics topics;
   bool bag_imu = false;
   std::vector<std::string> assignments;
@@ -87,14 +89,14 @@ void warn_about_inputs(const std::vector<sim::ImuSample>& imu, const Trajectory&
                stats.imu_ignored, MotionModel::kMaxYawRate);
 }
 
-SlamConfig build_config(const RunOptions& o) {
-  SlamConfig config;
+// The settings: the defaults, or a continued session's own; -c, --set and the options on top.
+SlamConfig build_config(const RunOptions& o, SlamConfig config) {
   if (!o.config_file.empty()) io::load_config(o.config_file, &config);
   for (const auto& a : o.assignments) io::set_config_value(a, &config);
   if (o.threads > 0) config.threads = o.threads;
   if (o.odometry) config.motion.use_odometry = true;
   if (!o.imu_file.empty() || o.bag_imu) config.motion.use_imu = true;
-  if (!o.initial_pose.empty()) {
+  if (!o.initial_pose.empty() && o.session.empty()) {  // a session's first pose is its own
     const auto [x, y, theta_deg] = parse_initial_pose(o.initial_pose);
     config.prior.x = x, config.prior.y = y, config.prior.theta_deg = theta_deg;
   }
@@ -148,8 +150,48 @@ io::Session session_to_resume(const RunOptions& o, const std::string& input,
   return session;
 }
 
+// A continued session (--session), read before anything is written: never from the output
+// directory, whose outputs replace it.
+std::optional<io::Session> session_to_continue(const RunOptions& o) {
+  if (o.session.empty()) return std::nullopt;
+  if (o.resume)
+    throw std::invalid_argument(
+        "--session starts a continued session and --resume goes on with one: give one");
+  refuse_output_holding(o.session, o.output);
+  return io::read_session(o.session);
+}
+
+// Where a continued session's first scan lies in its map: at --initial-pose, or found by a
+// search of the whole map. The scans before are not used.
+class SessionStart {
+ public:
+  SessionStart(const Pipeline& pipeline, const SlamConfig& config, const std::string& pose)
+      : localizer_(LocalizationMap::from_keyframes(pipeline.map_keyframes()), config,
+                   pose.empty() ? std::nullopt : std::optional<SE2>(pose_in_map(pose))) {}
+  /// Whether `scan` was placed: the pipeline's new session then begins there.
+  bool place(const Scan& scan, const std::optional<SE2>& odometry, Pipeline* pipeline) {
+    const LocalizationResult where = localizer_.add_scan(scan, odometry);
+    if (where.status != LocalizationStatus::tracked && where.status != LocalizationStatus::found) {
+      ++unplaced_;
+      return false;
+    }
+    pipeline->begin_session(where.pose);
+    placed_ = where;
+    return true;
+  }
+  std::size_t unplaced() const { return unplaced_; }
+  const std::optional<LocalizationResult>& placed() const { return placed_; }
+  std::size_t searches() const { return localizer_.stats().searches; }
+
+ private:
+  Localizer localizer_;
+  std::size_t unplaced_ = 0;
+  std::optional<LocalizationResult> placed_;
+};
+
 int run(const RunOptions& o) {
-  const SlamConfig config = build_config(o);
+  std::optional<io::Session> continued = session_to_continue(o);
+  const SlamConfig config = build_config(o, continued ? continued->config : SlamConfig{});
   if (o.dump_config) {
     fmt::print("{}", io::dump_config(config));
     return 0;
@@ -186,8 +228,14 @@ int run(const RunOptions& o) {
   const std::filesystem::path out(o.output);
   const std::string input = std::filesystem::absolute(o.input).lexically_normal().string();
   std::unique_ptr<Pipeline> owned;
+  std::unique_ptr<SessionStart> start_of_session;
   if (o.resume) {
     owned = io::restore_pipeline(session_to_resume(o, input, config), o.output);
+  } else if (continued) {
+    continued->config = config;
+    owned = io::restore_pipeline(std::move(*continued), o.session);
+    start_of_session = std::make_unique<SessionStart>(*owned, config, o.initial_pose);
+    io::prepare_output_dir(out, o.no_clobber);
   } else {
     io::prepare_output_dir(out, o.no_clobber);
     owned = std::make_unique<Pipeline>(config);
@@ -205,7 +253,8 @@ int run(const RunOptions& o) {
   Checkpoints checkpoints(o.checkpoint_every);
   std::size_t next_imu = 0, rejected_shown = 0;
   // Resuming: the scans the run had read (and the gyro samples up to them) are passed over.
-  for (std::size_t skipped = 0; skipped < pipeline.stats().scans;) {
+  const std::size_t already_read = o.resume ? pipeline.stats().scans : 0;
+  for (std::size_t skipped = 0; skipped < already_read;) {
     auto next = reader.next();
     if (!next) throw io::InputError(o.input + ": ends before the resumed run's last scan");
     if (const auto* record = std::get_if<io::LogScan>(&*next)) {
@@ -228,12 +277,17 @@ int run(const RunOptions& o) {
     for (; next_imu < imu.size() && imu[next_imu].time <= sweep_end; ++next_imu) {
       pipeline.add_imu(imu[next_imu].time, imu[next_imu].yaw_rate);
     }
+    if (start_of_session && !start_of_session->placed() &&
+        !start_of_session->place(record->scan, record->odometry, &pipeline)) {
+      progress.update(start_of_session->unplaced());
+      continue;
+    }
     const ScanResult r = pipeline.add_scan(record->scan, record->odometry);
     if (!r.accepted && (o.verbose || ++rejected_shown <= 5)) {
       progress.clear();
       fmt::print(stderr, "skipped scan at {}: {}\n", record->where, r.rejection_detail);
     }
-    progress.update(pipeline.stats().scans);
+    progress.update(pipeline.stats().scans + (start_of_session ? start_of_session->unplaced() : 0));
     if (r.accepted && checkpoints.due(record->scan.timestamp)) {
       checkpoints.write(out, pipeline, input);
       map_builder.submit(pipeline.map_keyframes());
@@ -241,6 +295,12 @@ int run(const RunOptions& o) {
   }
   reading_done = true;
   progress.finish();
+  if (start_of_session && !start_of_session->placed()) {
+    throw io::InputError(fmt::format(
+        "{}: none of its {} scans could be placed in the map of {} ({} whole-map searches found "
+        "nothing certain); give --initial-pose x,y,theta_deg",
+        o.input, start_of_session->unplaced(), o.session, start_of_session->searches()));
+  }
   const double wall =
       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   const PipelineStats& stats = pipeline.stats();
@@ -255,6 +315,10 @@ int run(const RunOptions& o) {
   const Trajectory& online = pipeline.online_trajectory();
   info.log_duration = online.end_time() - online.start_time();
   info.reader_summary = reader.summary();
+  if (start_of_session) {
+    info.continued = {o.session, start_of_session->unplaced(),
+                      start_of_session->placed()->status == LocalizationStatus::found};
+  }
   const bool interrupted = signals.received() != 0;
   io::finish_run(out, pipeline, map_builder,
                  interrupted ? io::RunEnd::current : io::RunEnd::complete, &info);
@@ -264,6 +328,19 @@ int run(const RunOptions& o) {
   if (info.map_left_out.count > 0) {
     fmt::print(stderr, "warning: {} keyframes left out of the map: {}\n", info.map_left_out.count,
                info.map_left_out.reason);
+  }
+  if (!o.quiet && start_of_session) {
+    const SE2& at = start_of_session->placed()->pose;
+    fmt::print("continued {} ({} kept keyframes): {} at ({:.3f}, {:.3f}, {:.1f} deg){}\n",
+               o.session, pipeline.kept_keyframes().size() - stats.kept_keyframes,
+               start_of_session->placed()->status == LocalizationStatus::found
+                   ? "the first scan found by a whole-map search"
+                   : "the first scan registered near --initial-pose",
+               at.x(), at.y(), at.theta() / kRadPerDeg,
+               start_of_session->unplaced() > 0
+                   ? fmt::format(", after {} scans that could not be placed (not used)",
+                                 start_of_session->unplaced())
+                   : "");
   }
   if (!o.quiet) {
     const RegistrationCounts& r = stats.registrations;
@@ -341,7 +418,14 @@ Command add_run_command(CLI::App& parent) {
   sub->add_option("--rate", o->rate, "Scans per second, for scan order (Hz)")
       ->capture_default_str()
       ->check(number_at_least(0, true));
-  sub->add_option("--initial-pose", o->initial_pose, "First pose as x,y,theta_deg");
+  sub->add_option("--initial-pose", o->initial_pose,
+                  "First pose as x,y,theta_deg (with --session: in the session's map; default: "
+                  "searched for)");
+  sub->add_option("--session", o->session,
+                  "Continue this saved session (a run's session.a1s) with the log: its first scan "
+                  "placed in the session's map, loop closures between old and new keyframes; the "
+                  "outputs hold both (trajectory.tum: this log's poses); settings are the "
+                  "session's, -c and --set on top");
   sub->add_option("--ground-truth", o->ground_truth,
                   "Reference trajectory (TUM or CARMEN log) to draw and score in the report");
   sub->add_option("--max-scans", o->max_scans, "Stop after this many scans");

@@ -93,12 +93,13 @@ double LoopCloser::search_radius() const {
 std::vector<LoopClosure> LoopCloser::add(const PoseGraph& graph, std::size_t pose,
                                          const PreparedScan& scan,
                                          std::shared_ptr<const MapScan> map_scan,
-                                         std::size_t oldest_window_pose) {
-  const double travel = kept_.empty()
-                            ? 0.0
-                            : kept_.back().travel + (graph.pose(pose).translation() -
-                                                     graph.pose(kept_.back().pose).translation())
-                                                        .norm();
+                                         std::size_t oldest_window_pose, bool first_of_session) {
+  double travel = 0.0;
+  if (!kept_.empty()) {
+    travel = kept_.back().travel +
+             (graph.pose(pose).translation() - graph.pose(kept_.back().pose).translation()).norm();
+    if (first_of_session) travel += settings_.min_travel;
+  }
   kept_.push_back({pose, travel, std::move(map_scan)});
   std::vector<LoopClosure> accepted;
   if (!settings_.enabled || travel - travel_at_search_ < settings_.attempt_distance)

@@ -12,7 +12,7 @@ MotionModel::MotionModel(const MotionSettings& motion, const PriorSettings& prio
 Prediction MotionModel::predict(const PoseGraph& graph, double timestamp,
                                 const std::optional<SE2>& odometry) const {
   const std::size_t n = graph.size();
-  if (n == 0) return {first_pose_, Eigen::Vector3d::Zero()};
+  if (n == session_start_) return {session_pose_.value_or(first_pose_), Eigen::Vector3d::Zero()};
   const SE2& last = graph.pose(n - 1);
   const double dt = timestamp - graph.time(n - 1);
   const double gap = gap_limit(graph);
@@ -20,9 +20,10 @@ Prediction MotionModel::predict(const PoseGraph& graph, double timestamp,
   // the last two poses alone it feeds back: a pose error skews the velocity, the deskewed
   // next scan registers with the opposite error, and the estimates oscillate scan to scan.
   Eigen::Vector3d twist = Eigen::Vector3d::Zero();
-  if (n >= 2) {
+  if (n >= session_start_ + 2) {
     std::size_t first = n - 2;
-    while (first > 0 && graph.time(n - 1) - graph.time(first - 1) <= settings_.velocity_span)
+    while (first > session_start_ &&
+           graph.time(n - 1) - graph.time(first - 1) <= settings_.velocity_span)
       --first;
     const double span = graph.time(n - 1) - graph.time(first);
     if (span > 0.0 && graph.time(n - 1) - graph.time(n - 2) <= gap) {
@@ -54,7 +55,8 @@ bool MotionModel::odometry_jumped(const SE2& odometry, double dt) const {
 
 std::optional<double> MotionModel::scan_period(const PoseGraph& graph) const {
   const std::size_t n = graph.size();
-  const std::size_t count = std::min<std::size_t>(n > 0 ? n - 1 : 0, 10);
+  const std::size_t count =
+      std::min<std::size_t>(n > session_start_ ? n - session_start_ - 1 : 0, 10);
   if (count == 0) return std::nullopt;
   std::vector<double> intervals;
   for (std::size_t i = n - count; i < n; ++i)
@@ -115,10 +117,24 @@ bool MotionModel::measures_turns() const {
   return (settings_.use_imu && !imu_.empty()) || (settings_.use_odometry && last_odometry_);
 }
 
+void MotionModel::begin_session(const SE2& start, std::size_t first_pose) {
+  imu_.clear();
+  last_odometry_.reset();
+  last_registered_ = true;
+  session_start_ = first_pose;
+  session_pose_ = start;
+}
+
+MotionState MotionModel::state() const {
+  return {imu_, last_odometry_, last_registered_, session_start_, session_pose_};
+}
+
 void MotionModel::restore(MotionState state) {
   imu_ = std::move(state.imu);
   last_odometry_ = state.last_odometry;
   last_registered_ = state.last_registered;
+  session_start_ = state.session_start;
+  session_pose_ = state.session_pose;
 }
 
 }  // namespace a1slam

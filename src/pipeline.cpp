@@ -4,6 +4,7 @@
 #include <Eigen/LU>
 #include <chrono>
 #include <cmath>
+#include <limits>
 
 namespace a1slam {
 
@@ -123,7 +124,11 @@ Pipeline::Pipeline(SlamConfig config, PipelineState state) : Pipeline(std::move(
   }
   if (state.judged_factors > state.graph.factors().size())
     fail("more factors judged than the graph holds");
-  if (state.online.size() != poses) fail("the online trajectory and the graph differ in length");
+  if (state.motion.session_start > poses ||
+      (state.motion.session_start > 0) != state.motion.session_pose.has_value())
+    fail("the session's start is not a graph pose");
+  if (state.online.size() != poses - state.motion.session_start)
+    fail("the online trajectory and the session's poses differ in length");
   graph_ = std::move(state.graph);
   for (Keyframe& k : state.window) window_.add(std::move(k));
   motion_.restore(std::move(state.motion));
@@ -199,13 +204,18 @@ ScanResult Pipeline::accept(ScanResult out) {
 bool Pipeline::rejected_timestamp(const Scan& scan, ScanResult* out) {
   if (!std::isfinite(scan.timestamp))
     return reject(ScanRejection::bad_timestamp, "not finite", out);
-  if (graph_.size() > 0 && !(scan.timestamp > graph_.time(graph_.size() - 1))) {
-    return reject(
-        ScanRejection::timestamp_not_increasing,
-        std::to_string(scan.timestamp) + " after " + std::to_string(graph_.time(graph_.size() - 1)),
-        out);
+  const std::optional<std::size_t> last = last_session_pose();
+  if (last && !(scan.timestamp > graph_.time(*last))) {
+    return reject(ScanRejection::timestamp_not_increasing,
+                  std::to_string(scan.timestamp) + " after " + std::to_string(graph_.time(*last)),
+                  out);
   }
   return false;
+}
+
+std::optional<std::size_t> Pipeline::last_session_pose() const {
+  if (graph_.size() <= session_start()) return std::nullopt;
+  return graph_.size() - 1;
 }
 
 bool Pipeline::rejected_points(const PreparedScan& prepared, const Scan& scan, ScanResult* out) {
@@ -239,14 +249,16 @@ Eigen::Matrix3d Pipeline::pose_covariance(std::size_t pose) const {
 }
 
 void Pipeline::add_imu(double time, double yaw_rate) {
-  if (!motion_.add_imu(time, yaw_rate, graph_.size() > 0 ? graph_.time(graph_.size() - 1) : time))
-    ++stats_.imu_ignored;
+  const std::optional<std::size_t> last = last_session_pose();
+  if (!motion_.add_imu(time, yaw_rate, last ? graph_.time(*last) : time)) ++stats_.imu_ignored;
 }
 
 std::size_t Pipeline::add_pose_and_factors(const FrontEndResult& registered,
                                            const std::optional<SE2>& odometry, ScanResult* out) {
   const std::size_t pose = graph_.add_pose(out->timestamp, registered.prediction.pose, false);
+  const bool first = pose == session_start();
   if (pose == 0) graph_.add_factor(policy_.prior(pose, registered.prediction.pose));
+  if (first && pose > 0) link_session_start(pose);
   const auto& keyframes = window_.keyframes();
   RegistrationCounts& counts = out->registrations;
   for (std::size_t i = 0; i < registered.registrations.size(); ++i) {
@@ -271,11 +283,11 @@ std::size_t Pipeline::add_pose_and_factors(const FrontEndResult& registered,
     }
   }
   const std::optional<SE2>& last_odometry = motion_.last_odometry();
-  if (pose > 0 && odometry && last_odometry) {
+  if (!first && odometry && last_odometry) {
     graph_.add_factor(policy_.odometry(pose - 1, pose, last_odometry->between(*odometry)));
   }
-  motion_.set_last_scan(odometry, pose == 0 || counts.factors + counts.degenerate > 0);
-  if (pose > 0 && counts.factors == 0) {
+  motion_.set_last_scan(odometry, first || counts.factors + counts.degenerate > 0);
+  if (!first && counts.factors == 0) {
     // Nothing registered: hold the pose to the motion model, loosely, so the graph stays
     // connected and the next scan can register again.
     out->motion_only = true;
@@ -288,6 +300,37 @@ std::size_t Pipeline::add_pose_and_factors(const FrontEndResult& registered,
   out->redeskewed = registered.redeskewed;
   out->turn_hypothesis = registered.turn_hypothesis;
   return pose;
+}
+
+void Pipeline::begin_session(const SE2& start) {
+  if (loops_.keyframes().empty())
+    throw std::invalid_argument("Pipeline::begin_session: no kept keyframe to continue from");
+  collect_global_solve(true);
+  motion_.begin_session(start, graph_.size());
+  window_.clear();
+  online_ = {};
+  stats_ = {};
+  loops_.reset_stats();
+}
+
+void Pipeline::link_session_start(std::size_t pose) {
+  const SE2& start = graph_.pose(pose);
+  const StoredKeyframe* nearest = nullptr;
+  double best = std::numeric_limits<double>::infinity();
+  for (const StoredKeyframe& k : loops_.keyframes()) {
+    const double d = (graph_.pose(k.pose).translation() - start.translation()).norm();
+    if (d < best) best = d, nearest = &k;
+  }
+  Factor link;
+  link.kind = FactorKind::loop;
+  link.from = nearest->pose;
+  link.to = pose;
+  link.measurement = graph_.pose(nearest->pose).between(start);
+  link.information = information_from_sigmas(config_.loop.sigma_xy, config_.loop.sigma_xy,
+                                             config_.loop.sigma_theta_deg * kRadPerDeg);
+  link.kernel = RobustKernel::dcs;
+  link.kernel_width = config_.global.loop_kernel_width;
+  loop_factors_.push_back(graph_.add_factor(link));
 }
 
 void Pipeline::solve_window(std::size_t pose) {
@@ -320,11 +363,12 @@ void Pipeline::update_window(std::size_t pose, std::size_t first_factor,
 
 void Pipeline::keep_and_close_loops(std::size_t pose, const PreparedScan& scan, const Scan& raw,
                                     ScanResult* out) {
-  if (!loops_.wants(graph_.pose(pose), graph_)) return;
+  const bool first_of_session = pose == session_start() && pose > 0;
+  if (!first_of_session && !loops_.wants(graph_.pose(pose), graph_)) return;
   out->kept = true;
   const std::vector<LoopClosure> closures = loops_.add(
       graph_, pose, scan, std::make_shared<const MapScan>(make_map_scan(raw, scan.points)),
-      window_.keyframes().front().pose);
+      window_.keyframes().front().pose, first_of_session);
   bool disagrees = false;
   for (const LoopClosure& c : closures) {
     const std::size_t id = graph_.add_factor(c.factor);
@@ -409,7 +453,8 @@ std::vector<MapKeyframe> Pipeline::map_keyframes() const {
 
 Trajectory Pipeline::trajectory() const {
   Trajectory t;
-  for (std::size_t i = 0; i < graph_.size(); ++i) t.push_back(graph_.time(i), graph_.pose(i));
+  for (std::size_t i = session_start(); i < graph_.size(); ++i)
+    t.push_back(graph_.time(i), graph_.pose(i));
   return t;
 }
 

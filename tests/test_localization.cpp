@@ -8,6 +8,7 @@
 #include "a1slam/config.hpp"
 #include "a1slam/eval/metrics.hpp"
 #include "a1slam/io/atomic_file.hpp"
+#include "a1slam/io/g2o.hpp"
 #include "a1slam/io/tum.hpp"
 #include "a1slam/localizer.hpp"
 #include "a1slam/pipeline.hpp"
@@ -148,6 +149,63 @@ TEST(Localization, AKidnappingIsDetectedAndRecoveredWithinTenScans) {
   EXPECT_EQ(localizer.stats().searches, 1u);  // the first search after the loss found it
 }
 
+// Continuing a saved session: the room mapped from one run, a second run (its times starting
+// over) begun where the ground truth puts it in the map, mapped on into the same graph.
+TEST(ContinuedSession, TheSecondRunIsMappedIntoTheFirstAndClosesLoopsWithIt) {
+  SlamConfig config;
+  config.global.background = false;
+  Pipeline pipeline(config);
+  const sim::SimulatedRun first = sim::simulate(sim::preset("a1_1"));
+  for (const Scan& scan : first.scans) pipeline.add_scan(scan);
+  pipeline.optimize_all();
+  const SE2 T_world_map = eval::ape(first.ground_truth, pipeline.trajectory(), 1e-6).alignment;
+  const Trajectory mapped = pipeline.trajectory();
+  const std::size_t old_poses = pipeline.graph().size(),
+                    old_kept = pipeline.kept_keyframes().size();
+
+  const sim::SimulatedRun second = sim::simulate(sim::preset("a1_3"));
+  ASSERT_LT(second.scans.front().timestamp, first.scans.back().timestamp);
+  pipeline.begin_session(T_world_map.inverse() * second.ground_truth[0].pose);
+  EXPECT_EQ(pipeline.session_start(), old_poses);
+  EXPECT_EQ(pipeline.stats().scans, 0u);
+  EXPECT_TRUE(pipeline.trajectory().empty());
+  std::size_t accepted = 0;
+  for (const Scan& scan : second.scans) accepted += pipeline.add_scan(scan).accepted ? 1 : 0;
+  EXPECT_EQ(accepted, second.scans.size()) << "times starting over are not out of order";
+  pipeline.optimize_all();
+
+  // This session's poses, in the world through the first run's placement of the map.
+  const Trajectory continued = pipeline.trajectory();
+  ASSERT_EQ(continued.size(), second.scans.size());
+  double sum = 0.0, worst = 0.0;
+  for (const StampedPose& p : continued.poses()) {
+    const double e = ((T_world_map * p.pose).translation() -
+                      second.ground_truth.interpolate(p.time)->translation())
+                         .norm();
+    sum += e * e;
+    worst = std::max(worst, e);
+  }
+  const double rmse = std::sqrt(sum / static_cast<double>(continued.size()));
+  // Loop factors between the sessions' keyframes: the start's link and the closures found.
+  std::size_t across = 0;
+  for (const Factor& f : pipeline.graph().factors())
+    across += f.kind == FactorKind::loop && f.from < old_poses && f.to >= old_poses ? 1 : 0;
+  double moved = 0.0;  // the first run's poses, moved by the second
+  for (std::size_t i = 0; i < old_poses; ++i)
+    moved = std::max(
+        moved, (pipeline.graph().pose(i).translation() - mapped[i].pose.translation()).norm());
+  fmt::print(
+      "continued: rmse {:.4f} max {:.4f} m; {} loop factors across; first run moved {:.4f} m\n",
+      rmse, worst, across, moved);
+  EXPECT_LT(rmse, 0.01);
+  EXPECT_LT(worst, 0.03);
+  EXPECT_GE(across, 5u);
+  EXPECT_LT(moved, 0.01);
+  EXPECT_GT(pipeline.kept_keyframes().size(), old_kept);
+  EXPECT_EQ(pipeline.stats().scans, second.scans.size()) << "the statistics are this session's";
+  EXPECT_THROW(Pipeline(config).begin_session(SE2()), std::invalid_argument);
+}
+
 // A grid becomes keyframes by views rendered from its free space: a 4 m x 3 m room, walls one
 // cell thick, seen from every free cell a metre apart, each view the wall cells in its beams.
 TEST(Localization, AGridIsRenderedIntoViewsOfItsWalls) {
@@ -236,12 +294,57 @@ TEST(Localization, TheLocalizeCommandInASessionOrAMapServerMap) {
   const auto into_map =
       cli("localize " + second + "/scans.log --session " + map + "/session.a1s -o " + map);
   EXPECT_EQ(into_map.code, 1);
-  EXPECT_NE(into_map.output.find("holds the map localized in"), std::string::npos)
+  EXPECT_NE(into_map.output.find("which the outputs written there would replace"),
+            std::string::npos)
       << into_map.output;
   EXPECT_TRUE(std::filesystem::exists(map + "/session.a1s"));
   const auto pose = cli("localize " + second + "/scans.log --map " + map +
                         "/map.yaml --initial-pose 1,2 -o " + (dir / "x").string());
   EXPECT_NE(pose.output.find("--initial-pose expects x,y,theta_deg"), std::string::npos);
+}
+
+// The tool: `run --session` places the new log's first scan in the session's map by a
+// whole-map search, maps on, and writes the merged graph, map and session.
+TEST(ContinuedSession, TheRunCommandContinuesASavedSession) {
+  using test::cli;
+  test::TempDir dir;
+  const std::string first = (dir / "first").string(), second = (dir / "second").string(),
+                    map = (dir / "map").string(), out = (dir / "out").string();
+  ASSERT_EQ(cli("simulate --preset a1_1 -o " + first).code, 0);
+  ASSERT_EQ(cli("simulate --preset a1_4 -o " + second).code, 0);
+  ASSERT_EQ(cli("run -q " + first + "/scans.log -o " + map).code, 0);
+  const std::string session = map + "/session.a1s";
+  const auto run = cli("run " + second + "/scans.log --session " + session + " -o " + out);
+  ASSERT_EQ(run.code, 0) << run.output;
+  EXPECT_NE(run.output.find("the first scan found by a whole-map search"), std::string::npos)
+      << run.output;
+  const Trajectory truth = io::read_tum(second + "/ground_truth.tum");
+  const Trajectory continued = io::read_tum(out + "/trajectory.tum");
+  EXPECT_GE(continued.size() + 3, truth.size());  // placed within three scans
+  EXPECT_LT(eval::ape(truth, continued, 1e-6).translation.rmse, 0.01);
+  const auto stats = nlohmann::json::parse(io::read_file(out + "/stats.json"));
+  EXPECT_EQ(stats["continued"]["session"], session);
+  EXPECT_EQ(stats["continued"]["searched"], true);
+  const auto before = nlohmann::json::parse(io::read_file(map + "/stats.json"));
+  EXPECT_GT(stats["graph"]["poses"], before["graph"]["poses"]) << "the graph holds both runs";
+  const PoseGraph graph = io::read_g2o(out + "/graph.g2o");
+  const std::size_t old_poses = before["graph"]["poses"];
+  std::size_t across = 0;  // loop factors from the first run's keyframes to the second's
+  for (const Factor& f : graph.factors())
+    across += f.kind == FactorKind::loop && f.from < old_poses && f.to >= old_poses ? 1 : 0;
+  EXPECT_GE(across, 5u);
+  // The merged session goes on again, and bad combinations are refused.
+  const auto again = cli("run -q " + first + "/scans.log --session " + out +
+                         "/session.a1s --initial-pose 0,0,0 -o " + (dir / "again").string());
+  EXPECT_EQ(again.code, 0) << again.output;
+  const auto into = cli("run " + second + "/scans.log --session " + session + " -o " + map);
+  EXPECT_EQ(into.code, 1);
+  EXPECT_NE(into.output.find("which the outputs written there would replace"), std::string::npos)
+      << into.output;
+  EXPECT_TRUE(std::filesystem::exists(session));
+  const auto both = cli("run " + second + "/scans.log --session " + session + " --resume -o " +
+                        (dir / "x").string());
+  EXPECT_NE(both.output.find("give one"), std::string::npos) << both.output;
 }
 
 }  // namespace

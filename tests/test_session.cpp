@@ -68,6 +68,42 @@ TEST(Session, ARunSavedHalfWayGoesOnBitForBit) {
   expect_same(resumed->trajectory(), whole.trajectory(), "final");
 }
 
+// A continued session saved half way (its own start, times and statistics) goes on bit for
+// bit too.
+TEST(Session, AContinuedSessionSavedHalfWayGoesOnBitForBit) {
+  const sim::SimulatedRun& sim = office_run();
+  const std::size_t mapped = 600, restart = 900, half = 1300;
+  const auto continued = [&](Pipeline& p, std::size_t from, std::size_t to) {
+    for (std::size_t i = from; i < to; ++i) {
+      Scan scan = sim.scans[i];
+      scan.timestamp -= sim.scans[restart].timestamp;  // the new log's clock starts at zero
+      p.add_scan(scan);
+    }
+  };
+  const SE2 start = sim.ground_truth[restart].pose;
+  Pipeline whole(repeatable());
+  for (std::size_t i = 0; i < mapped; ++i) whole.add_scan(sim.scans[i]);
+  whole.begin_session(start);
+  continued(whole, restart, sim.scans.size());
+  std::string bytes;
+  {
+    Pipeline first(repeatable());
+    for (std::size_t i = 0; i < mapped; ++i) first.add_scan(sim.scans[i]);
+    first.begin_session(start);
+    continued(first, restart, half);
+    bytes = io::format_session(first, "office");
+  }
+  const auto resumed = io::restore_pipeline(io::parse_session(bytes, "office.a1s"), "office.a1s");
+  EXPECT_EQ(resumed->session_start(), whole.session_start());
+  continued(*resumed, half, sim.scans.size());
+  EXPECT_EQ(resumed->stats().scans, sim.scans.size() - restart);
+  EXPECT_EQ(resumed->stats().accepted, whole.stats().accepted);
+  expect_same(resumed->online_trajectory(), whole.online_trajectory(), "online");
+  whole.optimize_all();
+  resumed->optimize_all();
+  expect_same(resumed->trajectory(), whole.trajectory(), "final");
+}
+
 TEST(Session, BadFilesAreClearErrors) {
   const sim::SimulatedRun& sim = office_run();
   Pipeline pipeline(repeatable());

@@ -96,10 +96,14 @@ class LoopCloser {
   bool wants(const SE2& pose, const PoseGraph& graph) const;
   /// Keeps the keyframe at graph pose `pose` (its prepared scan `scan`, its map scan), then,
   /// when a search is due, looks for closures among kept keyframes older than
-  /// `oldest_window_pose`. Returns those accepted.
+  /// `oldest_window_pose`. Returns those accepted. `first_of_session`: the first keyframe of a
+  /// continued session, which every kept keyframe may close with at once (it is loop.min_travel
+  /// further on than the last before it).
   std::vector<LoopClosure> add(const PoseGraph& graph, std::size_t pose, const PreparedScan& scan,
                                std::shared_ptr<const MapScan> map_scan,
-                               std::size_t oldest_window_pose);
+                               std::size_t oldest_window_pose, bool first_of_session = false);
+  /// Counts afresh: the statistics of a continued session are its own.
+  void reset_stats() { stats_ = {}; }
 
   const std::vector<StoredKeyframe>& keyframes() const { return kept_; }
   const LoopStats& stats() const { return stats_; }

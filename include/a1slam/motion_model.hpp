@@ -62,6 +62,11 @@ struct MotionState {
   std::deque<std::pair<double, double>> imu;  ///< (time s, yaw rate rad/s), oldest first
   std::optional<SE2> last_odometry;
   bool last_registered = true;
+  /// The graph pose at which the current session's trajectory starts (0: the first run's) ...
+  std::size_t session_start = 0;
+  /// ... and that first pose's place in the map, when a session was continued (otherwise the
+  /// prior's).
+  std::optional<SE2> session_pose;
 };
 
 class MotionModel {
@@ -69,7 +74,8 @@ class MotionModel {
   MotionModel(const MotionSettings& motion, const PriorSettings& prior);
 
   /// The prediction at `timestamp` after the graph's last pose (the prior's pose for the
-  /// first scan). `odometry`: the odometry pose at that time, when odometry is used.
+  /// first scan, the session's start for the first of a continued session). `odometry`: the
+  /// odometry pose at that time, when odometry is used.
   Prediction predict(const PoseGraph& graph, double timestamp,
                      const std::optional<SE2>& odometry) const;
   /// How the sensor moved during `scan`'s sweep: the constant `twist`, with the gyro's yaw
@@ -91,11 +97,17 @@ class MotionModel {
   /// Measures odometry on from this reading, as after a reset.
   void restart_odometry(const SE2& odometry) { last_odometry_ = odometry; }
   const std::optional<SE2>& last_odometry() const { return last_odometry_; }
-  /// The median interval between the graph's last eleven poses (s); nothing before two poses.
+  /// Starts a new trajectory in the same map at graph pose `first_pose`, placed at `start`:
+  /// nothing of the poses before it (their velocity, their times), the gyro samples or the
+  /// odometry carries over.
+  void begin_session(const SE2& start, std::size_t first_pose);
+  /// The graph pose the current session's trajectory starts at.
+  std::size_t session_start() const { return session_start_; }
+  /// The median interval between the session's last eleven poses (s); nothing before two.
   std::optional<double> scan_period(const PoseGraph& graph) const;
   /// Whether turns are measured (gyro samples, or odometry) rather than guessed.
   bool measures_turns() const;
-  MotionState state() const { return {imu_, last_odometry_, last_registered_}; }
+  MotionState state() const;
   void restore(MotionState state);
 
  private:
@@ -108,6 +120,8 @@ class MotionModel {
   std::deque<std::pair<double, double>> imu_;  // (time, yaw rate), oldest first
   std::optional<SE2> last_odometry_;
   bool last_registered_ = true;
+  std::size_t session_start_ = 0;
+  std::optional<SE2> session_pose_;
 };
 
 }  // namespace a1slam

@@ -145,8 +145,8 @@ struct PipelineState {
   std::vector<Keyframe> window;  ///< oldest first
   MotionState motion;
   LoopCloserState loops;
-  Trajectory online;
-  PipelineStats stats;
+  Trajectory online;                      ///< from the session's first pose (motion.session_start)
+  PipelineStats stats;                    ///< of the current session
   std::size_t judged_factors = 0;         ///< factors before this id took part in a global solve
   std::vector<std::size_t> loop_factors;  ///< ids of the loop factors, in order
   bool global_solve_due = false;          ///< a global solve was asked for and not yet done
@@ -169,6 +169,16 @@ class Pipeline {
   ScanResult add_scan(const Scan& scan, const std::optional<SE2>& odometry = std::nullopt);
   /// A gyro sample (s, rad/s), used when motion.use_imu is on; samples must come in time order.
   void add_imu(double time, double yaw_rate);
+  /// Continues a saved session with a new run in the same map: the next scan starts a new
+  /// trajectory at `start` (T_map_scan, where localization in the map placed it), linked to the
+  /// nearest kept keyframe by a loop factor, with an empty window and a fresh motion model; its
+  /// timestamps need only follow each other, not the earlier run's. Every kept keyframe may
+  /// close a loop with the new ones. From here on trajectory(), online_trajectory() and
+  /// stats() are the new session's; the graph, the kept keyframes and the map hold both.
+  /// Throws std::invalid_argument when nothing is kept to continue from.
+  void begin_session(const SE2& start);
+  /// The graph pose the current session's trajectory starts at (0 for a first run).
+  std::size_t session_start() const { return motion_.session_start(); }
   /// Re-solves the whole graph: the kept keyframes with every loop closure (robustly), then the
   /// scans between them against those; call at the end, or when the full trajectory is wanted.
   /// Waits for a background solve first. Returns the second solve's report (the first is
@@ -177,9 +187,9 @@ class Pipeline {
 
   const SlamConfig& config() const { return config_; }
   const PoseGraph& graph() const { return graph_; }
-  /// Current estimates of every accepted scan's pose.
+  /// Current estimates of every accepted scan's pose (of this session).
   Trajectory trajectory() const;
-  /// Each accepted scan's pose as it was right after that scan.
+  /// Each accepted scan's pose as it was right after that scan (of this session).
   const Trajectory& online_trajectory() const { return online_; }
   const PipelineStats& stats() const { return stats_; }
   /// Keyframes kept beyond the window (by loop.keyframe_distance and angle).
@@ -204,6 +214,10 @@ class Pipeline {
   /// Adds the scan's pose, its skip factors and the odometry or motion-model factor.
   std::size_t add_pose_and_factors(const FrontEndResult& registered,
                                    const std::optional<SE2>& odometry, ScanResult* out);
+  /// The first pose of a continued session, tied to the kept keyframe nearest it.
+  void link_session_start(std::size_t pose);
+  /// The newest pose of the current session, if it has one.
+  std::optional<std::size_t> last_session_pose() const;
   void solve_window(std::size_t pose);
   /// Makes the scan a keyframe when it is due; drops its factors (from `first_factor` on) when
   /// it stands still.

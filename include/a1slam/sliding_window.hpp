@@ -41,6 +41,8 @@ class SlidingWindow {
   void add(Keyframe keyframe);
   const std::deque<Keyframe>& keyframes() const { return keyframes_; }
   bool empty() const { return keyframes_.empty(); }
+  /// Empties the window (a new session starts elsewhere in the map).
+  void clear() { keyframes_.clear(); }
 
  private:
   WindowSettings settings_;

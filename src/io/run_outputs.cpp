@@ -118,6 +118,12 @@ std::string format_stats_json(const Pipeline& pipeline, const RunInfo& info) {
       {"global_solves", s.global_solves},      {"global_solve_seconds", s.global_seconds},
       {"global_lag_scans", s.global_lag_scans}};
   j["graph"] = {{"poses", pipeline.graph().size()}, {"factors", pipeline.graph().factors().size()}};
+  if (!info.continued.session.empty()) {
+    j["continued"] = {{"session", info.continued.session},
+                      {"first_pose", pipeline.session_start()},
+                      {"unplaced_scans", info.continued.unplaced_scans},
+                      {"searched", info.continued.searched}};
+  }
   j["window_solve"] = {{"iterations", s.window_iterations}};
   j["batch_solve"] = {{"iterations", info.batch.iterations},
                       {"converged", info.batch.converged},

@@ -418,6 +418,9 @@ std::string format_payload(const Pipeline& pipeline, const std::string& input) {
   w.flag(s.motion.last_odometry.has_value());
   if (s.motion.last_odometry) w.pose(*s.motion.last_odometry);
   w.flag(s.motion.last_registered);
+  w.u64(s.motion.session_start);
+  w.flag(s.motion.session_pose.has_value());
+  if (s.motion.session_pose) w.pose(*s.motion.session_pose);
   out.section(tag("MOTN"), w);
   w = {};
   w.u64(s.loops.kept.size());
@@ -515,6 +518,8 @@ Session parse_session(std::string_view bytes, const std::string& name) {
   }
   if (motion.flag()) s.motion.last_odometry = motion.pose();
   s.motion.last_registered = motion.flag();
+  s.motion.session_start = motion.u64();
+  if (motion.flag()) s.motion.session_pose = motion.pose();
   motion.expect_end();
   Reader loops = r.section(tag("LOOP"), "LOOP");
   for (std::size_t n = loops.count(32); n > 0; --n) {

@@ -13,6 +13,13 @@
 
 namespace a1slam::io {
 
+/// A saved session a run went on from (`run --session`).
+struct ContinuedSession {
+  std::string session;             ///< the file read ("" when the run started afresh)
+  std::size_t unplaced_scans = 0;  ///< scans before the first placed in its map (not used)
+  bool searched = false;           ///< placed by a whole-map search (not --initial-pose)
+};
+
 struct RunInfo {
   std::optional<Trajectory> ground_truth;  ///< drawn on the map and scored when given
   std::string ground_truth_name;           ///< where it was read from (stats.json keeps it)
@@ -25,6 +32,7 @@ struct RunInfo {
   bool interrupted = false;  ///< stopped by a signal before the end of its input
   LeftOut map_left_out;      ///< keyframes the map could not take
   std::string map_error;     ///< why there is no map, when there is none
+  ContinuedSession continued;
 };
 
 /// How a run ends. `complete` solves the whole graph and waits for the map to catch up;
