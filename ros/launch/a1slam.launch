@@ -10,6 +10,11 @@
   <arg name="config_file" default=""/>
   <arg name="output_dir" default="$(env HOME)/a1slam_output"/>
   <arg name="rviz" default="false"/>
+  <!-- mapping, or localization in a saved map: session_file (a1slam's session) or map_file
+       (a map_server YAML); in mapping, session_file is where the session is saved -->
+  <arg name="mode" default="mapping"/>
+  <arg name="session_file" default=""/>
+  <arg name="map_file" default=""/>
 
   <param name="use_sim_time" value="$(arg use_sim_time)"/>
   <node name="a1slam" pkg="a1slam" type="a1slam_node" output="screen">
@@ -18,6 +23,9 @@
     <param name="odom_topic" value="$(arg odom_topic)"/>
     <param name="config_file" value="$(arg config_file)"/>
     <param name="output_dir" value="$(arg output_dir)"/>
+    <param name="mode" value="$(arg mode)"/>
+    <param name="session_file" value="$(arg session_file)"/>
+    <param name="map_file" value="$(arg map_file)"/>
     <param name="motion/use_imu" value="$(arg use_imu)"/>
     <param name="motion/use_odometry" value="$(arg use_odometry)"/>
     <param name="map_frame" value="map"/>

@@ -250,6 +250,19 @@ OccupancyImage occupancy_image(const MapServerMap& map) {
   return image;
 }
 
+OccupancyImage occupancy_image(const OccupancyGrid& grid) {
+  OccupancyImage image;
+  image.width = grid.width();
+  image.height = grid.height();
+  image.resolution = grid.settings().resolution;
+  image.origin = grid.origin();
+  image.cells.reserve(static_cast<std::size_t>(grid.width()) * grid.height());
+  for (int y = 0; y < grid.height(); ++y) {
+    for (int x = 0; x < grid.width(); ++x) image.cells.push_back(grid.state(x, y));
+  }
+  return image;
+}
+
 std::string map_server_png(const MapServerMap& map, int max_side, int* block) {
   const OccupancyImage grid = occupancy_image(map);
   const int b = std::max(1, (std::max(map.width, map.height) + max_side - 1) / max_side);

@@ -30,6 +30,8 @@ MapServerMap read_map_server(const std::filesystem::path& yaml);
 
 /// A map_server map's cells as map_server reads them (trinary, by its thresholds).
 OccupancyImage occupancy_image(const MapServerMap& map);
+/// A grid's cells by their state (unknown, free, occupied).
+OccupancyImage occupancy_image(const OccupancyGrid& grid);
 
 /// A map_server map as PNG bytes: free white, occupied black, unknown grey, top row first,
 /// one pixel per cell, or per block of cells (its most telling cell shown: a wall over free
