@@ -24,8 +24,11 @@ namespace a1slam {
 struct FrontEndSettings {
   bool correlative = true;  ///< use the correlative matcher where GICP alone does not hold
   /// m: an anchor registration that moves the prediction further than this is checked by the
-  /// correlative matcher (GICP can slide into a wrong minimum when the guess is far off)
-  double trusted_correction = 0.1;
+  /// correlative matcher (GICP can slide into a wrong minimum when the guess is far off). At
+  /// 0.1 m the matcher ran on 6 % of a 10 Hz office run, mostly at the end of turns, and its
+  /// best of near-equal poses along a corridor doubled the APE (0.069 against 0.031 m);
+  /// acapulco 4.7 -> 1.3 m; the other CARMEN logs and the 5 Hz aggressive presets unchanged.
+  double trusted_correction = 0.3;
   double trusted_correction_deg = 10.0;  ///< deg, the same for rotation
   /// A correlative match whose clearly different rival scores above this share of its own
   /// score is ambiguous (a corridor) and not used.
