@@ -1,8 +1,10 @@
 // bench_localization — localization in a saved map against mapping: the map is a simulated
 // office run of 300 s (about 1000 kept keyframes), a second run (another seed) is localized
 // in it. localize_scan: per-scan cost with a known start (tracking); map_scan: the pipeline's
-// per-scan cost on the same scans, for comparison; global_search: a scan searched for in the
-// whole map (unknown start), refined. Counters: keyframes in the map, err_mm of the found pose.
+// per-scan cost on the same scans, for comparison; global_search: an unknown start searched
+// for in the whole map, an ambiguous search's poses followed over the next scans
+// (localization.hypothesis_scans in all) until one is found. Counters: keyframes in the map,
+// found_share, searches weak or ambiguous, err_mm of the found pose.
 // Run with --benchmark_format=json.
 #include <benchmark/benchmark.h>
 
@@ -83,24 +85,34 @@ BENCHMARK(BM_map_scan)->Name("map_scan")->Unit(benchmark::kMillisecond);
 
 void BM_global_search(benchmark::State& state) {
   const World& w = world();
-  const Localizer prototype(w.map, SlamConfig{});  // the whole-map grid built once, outside
+  const SlamConfig config;
+  const auto scans = static_cast<std::size_t>(config.localization.hypothesis_scans);
   std::size_t i = 0, found = 0, n = 0, weak = 0, ambiguous = 0;
   double error = 0.0;
   for (auto _ : state) {
     state.PauseTiming();
-    Localizer localizer(w.map, SlamConfig{});
-    i = (i + 97) % w.second.scans.size();
+    Localizer localizer(w.map, config);
+    i = (i + 97) % (w.second.scans.size() - scans);
     state.ResumeTiming();
-    const LocalizationResult r = localizer.add_scan(w.second.scans[i]);
+    // The search and, when it is ambiguous, the scans over which its poses are followed.
+    LocalizationResult r;
+    for (std::size_t k = 0; k < scans && r.status != LocalizationStatus::found; ++k) {
+      r = localizer.add_scan(w.second.scans[i + k]);
+      if (k == 0) {
+        state.PauseTiming();
+        if (!r.search.found) ++weak;
+        if (r.search.found && r.search.distinct_score > 0.9 * r.search.score) ++ambiguous;
+        state.ResumeTiming();
+      }
+    }
     state.PauseTiming();
     ++n;
-    if (!r.search.found) ++weak;
-    if (r.search.found && r.search.distinct_score > 0.9 * r.search.score) ++ambiguous;
     if (r.status == LocalizationStatus::found) {
       ++found;
-      error +=
-          ((w.T_world_map * r.pose).translation() - w.second.ground_truth[i].pose.translation())
-              .norm();
+      const double t = r.time;
+      error += ((w.T_world_map * r.pose).translation() -
+                w.second.ground_truth.interpolate(t)->translation())
+                   .norm();
     }
     state.ResumeTiming();
   }

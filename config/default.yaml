@@ -141,3 +141,6 @@ localization:
   search_min_score: 0.4  # 0..1, score a whole-map match needs
   search_max_ambiguity: 0.9  # a clearly different pose scoring above this share of the best: ambiguous, searched again (0..1)
   search_interval: 5  # while lost, the whole map is searched with the first scan and then every this many scans (bounds the per-scan cost)
+  search_hypotheses: 6  # an ambiguous search's best pose and rivals, at most this many, are followed ...
+  hypothesis_scans: 3  # ... this many scans, each registered near it; one that fails is dropped
+  hypothesis_margin: 0.5  # of those that survive, the best is chosen when its share of the last scan unmatched is at most this share of the next one's (0..1)

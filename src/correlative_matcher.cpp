@@ -227,29 +227,35 @@ struct AnyPose {
   bool covers_none(int, int, int, int) const { return false; }
 };
 
-// Poses clearly different from `best`: at least `distance` cells away or `angle_steps` angle
-// steps turned (angles wrap when the search covers the whole circle).
+// Poses clearly different from every pose found so far (`found`): at least `distance` cells
+// away or `angle_steps` angle steps turned from each (angles wrap when the search covers the
+// whole circle).
 struct DistinctFrom {
-  Candidate best;
+  std::vector<Candidate> found;
   double distance = 0.0;  // cells
   double angle_steps = 0.0;
   int angles = 0;
   bool full_circle = false;
 
-  double turn(int a) const {
-    int d = std::abs(a - best.angle);
+  double turn(int a, const Candidate& from) const {
+    int d = std::abs(a - from.angle);
     if (full_circle) d = std::min(d, angles - d);
     return d;
   }
   bool admits(int a, int x, int y) const {
-    return turn(a) >= angle_steps || std::hypot(x - best.x, y - best.y) >= distance;
+    return std::all_of(found.begin(), found.end(), [&](const Candidate& from) {
+      return turn(a, from) >= angle_steps || std::hypot(x - from.x, y - from.y) >= distance;
+    });
   }
-  // Whether no pose of the node [x, x + size)² at angle a is admitted.
+  // Whether no pose of the node [x, x + size)² at angle a is admitted: the node lies within
+  // one found pose's neighbourhood.
   bool covers_none(int a, int x, int y, int size) const {
-    if (turn(a) >= angle_steps) return false;
-    const double far_x = std::max(std::abs(x - best.x), std::abs(x + size - 1 - best.x));
-    const double far_y = std::max(std::abs(y - best.y), std::abs(y + size - 1 - best.y));
-    return std::hypot(far_x, far_y) < distance;
+    return std::any_of(found.begin(), found.end(), [&](const Candidate& from) {
+      if (turn(a, from) >= angle_steps) return false;
+      const double far_x = std::max(std::abs(x - from.x), std::abs(x + size - 1 - from.x));
+      const double far_y = std::max(std::abs(y - from.y), std::abs(y + size - 1 - from.y));
+      return std::hypot(far_x, far_y) < distance;
+    });
   }
 };
 
@@ -273,7 +279,7 @@ std::vector<Eigen::Vector2d> thinned(const std::vector<Eigen::Vector2d>& points,
 
 template <class Find>
 CorrelativeMatch run(const CorrelativeTarget& target, const std::vector<Eigen::Vector2d>& source,
-                     const SE2& prior, const Find& find) {
+                     const SE2& prior, std::size_t rivals, const Find& find) {
   const CorrelativeSettings& s = target.settings();
   CorrelativeMatch result;
   result.T_target_source = prior;
@@ -289,11 +295,18 @@ CorrelativeMatch run(const CorrelativeTarget& target, const std::vector<Eigen::V
     result.T_target_source = search.pose(*best);
     result.score = search.to_unit(best->score);
     // Rivals below half the best score cannot make the match ambiguous: not searched for.
-    const DistinctFrom distinct{*best, s.distinct_distance / s.resolution,
-                                s.distinct_angle_deg * kRadPerDeg / search.step(),
-                                static_cast<int>(search.angles()), s.angular_window_deg >= 180.0};
-    if (const auto other = find(search, std::max(floor, best->score / 2), distinct))
-      result.distinct_score = search.to_unit(other->score);
+    DistinctFrom distinct{{*best},
+                          s.distinct_distance / s.resolution,
+                          s.distinct_angle_deg * kRadPerDeg / search.step(),
+                          static_cast<int>(search.angles()),
+                          s.angular_window_deg >= 180.0};
+    while (result.rivals.size() < rivals) {
+      const auto other = find(search, std::max(floor, best->score / 2), distinct);
+      if (!other) break;
+      result.rivals.push_back({search.pose(*other), search.to_unit(other->score)});
+      distinct.found.push_back(*other);
+    }
+    if (!result.rivals.empty()) result.distinct_score = result.rivals.front().score;
     result.covariance = search.covariance(*best);
   }
   result.evaluated = search.evaluated();
@@ -420,17 +433,20 @@ std::uint8_t CorrelativeTarget::value(int level, int x, int y) const {
 }
 
 CorrelativeMatch match(const CorrelativeTarget& target, const std::vector<Eigen::Vector2d>& source,
-                       const SE2& prior) {
-  return run(target, source, prior, [](Search& search, std::uint32_t floor, const auto& allowed) {
-    return search.branch_and_bound(floor, allowed);
-  });
+                       const SE2& prior, std::size_t rivals) {
+  return run(target, source, prior, rivals,
+             [](Search& search, std::uint32_t floor, const auto& allowed) {
+               return search.branch_and_bound(floor, allowed);
+             });
 }
 
 CorrelativeMatch match_exhaustive(const CorrelativeTarget& target,
-                                  const std::vector<Eigen::Vector2d>& source, const SE2& prior) {
-  return run(target, source, prior, [](Search& search, std::uint32_t floor, const auto& allowed) {
-    return search.exhaustive(floor, allowed);
-  });
+                                  const std::vector<Eigen::Vector2d>& source, const SE2& prior,
+                                  std::size_t rivals) {
+  return run(target, source, prior, rivals,
+             [](Search& search, std::uint32_t floor, const auto& allowed) {
+               return search.exhaustive(floor, allowed);
+             });
 }
 
 }  // namespace a1slam

@@ -33,6 +33,9 @@ void validate(const LocalizationSettings& s) {
   require(share(s.search_min_score), "search_min_score", "must be in 0..1");
   require(share(s.search_max_ambiguity), "search_max_ambiguity", "must be in 0..1");
   require(s.search_interval >= 1, "search_interval", "must be >= 1");
+  require(s.search_hypotheses >= 2, "search_hypotheses", "must be >= 2");
+  require(s.hypothesis_scans >= 1, "hypothesis_scans", "must be >= 1");
+  require(share(s.hypothesis_margin), "hypothesis_margin", "must be in 0..1");
 }
 
 const char* to_string(LocalizationStatus status) {
@@ -131,8 +134,15 @@ LocalizationMap LocalizationMap::from_grid(const OccupancyImage& grid, double sp
 struct Localizer::Submap {
   std::vector<std::size_t> keyframes;  // sorted
   SE2 T_map_submap;
+  Eigen::Vector2d built_for;  // the guess it was chosen for
   PreparedScan target;
 };
+
+namespace {
+// m: a submap serves guesses this near the one it was chosen for. Its keyframes, a few tenths
+// of a metre apart, cover that; choosing anew for every scan rebuilt it every third or fourth.
+constexpr double kSubmapReuse = 0.5;
+}  // namespace
 
 Localizer::Localizer(LocalizationMap map, const SlamConfig& config, std::optional<SE2> initial)
     : map_(std::move(map)),
@@ -140,7 +150,8 @@ Localizer::Localizer(LocalizationMap map, const SlamConfig& config, std::optiona
       preprocess_(config.preprocess),
       gicp_(config.gicp),
       parallel_(config.threads),
-      motion_(config.motion, config.prior) {
+      motion_(config.motion, config.prior),
+      max_gap_(config.motion.max_gap) {
   config.validate();
   if (map_.size() == 0) throw std::invalid_argument("the map to localize in has no keyframes");
   // The whole map as one correlative target, searched around its centre far enough to
@@ -194,6 +205,8 @@ void Localizer::remember(double time, const SE2& pose, const std::optional<SE2>&
 
 std::optional<RegistrationResult> Localizer::register_near(const PreparedScan& scan,
                                                            const SE2& guess) {
+  if (submap_ && (submap_->built_for - guess.translation()).norm() <= kSubmapReuse)
+    return register_in(*submap_, scan, guess);
   // The nearest saved keyframes within the radius.
   std::vector<std::pair<double, std::size_t>> near;
   for (std::size_t i = 0; i < map_.size(); ++i) {
@@ -211,6 +224,7 @@ std::optional<RegistrationResult> Localizer::register_near(const PreparedScan& s
     auto submap = std::make_unique<Submap>();
     submap->keyframes = chosen;
     submap->T_map_submap = map_.poses[nearest];
+    submap->built_for = guess.translation();
     const SE2 T_submap_map = submap->T_map_submap.inverse();
     std::vector<std::vector<Eigen::Vector2d>> sweeps;
     for (const std::size_t k : chosen) {
@@ -223,9 +237,14 @@ std::optional<RegistrationResult> Localizer::register_near(const PreparedScan& s
     submap->target = prepare_submap(sweeps, preprocess_);
     submap_ = std::move(submap);
   }
-  RegistrationResult r = register_scans(submap_->target, scan,
-                                        submap_->T_map_submap.inverse() * guess, gicp_, &parallel_);
-  r.T_target_source = submap_->T_map_submap * r.T_target_source;  // into the map frame
+  return register_in(*submap_, scan, guess);
+}
+
+RegistrationResult Localizer::register_in(const Submap& submap, const PreparedScan& scan,
+                                          const SE2& guess) const {
+  RegistrationResult r =
+      register_scans(submap.target, scan, submap.T_map_submap.inverse() * guess, gicp_, &parallel_);
+  r.T_target_source = submap.T_map_submap * r.T_target_source;  // into the map frame
   return r;
 }
 
@@ -233,10 +252,67 @@ std::optional<SE2> Localizer::search_whole_map(const PreparedScan& scan,
                                                LocalizationResult* result) {
   ++stats_.searches;
   result->searched = true;
-  result->search = match(*whole_map_, scan.points, SE2(map_centre_.x(), map_centre_.y(), 0.0));
+  result->search = match(*whole_map_, scan.points, SE2(map_centre_.x(), map_centre_.y(), 0.0),
+                         static_cast<std::size_t>(settings_.search_hypotheses - 1));
   const CorrelativeMatch& m = result->search;
-  if (!m.found || m.distinct_score > settings_.search_max_ambiguity * m.score) return std::nullopt;
+  if (!m.found) return std::nullopt;
+  if (m.distinct_score > settings_.search_max_ambiguity * m.score) {
+    hypotheses_ = {{m.T_target_source}};
+    for (const CorrelativeRival& rival : m.rivals) {
+      if (rival.score > settings_.search_max_ambiguity * m.score)
+        hypotheses_.push_back({rival.T_target_source});
+    }
+    return std::nullopt;
+  }
   return m.T_target_source;
+}
+
+bool Localizer::good(const std::optional<RegistrationResult>& r) const {
+  return r && r->ok() && r->fitness <= settings_.max_fitness &&
+         r->inlier_ratio >= settings_.min_inlier_ratio;
+}
+
+std::optional<RegistrationResult> Localizer::follow_hypotheses(const Scan& scan,
+                                                               const PreparedScan& searched) {
+  std::vector<std::pair<Hypothesis, RegistrationResult>> alive;
+  for (Hypothesis h : hypotheses_) {
+    // Each hypothesis moves (and deskews the scan) at the velocity of its own last two poses:
+    // a turning robot's scan, undeskewed, matches poorly everywhere.
+    const double dt = h.scans > 0 ? scan.timestamp - h.time : 0.0;
+    const SE2 guess = h.pose * SE2::exp(h.twist * dt);
+    const PreparedScan deskewed =
+        h.scans == 0 ? searched
+                     : preprocess(scan, preprocess_, motion_.sweep_motion(h.twist, scan));
+    const auto r = register_near(deskewed, guess);
+    if (!good(r)) continue;
+    const SE2 pose = r->T_target_source;
+    const bool same = std::any_of(alive.begin(), alive.end(), [&](const auto& other) {
+      return (other.first.pose.translation() - pose.translation()).norm() <
+             whole_map_->settings().distinct_distance;
+    });
+    if (same) continue;  // both converged to one place
+    if (dt > 0.0 && dt <= max_gap_) h.twist = h.pose.between(pose).log() / dt;
+    h.pose = pose;
+    h.time = scan.timestamp;
+    h.unmatched = 1.0 - r->inlier_ratio;
+    ++h.scans;
+    alive.emplace_back(h, *r);
+  }
+  hypotheses_.clear();
+  if (alive.empty()) return std::nullopt;
+  if (alive.front().first.scans < settings_.hypothesis_scans) {  // all were followed as long
+    for (const auto& [h, r] : alive) hypotheses_.push_back(h);
+    return std::nullopt;
+  }
+  // Fitness does not tell them apart (a wrong place's few matched points can fit as closely);
+  // the share of the scan left unmatched does, at the last scan: the first two are deskewed
+  // with no velocity or one from a single step, and a turning robot's match poorly anywhere.
+  std::sort(alive.begin(), alive.end(),
+            [](const auto& a, const auto& b) { return a.first.unmatched < b.first.unmatched; });
+  if (alive.size() == 1 ||
+      alive.front().first.unmatched <= settings_.hypothesis_margin * alive[1].first.unmatched)
+    return alive.front().second;
+  return std::nullopt;  // truly ambiguous: searched again
 }
 
 LocalizationResult Localizer::add_scan(const Scan& scan, const std::optional<SE2>& odometry) {
@@ -249,10 +325,6 @@ LocalizationResult Localizer::add_scan(const Scan& scan, const std::optional<SE2
     count(result.status);
     return result;
   }
-  const auto good = [&](const std::optional<RegistrationResult>& r) {
-    return r && r->ok() && r->fitness <= settings_.max_fitness &&
-           r->inlier_ratio >= settings_.min_inlier_ratio;
-  };
   if (known_) {
     const Prediction prediction = pending_pose_
                                       ? Prediction{*pending_pose_, Eigen::Vector3d::Zero()}
@@ -275,12 +347,16 @@ LocalizationResult Localizer::add_scan(const Scan& scan, const std::optional<SE2
         scans_since_search_ = 0;
       }
     }
-  } else if (scans_since_search_++ % settings_.search_interval != 0) {
+  } else if (hypotheses_.empty() && scans_since_search_++ % settings_.search_interval != 0) {
     result.status = LocalizationStatus::lost;
   } else {
     const PreparedScan prepared = preprocess(scan, preprocess_);
-    const auto found = search_whole_map(prepared, &result);
-    const auto refined = found ? register_near(prepared, *found) : std::nullopt;
+    std::optional<RegistrationResult> refined;
+    if (hypotheses_.empty()) {
+      const auto found = search_whole_map(prepared, &result);
+      if (found) refined = register_near(prepared, *found);
+    }
+    if (!hypotheses_.empty()) refined = follow_hypotheses(scan, prepared);
     if (refined) result.registration = *refined;
     if (good(refined)) {
       result.status = LocalizationStatus::found;

@@ -88,11 +88,26 @@ TEST(CorrelativeMatcher, BranchAndBoundEqualsExhaustiveSearch) {
       const SE2 b(0.3 + 0.1 * seed, -0.2 - 0.15 * seed, 0.1 * seed);
       const auto source = scan_points(room, b, 180, 0.01, 10 + seed);
       const SE2 prior(0.05, 0.1, -0.05);
-      const CorrelativeMatch fast = match(target, source, prior);
-      const CorrelativeMatch full = match_exhaustive(target, source, prior);
+      const CorrelativeMatch fast = match(target, source, prior, 3);
+      const CorrelativeMatch full = match_exhaustive(target, source, prior, 3);
       ASSERT_TRUE(fast.found && full.found);
       EXPECT_DOUBLE_EQ(fast.score, full.score) << "depth " << depth << " seed " << seed;
       EXPECT_DOUBLE_EQ(fast.distinct_score, full.distinct_score);
+      // The rivals too, each clearly different from the best and the rivals before it.
+      ASSERT_EQ(fast.rivals.size(), full.rivals.size());
+      for (std::size_t k = 0; k < fast.rivals.size(); ++k) {
+        EXPECT_DOUBLE_EQ(fast.rivals[k].score, full.rivals[k].score) << "rival " << k;
+        EXPECT_LE(fast.rivals[k].score, k == 0 ? fast.score : fast.rivals[k - 1].score);
+        EXPECT_GE(
+            (fast.rivals[k].T_target_source.translation() - fast.T_target_source.translation())
+                    .norm() +
+                (std::abs(fast.rivals[k].T_target_source.theta() - fast.T_target_source.theta()) >=
+                         10.0 * kDeg
+                     ? 1.0
+                     : 0.0),
+            0.5 - 1e-9);
+      }
+      EXPECT_EQ(fast.distinct_score, fast.rivals.empty() ? 0.0 : fast.rivals.front().score);
       if (fast.score == full.score)
         expect_pose_near(fast.T_target_source, full.T_target_source, 0.051, 1e-9);
       if (depth > 1) {

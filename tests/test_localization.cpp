@@ -149,6 +149,38 @@ TEST(Localization, AKidnappingIsDetectedAndRecoveredWithinTenScans) {
   EXPECT_EQ(localizer.stats().searches, 1u);  // the first search after the loss found it
 }
 
+// The office's corridor ring, where a single scan rarely tells one stretch of corridor from
+// another: from an unknown start at five places around the ring, the search's best pose and
+// its rival are followed until one matches the scan clearly better.
+TEST(Localization, TheOfficeIsFoundFromAnUnknownStartWithinThreeScans) {
+  SlamConfig config;
+  config.global.background = false;
+  sim::SimulationSettings mapping = sim::preset("office_loop");
+  mapping.path.duration = 300.0;
+  const sim::SimulatedRun mapped_run = sim::simulate(mapping);
+  Pipeline pipeline(config);
+  for (const Scan& scan : mapped_run.scans) pipeline.add_scan(scan);
+  pipeline.optimize_all();
+  const MappedWorld office{
+      LocalizationMap::from_keyframes(pipeline.map_keyframes()),
+      eval::ape(mapped_run.ground_truth, pipeline.trajectory(), 1e-6).alignment};
+  sim::SimulationSettings second = mapping;
+  second.seed = 2;
+  const sim::SimulatedRun run = sim::simulate(second);
+  for (const std::size_t from : {0u, 520u, 1170u, 1830u, 2440u}) {
+    const std::vector<Scan> scans(run.scans.begin() + from, run.scans.begin() + from + 100);
+    const Localized unknown = localize(office, scans, run.ground_truth, std::nullopt, 3);
+    std::size_t first = 0;
+    while (first < unknown.results.size() &&
+           unknown.results[first].status == LocalizationStatus::lost)
+      ++first;
+    fmt::print("office from scan {}: found at scan {}, rmse after {:.4f} max {:.4f}\n", from, first,
+               unknown.rmse, unknown.max_error);
+    EXPECT_LT(first, 3u) << from;
+    EXPECT_LT(unknown.rmse, 0.02) << from;
+  }
+}
+
 // Continuing a saved session: the room mapped from one run, a second run (its times starting
 // over) begun where the ground truth puts it in the map, mapped on into the same graph.
 TEST(ContinuedSession, TheSecondRunIsMappedIntoTheFirstAndClosesLoopsWithIt) {

@@ -262,6 +262,13 @@ void visit_fields(Config& c, Visitor&& v) {
   v("localization.search_interval", lo.search_interval,
     "while lost, the whole map is searched with the first scan and then every this many scans "
     "(bounds the per-scan cost)");
+  v("localization.search_hypotheses", lo.search_hypotheses,
+    "an ambiguous search's best pose and rivals, at most this many, are followed ...");
+  v("localization.hypothesis_scans", lo.hypothesis_scans,
+    "... this many scans, each registered near it; one that fails is dropped");
+  v("localization.hypothesis_margin", lo.hypothesis_margin,
+    "of those that survive, the best is chosen when its share of the last scan unmatched is at "
+    "most this share of the next one's (0..1)");
 }
 
 }  // namespace a1slam

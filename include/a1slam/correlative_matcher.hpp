@@ -61,6 +61,12 @@ class CorrelativeTarget {
   std::unique_ptr<std::uint8_t[]> cells_;  // the levels one after another, row by row
 };
 
+/// A clearly different pose that also matched, and its score.
+struct CorrelativeRival {
+  SE2 T_target_source;
+  double score = 0.0;
+};
+
 struct CorrelativeMatch {
   bool found = false;   ///< the best pose scores at least min_score
   SE2 T_target_source;  ///< the best pose (the prior when nothing was found)
@@ -69,6 +75,10 @@ struct CorrelativeMatch {
   /// 0 when none reaches min_score or half the best score: near `score` means an ambiguous
   /// match (a corridor).
   double distinct_score = 0.0;
+  /// The best clearly different poses, best first, each clearly different from the best and
+  /// from those before it (as many as asked for that reach half the best score); the first
+  /// scored distinct_score.
+  std::vector<CorrelativeRival> rivals;
   /// Spread of the score surface around the best pose over (x, y, θ), target frame.
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
   std::size_t angles = 0;     ///< angles searched
@@ -80,13 +90,14 @@ void validate(const CorrelativeSettings& settings);
 
 /// Searches the window around `prior` = T_target_source for the pose that best lays
 /// `source` (source frame, m) onto the target, by branch and bound: the same best score as
-/// match_exhaustive.
+/// match_exhaustive; and for up to `rivals` clearly different poses after it.
 CorrelativeMatch match(const CorrelativeTarget& target, const std::vector<Eigen::Vector2d>& source,
-                       const SE2& prior);
+                       const SE2& prior, std::size_t rivals = 1);
 
 /// The same search scoring every pose of the window at the finest level (for tests and
 /// benchmarks: the reference the branch and bound must equal).
 CorrelativeMatch match_exhaustive(const CorrelativeTarget& target,
-                                  const std::vector<Eigen::Vector2d>& source, const SE2& prior);
+                                  const std::vector<Eigen::Vector2d>& source, const SE2& prior,
+                                  std::size_t rivals = 1);
 
 }  // namespace a1slam

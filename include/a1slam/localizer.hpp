@@ -47,6 +47,15 @@ struct LocalizationSettings {
   /// While lost, the whole map is searched with the first scan and then with every this many
   /// (a search of a building costs tens of scans' time: the per-scan cost stays bounded).
   int search_interval = 5;
+  /// An ambiguous search's best pose and its rivals scoring above search_max_ambiguity of it
+  /// (at most search_hypotheses poses in all) are followed, each registered against the map
+  /// near it, over hypothesis_scans scans (the search's own included); one that fails to
+  /// register is dropped. A sole survivor is found; of several, the one whose share of the
+  /// last scan left unmatched is at most hypothesis_margin of the next one's (else none: the
+  /// place is taken as truly ambiguous, and the search goes on).
+  int search_hypotheses = 6;
+  int hypothesis_scans = 3;
+  double hypothesis_margin = 0.5;
 };
 void validate(const LocalizationSettings& settings);
 
@@ -116,7 +125,15 @@ class Localizer {
  private:
   struct Submap;
   std::optional<RegistrationResult> register_near(const PreparedScan& scan, const SE2& guess);
+  RegistrationResult register_in(const Submap& submap, const PreparedScan& scan,
+                                 const SE2& guess) const;
   std::optional<SE2> search_whole_map(const PreparedScan& scan, LocalizationResult* result);
+  /// Registers the scan from every followed hypothesis, drops those that fail, and returns the
+  /// pose and registration of the one decided for, if one is.
+  /// `searched`: the scan as the search saw it (not deskewed), for the hypotheses it made.
+  std::optional<RegistrationResult> follow_hypotheses(const Scan& scan,
+                                                      const PreparedScan& searched);
+  bool good(const std::optional<RegistrationResult>& registration) const;
   void remember(double time, const SE2& pose, const std::optional<SE2>& odometry, bool registered);
   void count(LocalizationStatus status);
 
@@ -126,6 +143,7 @@ class Localizer {
   GicpSettings gicp_;
   Parallel parallel_;
   MotionModel motion_;
+  double max_gap_;    // s, motion.max_gap: beyond it a hypothesis's velocity is not carried on
   PoseGraph recent_;  // the last poses, for the motion model's prediction
   std::unique_ptr<CorrelativeTarget> whole_map_;
   Eigen::Vector2d map_centre_ = Eigen::Vector2d::Zero();
@@ -135,6 +153,14 @@ class Localizer {
   int misses_ = 0;                   // registrations failed in a row
   bool tracking_lost_ = false;       // since the last whole-map match
   int scans_since_search_ = 0;       // while lost
+  struct Hypothesis {
+    SE2 pose;
+    double time = 0.0;                                // s, of the pose
+    Eigen::Vector3d twist = Eigen::Vector3d::Zero();  // from its last two poses: the deskew
+    double unmatched = 1.0;                           // 1 - inlier ratio at the last scan followed
+    int scans = 0;
+  };
+  std::vector<Hypothesis> hypotheses_;  // an ambiguous search's poses, followed
   Trajectory trajectory_;
   LocalizationStats stats_;
 };
