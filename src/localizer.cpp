@@ -36,6 +36,8 @@ void validate(const LocalizationSettings& s) {
   require(s.search_hypotheses >= 2, "search_hypotheses", "must be >= 2");
   require(s.hypothesis_scans >= 1, "hypothesis_scans", "must be >= 1");
   require(share(s.hypothesis_margin), "hypothesis_margin", "must be in 0..1");
+  require(share(s.hypothesis_min_inliers), "hypothesis_min_inliers", "must be in 0..1");
+  require(positive(s.hypothesis_max_fitness), "hypothesis_max_fitness", "must be > 0");
 }
 
 const char* to_string(LocalizationStatus status) {
@@ -309,10 +311,14 @@ std::optional<RegistrationResult> Localizer::follow_hypotheses(const Scan& scan,
   // with no velocity or one from a single step, and a turning robot's match poorly anywhere.
   std::sort(alive.begin(), alive.end(),
             [](const auto& a, const auto& b) { return a.first.unmatched < b.first.unmatched; });
-  if (alive.size() == 1 ||
-      alive.front().first.unmatched <= settings_.hypothesis_margin * alive[1].first.unmatched)
-    return alive.front().second;
-  return std::nullopt;  // truly ambiguous: searched again
+  const RegistrationResult& chosen = alive.front().second;
+  const bool clear =
+      alive.size() == 1 ||
+      alive.front().first.unmatched <= settings_.hypothesis_margin * alive[1].first.unmatched;
+  if (clear && chosen.inlier_ratio >= settings_.hypothesis_min_inliers &&
+      chosen.fitness <= settings_.hypothesis_max_fitness)
+    return chosen;
+  return std::nullopt;  // truly ambiguous, or no close match: searched again
 }
 
 LocalizationResult Localizer::add_scan(const Scan& scan, const std::optional<SE2>& odometry) {

@@ -181,6 +181,26 @@ TEST(Localization, TheOfficeIsFoundFromAnUnknownStartWithinThreeScans) {
   }
 }
 
+// Scans of a place the map does not hold match parts of it here and there: none may be taken
+// for a pose in it. The office's scans (its corridors, rooms and corners) localized in the
+// motion-capture room's map, from an unknown start.
+TEST(Localization, ScansOfAnotherWorldAreNeverFound) {
+  sim::SimulationSettings office = sim::preset("office_loop");
+  office.path.duration = 100.0;
+  const sim::SimulatedRun run = sim::simulate(office);
+  const Localized elsewhere =
+      localize(mocap_room_map(), run.scans, run.ground_truth, std::nullopt, 0);
+  std::size_t placed = 0, searches = 0;
+  for (const auto& r : elsewhere.results) {
+    placed += r.status != LocalizationStatus::lost ? 1 : 0;
+    searches += r.searched ? 1 : 0;
+  }
+  fmt::print("office scans in the room's map: {} of {} placed, {} searches\n", placed,
+             elsewhere.results.size(), searches);
+  EXPECT_EQ(placed, 0u);
+  EXPECT_GT(searches, 100u);
+}
+
 // Continuing a saved session: the room mapped from one run, a second run (its times starting
 // over) begun where the ground truth puts it in the map, mapped on into the same graph.
 TEST(ContinuedSession, TheSecondRunIsMappedIntoTheFirstAndClosesLoopsWithIt) {

@@ -269,6 +269,10 @@ void visit_fields(Config& c, Visitor&& v) {
   v("localization.hypothesis_margin", lo.hypothesis_margin,
     "of those that survive, the best is chosen when its share of the last scan unmatched is at "
     "most this share of the next one's (0..1)");
+  v("localization.hypothesis_min_inliers", lo.hypothesis_min_inliers,
+    "and it must match at least this share of its last scan ...");
+  v("localization.hypothesis_max_fitness", lo.hypothesis_max_fitness,
+    "... within this fitness (m)");
 }
 
 }  // namespace a1slam

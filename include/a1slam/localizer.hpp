@@ -56,6 +56,12 @@ struct LocalizationSettings {
   int search_hypotheses = 6;
   int hypothesis_scans = 3;
   double hypothesis_margin = 0.5;
+  /// The one decided for must also match its last scan closely: at least this share of its
+  /// points, within hypothesis_max_fitness (m). Outside the map a scan's partial matches at
+  /// wrong places register too (freiburg-079's second half: 0.5-0.8 of the points at
+  /// 0.03-0.045 m), and one of several is not right for being the best of them.
+  double hypothesis_min_inliers = 0.8;
+  double hypothesis_max_fitness = 0.025;
 };
 void validate(const LocalizationSettings& settings);
 
