@@ -279,7 +279,7 @@ std::vector<Eigen::Vector2d> thinned(const std::vector<Eigen::Vector2d>& points,
 
 template <class Find>
 CorrelativeMatch run(const CorrelativeTarget& target, const std::vector<Eigen::Vector2d>& source,
-                     const SE2& prior, std::size_t rivals, const Find& find) {
+                     const SE2& prior, const RivalSearch& rivals, const Find& find) {
   const CorrelativeSettings& s = target.settings();
   CorrelativeMatch result;
   result.T_target_source = prior;
@@ -294,14 +294,16 @@ CorrelativeMatch run(const CorrelativeTarget& target, const std::vector<Eigen::V
     result.found = true;
     result.T_target_source = search.pose(*best);
     result.score = search.to_unit(best->score);
-    // Rivals below half the best score cannot make the match ambiguous: not searched for.
+    // Rivals below the share asked for cannot make the match ambiguous: not searched for.
     DistinctFrom distinct{{*best},
                           s.distinct_distance / s.resolution,
                           s.distinct_angle_deg * kRadPerDeg / search.step(),
                           static_cast<int>(search.angles()),
                           s.angular_window_deg >= 180.0};
-    while (result.rivals.size() < rivals) {
-      const auto other = find(search, std::max(floor, best->score / 2), distinct);
+    const auto rival_floor =
+        std::max(floor, static_cast<std::uint32_t>(std::floor(rivals.min_share * best->score)));
+    while (result.rivals.size() < rivals.count) {
+      const auto other = find(search, rival_floor, distinct);
       if (!other) break;
       result.rivals.push_back({search.pose(*other), search.to_unit(other->score)});
       distinct.found.push_back(*other);
@@ -433,7 +435,7 @@ std::uint8_t CorrelativeTarget::value(int level, int x, int y) const {
 }
 
 CorrelativeMatch match(const CorrelativeTarget& target, const std::vector<Eigen::Vector2d>& source,
-                       const SE2& prior, std::size_t rivals) {
+                       const SE2& prior, const RivalSearch& rivals) {
   return run(target, source, prior, rivals,
              [](Search& search, std::uint32_t floor, const auto& allowed) {
                return search.branch_and_bound(floor, allowed);
@@ -442,7 +444,7 @@ CorrelativeMatch match(const CorrelativeTarget& target, const std::vector<Eigen:
 
 CorrelativeMatch match_exhaustive(const CorrelativeTarget& target,
                                   const std::vector<Eigen::Vector2d>& source, const SE2& prior,
-                                  std::size_t rivals) {
+                                  const RivalSearch& rivals) {
   return run(target, source, prior, rivals,
              [](Search& search, std::uint32_t floor, const auto& allowed) {
                return search.exhaustive(floor, allowed);

@@ -254,8 +254,9 @@ std::optional<SE2> Localizer::search_whole_map(const PreparedScan& scan,
                                                LocalizationResult* result) {
   ++stats_.searches;
   result->searched = true;
-  result->search = match(*whole_map_, scan.points, SE2(map_centre_.x(), map_centre_.y(), 0.0),
-                         static_cast<std::size_t>(settings_.search_hypotheses - 1));
+  result->search = match(
+      *whole_map_, scan.points, SE2(map_centre_.x(), map_centre_.y(), 0.0),
+      {static_cast<std::size_t>(settings_.search_hypotheses - 1), settings_.search_max_ambiguity});
   const CorrelativeMatch& m = result->search;
   if (!m.found) return std::nullopt;
   if (m.distinct_score > settings_.search_max_ambiguity * m.score) {

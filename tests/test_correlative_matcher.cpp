@@ -88,8 +88,8 @@ TEST(CorrelativeMatcher, BranchAndBoundEqualsExhaustiveSearch) {
       const SE2 b(0.3 + 0.1 * seed, -0.2 - 0.15 * seed, 0.1 * seed);
       const auto source = scan_points(room, b, 180, 0.01, 10 + seed);
       const SE2 prior(0.05, 0.1, -0.05);
-      const CorrelativeMatch fast = match(target, source, prior, 3);
-      const CorrelativeMatch full = match_exhaustive(target, source, prior, 3);
+      const CorrelativeMatch fast = match(target, source, prior, {3, 0.5});
+      const CorrelativeMatch full = match_exhaustive(target, source, prior, {3, 0.5});
       ASSERT_TRUE(fast.found && full.found);
       EXPECT_DOUBLE_EQ(fast.score, full.score) << "depth " << depth << " seed " << seed;
       EXPECT_DOUBLE_EQ(fast.distinct_score, full.distinct_score);

@@ -72,12 +72,12 @@ struct CorrelativeMatch {
   SE2 T_target_source;  ///< the best pose (the prior when nothing was found)
   double score = 0.0;   ///< 0..1: mean likelihood of the source points at the best pose
   /// Best score of a clearly different pose (see CorrelativeSettings::distinct_distance), or
-  /// 0 when none reaches min_score or half the best score: near `score` means an ambiguous
-  /// match (a corridor).
+  /// 0 when none reaches min_score or RivalSearch::min_share of the best score (half): near
+  /// `score` means an ambiguous match (a corridor).
   double distinct_score = 0.0;
   /// The best clearly different poses, best first, each clearly different from the best and
-  /// from those before it (as many as asked for that reach half the best score); the first
-  /// scored distinct_score.
+  /// from those before it (as many as RivalSearch asks for, at its share of the best score);
+  /// the first scored distinct_score.
   std::vector<CorrelativeRival> rivals;
   /// Spread of the score surface around the best pose over (x, y, θ), target frame.
   Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
@@ -85,19 +85,27 @@ struct CorrelativeMatch {
   std::size_t evaluated = 0;  ///< candidates scored (all levels)
 };
 
+/// Which rivals a match looks for: up to `count`, each scoring at least `min_share` of the best
+/// (fewer candidates to score the higher it is: a caller that needs only near-equal rivals
+/// says so).
+struct RivalSearch {
+  std::size_t count = 1;
+  double min_share = 0.5;
+};
+
 /// Checks the settings; throws std::invalid_argument naming the bad field.
 void validate(const CorrelativeSettings& settings);
 
 /// Searches the window around `prior` = T_target_source for the pose that best lays
 /// `source` (source frame, m) onto the target, by branch and bound: the same best score as
-/// match_exhaustive; and for up to `rivals` clearly different poses after it.
+/// match_exhaustive; and for the clearly different poses after it that `rivals` asks for.
 CorrelativeMatch match(const CorrelativeTarget& target, const std::vector<Eigen::Vector2d>& source,
-                       const SE2& prior, std::size_t rivals = 1);
+                       const SE2& prior, const RivalSearch& rivals = {});
 
 /// The same search scoring every pose of the window at the finest level (for tests and
 /// benchmarks: the reference the branch and bound must equal).
 CorrelativeMatch match_exhaustive(const CorrelativeTarget& target,
                                   const std::vector<Eigen::Vector2d>& source, const SE2& prior,
-                                  std::size_t rivals = 1);
+                                  const RivalSearch& rivals = {});
 
 }  // namespace a1slam

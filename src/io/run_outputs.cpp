@@ -45,7 +45,8 @@ nlohmann::json by_name(const std::map<Enum, std::size_t>& counts) {
 }
 
 // What map.png shows over the grid: the reference (aligned onto the map: it need not share
-// the estimate's frame) below the trajectory, and the loop closures.
+// the estimate's frame) below the trajectory, a continued session's earlier runs, and the loop
+// closures.
 std::vector<Curve> map_curves(const Pipeline& pipeline, const RunInfo& info) {
   const Trajectory trajectory = pipeline.trajectory();
   std::vector<Curve> curves;
@@ -60,13 +61,23 @@ std::vector<Curve> map_curves(const Pipeline& pipeline, const RunInfo& info) {
       // No pose in common: the report says so; the map shows the estimate alone.
     }
   }
+  // A continued session's earlier runs (their times start over where one run ends).
+  const PoseGraph& graph = pipeline.graph();
+  Curve earlier{{}, {0.55, 0.55, 0.6}, "earlier sessions", 1.0, true};
+  for (std::size_t i = 1; i < pipeline.session_start(); ++i) {
+    if (!(graph.time(i) > graph.time(i - 1))) continue;
+    for (const std::size_t pose : {i - 1, i})
+      earlier.trajectory.push_back(static_cast<double>(earlier.trajectory.size()),
+                                   graph.pose(pose));
+  }
+  if (!earlier.trajectory.empty()) curves.push_back(std::move(earlier));
   curves.push_back({trajectory, {0.1, 0.35, 0.95}, "a1slam"});
   Curve closures{{}, {0.1, 0.75, 0.2}, "loop closures", 0.6, true};
-  for (const Factor& f : pipeline.graph().factors()) {
+  for (const Factor& f : graph.factors()) {
     if (f.kind != FactorKind::loop) continue;
     for (const std::size_t pose : {f.from, f.to})  // times only order the segments' ends
       closures.trajectory.push_back(static_cast<double>(closures.trajectory.size()),
-                                    pipeline.graph().pose(pose));
+                                    graph.pose(pose));
   }
   if (!closures.trajectory.empty()) curves.push_back(std::move(closures));
   return curves;
