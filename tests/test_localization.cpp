@@ -70,6 +70,15 @@ Localized localize(const MappedWorld& mapped, const std::vector<Scan>& scans,
   return out;
 }
 
+// The first scan that was not lost.
+std::size_t first_placed(const Localized& localized) {
+  std::size_t first = 0;
+  while (first < localized.results.size() &&
+         localized.results[first].status == LocalizationStatus::lost)
+    ++first;
+  return first;
+}
+
 TEST(Localization, ASecondRunOnAnotherPathIsTrackedInTheMap) {
   const MappedWorld& mapped = mocap_room_map();
   for (const char* preset : {"a1_2", "a1_3", "a1_4"}) {
@@ -84,10 +93,7 @@ TEST(Localization, ASecondRunOnAnotherPathIsTrackedInTheMap) {
     EXPECT_EQ(tracked, known.results.size()) << preset;
     // From an unknown start: found by the whole-map search within 3 scans.
     const Localized unknown = localize(mapped, run.scans, run.ground_truth, std::nullopt, 3);
-    std::size_t first = 0;
-    while (first < unknown.results.size() &&
-           unknown.results[first].status == LocalizationStatus::lost)
-      ++first;
+    const std::size_t first = first_placed(unknown);
     fmt::print("{}: unknown start found at scan {}, rmse after {:.4f} max {:.4f}\n", preset, first,
                unknown.rmse, unknown.max_error);
     EXPECT_LT(first, 3u) << preset;
@@ -170,10 +176,7 @@ TEST(Localization, TheOfficeIsFoundFromAnUnknownStartWithinThreeScans) {
   for (const std::size_t from : {0u, 520u, 1170u, 1830u, 2440u}) {
     const std::vector<Scan> scans(run.scans.begin() + from, run.scans.begin() + from + 100);
     const Localized unknown = localize(office, scans, run.ground_truth, std::nullopt, 3);
-    std::size_t first = 0;
-    while (first < unknown.results.size() &&
-           unknown.results[first].status == LocalizationStatus::lost)
-      ++first;
+    const std::size_t first = first_placed(unknown);
     fmt::print("office from scan {}: found at scan {}, rmse after {:.4f} max {:.4f}\n", from, first,
                unknown.rmse, unknown.max_error);
     EXPECT_LT(first, 3u) << from;
