@@ -35,7 +35,7 @@ TSAN_BUILD ?= build-tsan
 SAN_FLAGS = -O1 -g1 -fno-omit-frame-pointer
 TSAN_TESTS ?= MapBuilder|Pipeline\.|Parallel|Reliability|Gicp|LoopClosure
 # Long accuracy runs (minutes each under a sanitizer) whose code the shorter tests cover.
-SAN_EXCLUDE ?= OfficeAt800Metres|AggressiveFiveHertz|PipelineShared|ResumedFromItsCheckpoint
+SAN_EXCLUDE ?= OfficeAt800Metres|AggressiveFiveHertz|PipelineShared|ResumedFromItsCheckpoint|TheOfficeIsFound
 export ASAN_OPTIONS ?= detect_leaks=1:abort_on_error=1:detect_stack_use_after_return=1
 export UBSAN_OPTIONS ?= print_stacktrace=1:halt_on_error=1
 export LSAN_OPTIONS ?= suppressions=$(CURDIR)/tools/sanitizers/lsan.supp:print_suppressions=0
