@@ -77,6 +77,20 @@ void LoopCloser::restore(LoopCloserState state) {
   stats_ = std::move(state.stats);
 }
 
+Factor loop_factor(std::size_t from, std::size_t to, const SE2& T_from_to,
+                   const LoopSettings& settings, double kernel_width) {
+  Factor f;
+  f.kind = FactorKind::loop;
+  f.from = from;
+  f.to = to;
+  f.measurement = T_from_to;
+  f.information = information_from_sigmas(settings.sigma_xy, settings.sigma_xy,
+                                          settings.sigma_theta_deg * kRadPerDeg);
+  f.kernel = RobustKernel::dcs;
+  f.kernel_width = kernel_width;
+  return f;
+}
+
 bool LoopCloser::wants(const SE2& pose, const PoseGraph& graph) const {
   if (kept_.empty()) return true;
   const SE2 moved = graph.pose(kept_.back().pose).between(pose);
@@ -177,14 +191,8 @@ std::optional<LoopClosure> LoopCloser::verify(const PoseGraph& graph, std::size_
   if (r.fitness > settings_.max_fitness) return reject(LoopRejection::poor_fit);
   if (r.degeneracy < settings_.min_degeneracy) return reject(LoopRejection::degenerate);
   LoopClosure closure;
-  closure.factor.kind = FactorKind::loop;
-  closure.factor.from = kept_[candidate].pose;
-  closure.factor.to = kept_.back().pose;
-  closure.factor.measurement = r.T_target_source;
-  closure.factor.information = information_from_sigmas(settings_.sigma_xy, settings_.sigma_xy,
-                                                       settings_.sigma_theta_deg * kRadPerDeg);
-  closure.factor.kernel = RobustKernel::dcs;
-  closure.factor.kernel_width = kernel_width_;
+  closure.factor = loop_factor(kept_[candidate].pose, kept_.back().pose, r.T_target_source,
+                               settings_, kernel_width_);
   closure.score = m.score;
   closure.fitness = r.fitness;
   return closure;

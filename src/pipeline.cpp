@@ -258,7 +258,7 @@ std::size_t Pipeline::add_pose_and_factors(const FrontEndResult& registered,
   const std::size_t pose = graph_.add_pose(out->timestamp, registered.prediction.pose, false);
   const bool first = pose == session_start();
   if (pose == 0) graph_.add_factor(policy_.prior(pose, registered.prediction.pose));
-  if (first && pose > 0) link_session_start(pose);
+  if (starts_continued_session(pose)) link_session_start(pose);
   const auto& keyframes = window_.keyframes();
   RegistrationCounts& counts = out->registrations;
   for (std::size_t i = 0; i < registered.registrations.size(); ++i) {
@@ -321,16 +321,9 @@ void Pipeline::link_session_start(std::size_t pose) {
     const double d = (graph_.pose(k.pose).translation() - start.translation()).norm();
     if (d < best) best = d, nearest = &k;
   }
-  Factor link;
-  link.kind = FactorKind::loop;
-  link.from = nearest->pose;
-  link.to = pose;
-  link.measurement = graph_.pose(nearest->pose).between(start);
-  link.information = information_from_sigmas(config_.loop.sigma_xy, config_.loop.sigma_xy,
-                                             config_.loop.sigma_theta_deg * kRadPerDeg);
-  link.kernel = RobustKernel::dcs;
-  link.kernel_width = config_.global.loop_kernel_width;
-  loop_factors_.push_back(graph_.add_factor(link));
+  loop_factors_.push_back(
+      graph_.add_factor(loop_factor(nearest->pose, pose, graph_.pose(nearest->pose).between(start),
+                                    config_.loop, config_.global.loop_kernel_width)));
 }
 
 void Pipeline::solve_window(std::size_t pose) {
@@ -363,7 +356,7 @@ void Pipeline::update_window(std::size_t pose, std::size_t first_factor,
 
 void Pipeline::keep_and_close_loops(std::size_t pose, const PreparedScan& scan, const Scan& raw,
                                     ScanResult* out) {
-  const bool first_of_session = pose == session_start() && pose > 0;
+  const bool first_of_session = starts_continued_session(pose);
   if (!first_of_session && !loops_.wants(graph_.pose(pose), graph_)) return;
   out->kept = true;
   const std::vector<LoopClosure> closures = loops_.add(

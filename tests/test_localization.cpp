@@ -25,11 +25,11 @@ struct MappedWorld {
   SE2 T_world_map;
 };
 
-MappedWorld map_run(const std::string& preset) {
+MappedWorld map_run(const sim::SimulationSettings& settings) {
   SlamConfig config;
   config.global.background = false;
   Pipeline pipeline(config);
-  const sim::SimulatedRun run = sim::simulate(sim::preset(preset));
+  const sim::SimulatedRun run = sim::simulate(settings);
   for (const Scan& scan : run.scans) pipeline.add_scan(scan);
   pipeline.optimize_all();
   const auto ape = eval::ape(run.ground_truth, pipeline.trajectory(), 1e-6);
@@ -37,7 +37,7 @@ MappedWorld map_run(const std::string& preset) {
 }
 
 const MappedWorld& mocap_room_map() {
-  static const MappedWorld mapped = map_run("a1_1");
+  static const MappedWorld mapped = map_run(sim::preset("a1_1"));
   return mapped;
 }
 
@@ -159,17 +159,9 @@ TEST(Localization, AKidnappingIsDetectedAndRecoveredWithinTenScans) {
 // another: from an unknown start at five places around the ring, the search's best pose and
 // its rival are followed until one matches the scan clearly better.
 TEST(Localization, TheOfficeIsFoundFromAnUnknownStartWithinThreeScans) {
-  SlamConfig config;
-  config.global.background = false;
   sim::SimulationSettings mapping = sim::preset("office_loop");
   mapping.path.duration = 300.0;
-  const sim::SimulatedRun mapped_run = sim::simulate(mapping);
-  Pipeline pipeline(config);
-  for (const Scan& scan : mapped_run.scans) pipeline.add_scan(scan);
-  pipeline.optimize_all();
-  const MappedWorld office{
-      LocalizationMap::from_keyframes(pipeline.map_keyframes()),
-      eval::ape(mapped_run.ground_truth, pipeline.trajectory(), 1e-6).alignment};
+  const MappedWorld office = map_run(mapping);
   sim::SimulationSettings second = mapping;
   second.seed = 2;
   const sim::SimulatedRun run = sim::simulate(second);

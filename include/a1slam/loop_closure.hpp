@@ -77,6 +77,11 @@ struct LoopClosure {
 /// Throws std::invalid_argument naming the bad field.
 void validate(const LoopSettings& settings);
 
+/// A loop factor from pose `from` to `to` measuring `T_from_to`, with the loop settings'
+/// sigmas under DCS of `kernel_width`: a verified closure, or a continued session's start.
+Factor loop_factor(std::size_t from, std::size_t to, const SE2& T_from_to,
+                   const LoopSettings& settings, double kernel_width);
+
 /// What a loop closer remembers, to be saved and restored.
 struct LoopCloserState {
   std::vector<StoredKeyframe> kept;

@@ -214,6 +214,10 @@ class Pipeline {
   /// Adds the scan's pose, its skip factors and the odometry or motion-model factor.
   std::size_t add_pose_and_factors(const FrontEndResult& registered,
                                    const std::optional<SE2>& odometry, ScanResult* out);
+  /// Whether `pose` is the first of a continued session (not of the first run).
+  bool starts_continued_session(std::size_t pose) const {
+    return pose > 0 && pose == session_start();
+  }
   /// The first pose of a continued session, tied to the kept keyframe nearest it.
   void link_session_start(std::size_t pose);
   /// The newest pose of the current session, if it has one.
