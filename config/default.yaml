@@ -53,6 +53,9 @@ motion:
   odometry_sigma_theta_deg: 2  # deg per rad turned (plus 0.5 deg), odometry factors
   odometry_max_speed: 5  # m/s; an odometry step faster (plus 0.5 m) is a jump, not used for prediction or factors
   odometry_max_turn_rate_deg: 360  # deg/s; an odometry step turning faster (plus 30 deg) is a jump
+  odometry_search_xy: 0.3  # m; with odometry, the pose is searched within ±(this + odometry_search_share × distance) of its step
+  odometry_search_deg: 10  # deg; ... and within ±(this + odometry_search_share × turn)
+  odometry_search_share: 0.5  # share of odometry's step it may be wrong by, beyond those
   use_imu: false  # predict the rotation from gyro yaw rates
   max_gap: 1  # s; after a longer gap between scans, predict no motion ...
   max_gap_periods: 3  # ... unless it is also no longer than this many recent scan intervals (median of ten): keyframe logs seconds apart keep their motion

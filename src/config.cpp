@@ -56,6 +56,10 @@ void SlamConfig::validate() const {
   require(positive(motion.odometry_sigma_xy), "motion.odometry_sigma_xy", "must be > 0");
   require(positive(motion.odometry_sigma_theta_deg), "motion.odometry_sigma_theta_deg",
           "must be > 0");
+  require(positive(motion.odometry_search_xy), "motion.odometry_search_xy", "must be > 0");
+  require(positive(motion.odometry_search_deg), "motion.odometry_search_deg", "must be > 0");
+  require(non_negative(motion.odometry_search_share), "motion.odometry_search_share",
+          "must be >= 0");
   require(positive(motion.odometry_max_speed), "motion.odometry_max_speed", "must be > 0");
   require(positive(motion.odometry_max_turn_rate_deg), "motion.odometry_max_turn_rate_deg",
           "must be > 0");

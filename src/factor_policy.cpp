@@ -46,6 +46,15 @@ Factor FactorPolicy::skip(std::size_t from, std::size_t to, const RegistrationRe
           factors_.kernel_width};
 }
 
+Factor FactorPolicy::constrained_skip(std::size_t from, std::size_t to,
+                                      const RegistrationResult& r) const {
+  Factor factor = skip(from, to, r);
+  const Eigen::Vector3d& free = r.least_constrained;
+  const Eigen::Matrix3d projection = Eigen::Matrix3d::Identity() - free * free.transpose();
+  factor.information = projection * factor.information * projection;
+  return factor;
+}
+
 Factor FactorPolicy::odometry(std::size_t from, std::size_t to, const SE2& step) const {
   const double sigma_xy = motion_.odometry_sigma_xy * std::max(step.translation().norm(), 0.01);
   const double sigma_theta =

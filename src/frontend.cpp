@@ -77,6 +77,7 @@ FrontEndResult FrontEnd::register_scan(const Scan& raw, std::shared_ptr<const Pr
     plain.prediction = predicted;
     plain.scan = scan;
     plain.registrations = register_window(*scan, predicted.pose, false);
+    refuse_implausible(predicted, &plain.registrations);
     plain.correlative = best.correlative;
     if (policy_.usable(plain.registrations) > policy_.usable(best.registrations))
       best = std::move(plain);
@@ -94,35 +95,36 @@ FrontEndResult FrontEnd::attempt(const Scan& raw, std::shared_ptr<const Prepared
   const SE2& keyframe_pose = graph_.pose(window_.keyframes().back().pose);
   const PreparedScan& prepared = *result.scan;
   const RegistrationResult direct = register_newest(prepared, predicted.pose);
+  const bool direct_ok = direct.ok() && plausible(direct, keyframe_pose, predicted);
   // After a gap longer than motion.max_gap the model predicts no turn: nothing bounds how far
   // the robot went, so GICP's answer is always checked.
   const bool predicted_motion = since_last_pose(raw) <= motion_.max_gap;
-  const bool direct_trusted = direct.ok() && predicted_motion &&
-                              correlative != Correlative::always &&
+  const bool direct_trusted = direct_ok && predicted_motion && correlative != Correlative::always &&
                               trusted(keyframe_pose * direct.T_target_source, predicted.pose);
   std::optional<RegistrationResult> anchored;
   if (direct_trusted) {
     anchored = direct, result.anchor = Anchor::prediction;
   } else if (correlative != Correlative::never && settings_.correlative) {
     // GICP failed, or moved further than the prediction is trusted: the wide search decides.
-    const auto [pose, outcome] = correlative_pose(prepared, predicted.pose);
+    const auto [pose, outcome] = correlative_pose(prepared, predicted);
     result.correlative = outcome;
     if (pose) {
       const RegistrationResult refined = register_newest(prepared, *pose);
-      if (refined.ok()) {
+      if (refined.ok() && plausible(refined, keyframe_pose, predicted)) {
         anchored = refined, result.anchor = Anchor::correlative;
       } else {
         result.correlative = CorrelativeOutcome::refused;
       }
     }
   }
-  if (!anchored && direct.ok()) anchored = direct, result.anchor = Anchor::prediction;
-  if (!anchored && !direct.ok()) {
-    if ((anchored = yaw_search(prepared, predicted.pose))) result.anchor = Anchor::yaw_search;
+  if (!anchored && direct_ok) anchored = direct, result.anchor = Anchor::prediction;
+  if (!anchored && !direct_ok) {
+    if ((anchored = yaw_search(prepared, predicted))) result.anchor = Anchor::yaw_search;
   }
   if (anchored) settle(raw, *anchored, &result);
   result.registrations =
       register_window(*result.scan, result.prediction.pose, anchored.has_value());
+  refuse_implausible(predicted, &result.registrations);
   return result;
 }
 
@@ -148,35 +150,62 @@ RegistrationResult FrontEnd::register_newest(const PreparedScan& scan, const SE2
 }
 
 std::optional<RegistrationResult> FrontEnd::yaw_search(const PreparedScan& scan,
-                                                       const SE2& predicted) const {
+                                                       const Prediction& predicted) const {
   // A sudden turn (a teleoperated robot, a slipping leg) leaves the constant-velocity guess
   // outside GICP's basin: try yaw offsets, keep the best that registers.
   const Keyframe& newest = window_.keyframes().back();
   const SE2& keyframe_pose = graph_.pose(newest.pose);
+  const double widest = search_window(predicted).angular_window_deg;
   std::optional<RegistrationResult> best;
   for (int k = 1; k <= motion_.recovery_yaw_steps && !best; ++k) {
+    const double offset_deg = k * motion_.recovery_yaw_step_deg;
+    if (offset_deg > widest) break;
     for (const int sign : {1, -1}) {
-      const SE2 turned =
-          predicted * SE2(0, 0, sign * k * motion_.recovery_yaw_step_deg * kRadPerDeg);
+      const SE2 turned = predicted.pose * SE2(0, 0, sign * offset_deg * kRadPerDeg);
       const RegistrationResult candidate =
           register_scans(*newest.scan, scan, keyframe_pose.between(turned), gicp_, &parallel_);
-      if (candidate.ok() && (!best || candidate.inlier_ratio > best->inlier_ratio))
+      if (candidate.ok() && plausible(candidate, keyframe_pose, predicted) &&
+          (!best || candidate.inlier_ratio > best->inlier_ratio))
         best = candidate;
     }
   }
   return best;
 }
 
+CorrelativeSettings FrontEnd::search_window(const Prediction& predicted) const {
+  CorrelativeSettings window = correlative_;
+  if (!predicted.odometry_step) return window;
+  const SE2& step = *predicted.odometry_step;
+  window.linear_window =
+      std::min(window.linear_window, motion_.odometry_search_xy +
+                                         motion_.odometry_search_share * step.translation().norm());
+  window.angular_window_deg =
+      std::min(window.angular_window_deg,
+               motion_.odometry_search_deg +
+                   motion_.odometry_search_share * std::abs(step.theta()) / kRadPerDeg);
+  return window;
+}
+
+bool FrontEnd::plausible(const RegistrationResult& registered, const SE2& keyframe_pose,
+                         const Prediction& predicted) const {
+  if (!predicted.odometry_step || !registered.ok()) return true;
+  const CorrelativeSettings window = search_window(predicted);
+  const SE2 correction = predicted.pose.between(keyframe_pose * registered.T_target_source);
+  return correction.translation().cwiseAbs().maxCoeff() <= window.linear_window &&
+         std::abs(correction.theta()) <= window.angular_window_deg * kRadPerDeg;
+}
+
 std::pair<std::optional<SE2>, CorrelativeOutcome> FrontEnd::correlative_pose(
-    const PreparedScan& scan, const SE2& predicted) const {
+    const PreparedScan& scan, const Prediction& predicted) const {
   // The target: the newest keyframes in the newest one's frame, cropped to what the scan can
   // reach from anywhere in the search window.
   const auto& keyframes = window_.keyframes();
   const SE2& frame = graph_.pose(keyframes.back().pose);
-  const SE2 prior = frame.between(predicted);
+  const SE2 prior = frame.between(predicted.pose);
+  const CorrelativeSettings window = search_window(predicted);
   double reach = 0.0;
   for (const auto& p : scan.points) reach = std::max(reach, p.norm());
-  reach += std::sqrt(2.0) * correlative_.linear_window + correlative_.sigma * 3.0;
+  reach += std::sqrt(2.0) * window.linear_window + window.sigma * 3.0;
   std::vector<Eigen::Vector2d> points;
   const std::size_t count =
       std::min(keyframes.size(), static_cast<std::size_t>(settings_.submap_keyframes));
@@ -187,7 +216,7 @@ std::pair<std::optional<SE2>, CorrelativeOutcome> FrontEnd::correlative_pose(
       if ((q - prior.translation()).norm() <= reach) points.push_back(q);
     }
   }
-  const CorrelativeMatch m = match(CorrelativeTarget(points, correlative_), scan.points, prior);
+  const CorrelativeMatch m = match(CorrelativeTarget(points, window), scan.points, prior);
   if (!m.found) return {std::nullopt, CorrelativeOutcome::weak};
   if (m.distinct_score > settings_.max_ambiguity * m.score)
     return {std::nullopt, CorrelativeOutcome::ambiguous};
@@ -241,6 +270,16 @@ std::vector<RegistrationResult> FrontEnd::register_window(const PreparedScan& sc
   }
   // After an anchor the guesses are already in the fine stage's basin.
   return register_many(targets, scan, guesses, anchored ? fine_only_ : gicp_, parallel_);
+}
+
+void FrontEnd::refuse_implausible(const Prediction& predicted,
+                                  std::vector<RegistrationResult>* registered) const {
+  const auto& keyframes = window_.keyframes();
+  for (std::size_t i = 0; i < registered->size(); ++i) {
+    RegistrationResult& r = (*registered)[i];
+    if (!plausible(r, graph_.pose(keyframes[i].pose), predicted))
+      r.status = RegistrationStatus::implausible;
+  }
 }
 
 void FrontEnd::try_turn_rates(const Scan& raw, const Prediction& predicted,

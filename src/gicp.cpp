@@ -156,9 +156,10 @@ void fill_quality(const Normal& n, std::size_t source_points, RegistrationResult
   const double radius = std::sqrt(n.radius_sq_sum / static_cast<double>(n.inliers));
   const Eigen::Vector3d scale(1.0, 1.0, 1.0 / std::max(radius, 1e-3));
   const Eigen::Matrix3d scaled = scale.asDiagonal() * n.h * scale.asDiagonal();
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scaled, Eigen::EigenvaluesOnly);
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> eig(scaled);
   const Eigen::Vector3d ev = eig.eigenvalues();
   r->min_eigenvalue = ev(0);
+  r->least_constrained = (scale.asDiagonal() * eig.eigenvectors().col(0)).normalized();
   r->degeneracy = ev(2) > 0.0 ? std::max(ev(0), 0.0) / ev(2) : 0.0;
 }
 
@@ -259,6 +260,8 @@ std::string to_string(RegistrationStatus status) {
       return "not_converged";
     case RegistrationStatus::non_finite:
       return "non_finite";
+    case RegistrationStatus::implausible:
+      return "implausible";
   }
   return "unknown";
 }

@@ -333,9 +333,9 @@ LocalizationResult Localizer::add_scan(const Scan& scan, const std::optional<SE2
     return result;
   }
   if (known_) {
-    const Prediction prediction = pending_pose_
-                                      ? Prediction{*pending_pose_, Eigen::Vector3d::Zero()}
-                                      : motion_.predict(recent_, scan.timestamp, odometry);
+    const Prediction prediction =
+        pending_pose_ ? Prediction{*pending_pose_, Eigen::Vector3d::Zero(), std::nullopt}
+                      : motion_.predict(recent_, scan.timestamp, odometry);
     pending_pose_.reset();
     const PreparedScan prepared =
         preprocess(scan, preprocess_, motion_.sweep_motion(prediction.twist, scan));

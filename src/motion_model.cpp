@@ -12,7 +12,8 @@ MotionModel::MotionModel(const MotionSettings& motion, const PriorSettings& prio
 Prediction MotionModel::predict(const PoseGraph& graph, double timestamp,
                                 const std::optional<SE2>& odometry) const {
   const std::size_t n = graph.size();
-  if (n == session_start_) return {session_pose_.value_or(first_pose_), Eigen::Vector3d::Zero()};
+  if (n == session_start_)
+    return {session_pose_.value_or(first_pose_), Eigen::Vector3d::Zero(), std::nullopt};
   const SE2& last = graph.pose(n - 1);
   const double dt = timestamp - graph.time(n - 1);
   const double gap = gap_limit(graph);
@@ -40,8 +41,10 @@ Prediction MotionModel::predict(const PoseGraph& graph, double timestamp,
   if (settings_.use_imu && !imu_.empty()) {
     motion = SE2(motion.x(), motion.y(), integrate_yaw(graph.time(n - 1), timestamp));
   }
+  const std::optional<SE2> measured =
+      odometry && last_odometry_ ? std::optional<SE2>(motion) : std::nullopt;
   if (dt > 0.0) twist = motion.log() / dt;
-  return {last * motion, twist};
+  return {last * motion, twist, measured};
 }
 
 bool MotionModel::odometry_jumped(const SE2& odometry, double dt) const {

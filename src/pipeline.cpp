@@ -275,6 +275,9 @@ std::size_t Pipeline::add_pose_and_factors(const FrontEndResult& registered,
         ++counts.failed[r.status];
         break;
       case RegistrationOutcome::degenerate:
+        // With odometry along the unconstrained direction, the rest still holds (a corridor's
+        // walls fix the heading and the side): without it, the rotation drifts as odometry's.
+        if (odometry) graph_.add_factor(policy_.constrained_skip(keyframes[i].pose, pose, r));
         ++counts.degenerate;
         break;
       case RegistrationOutcome::poor_fit:

@@ -221,9 +221,9 @@ TEST(Pipeline, InvalidConfigNamesTheField) {
   }
 }
 
-TEST(Pipeline, OdometryFactorsHoldTheGraphInAFeaturelessCorridor) {
-  // Along a corridor the scans cannot fix the motion: registrations are degenerate and
-  // dropped, and odometry must carry the estimate.
+// Along a corridor the scans cannot fix the motion along it: registrations are degenerate,
+// and odometry must carry the estimate there. 4 m of travel.
+sim::SimulatedRun corridor_walk(const sim::OdometrySettings& odometry) {
   sim::SimulationSettings s = sim::preset("a1_2");
   s.world = sim::corridor();
   s.path.shape = "square";
@@ -233,20 +233,53 @@ TEST(Pipeline, OdometryFactorsHoldTheGraphInAFeaturelessCorridor) {
   s.path.duration = 8.0;
   s.lidar.range_max = 8.0;
   s.gait.enabled = false;
-  const sim::SimulatedRun sim = sim::simulate(s);
+  s.odometry = odometry;
+  return sim::simulate(s);
+}
+
+eval::ApeResult run_with_odometry(const sim::SimulatedRun& sim, Pipeline* pipeline) {
+  for (std::size_t k = 0; k < sim.scans.size(); ++k)
+    pipeline->add_scan(sim.scans[k], sim.odometry[k].pose);
+  pipeline->optimize_all();
+  return eval::ape(sim.ground_truth, pipeline->trajectory());
+}
+
+TEST(Pipeline, OdometryFactorsHoldTheGraphInAFeaturelessCorridor) {
+  const sim::SimulatedRun sim = corridor_walk(sim::OdometrySettings{});
   SlamConfig config;
   config.motion.use_odometry = true;
   Pipeline pipeline(config);
-  for (std::size_t k = 0; k < sim.scans.size(); ++k)
-    pipeline.add_scan(sim.scans[k], sim.odometry[k].pose);
+  const eval::ApeResult ape = run_with_odometry(sim, &pipeline);
   EXPECT_GT(pipeline.stats().registrations.degenerate, pipeline.stats().registrations.total / 2);
-  pipeline.optimize_all();
   // The odometry's own scale error (2 %) over 4 m of travel, not worse.
-  EXPECT_LE(eval::ape(sim.ground_truth, pipeline.trajectory()).translation.max, 0.12);
+  EXPECT_LE(ape.translation.max, 0.12);
 }
 
-TEST(PipelineShared, RealLogCompletesWithoutJumps) {
+TEST(Pipeline, ACorridorsWallsHoldTheHeadingWhileOdometryTurnsAway) {
+  // Odometry whose heading wanders 0.2 rad per metre (4 m: 3.9° at worst): the degenerate
+  // registrations still fix the heading and the side, so mostly only the corridor's axis is
+  // odometry's (dropping them, the estimate follows odometry's heading: 3.9°).
+  sim::OdometrySettings drifting;
+  drifting.yaw_drift = 0.2;
+  drifting.yaw_bias = 0.0;
+  const sim::SimulatedRun sim = corridor_walk(drifting);
+  const eval::ApeResult odometry_alone = eval::ape(sim.ground_truth, sim.odometry);
+  SlamConfig config;
+  config.motion.use_odometry = true;
+  Pipeline pipeline(config);
+  const eval::ApeResult ape = run_with_odometry(sim, &pipeline);
+  EXPECT_GT(pipeline.stats().registrations.degenerate, pipeline.stats().registrations.total / 2);
+  EXPECT_GE(odometry_alone.rotation.max, 3.0);  // the drift to hold against
+  EXPECT_LE(ape.rotation.max, 1.5);
+  EXPECT_LE(ape.translation.max, 0.12);
+}
+
+// Intel's raw odometry errs by up to 0.2 m and 11° a step (and its heading drifts): searched
+// only within that of it, the scans match, and the whole run stays within 0.25 m of the
+// reference (10.9 m before the search was bounded by odometry's error).
+TEST(PipelineShared, RealLogWithOdometryWithinAQuarterMetre) {
   A1SLAM_REQUIRE_SHARED(path, "carmen/intel-rawodom.log.gz");
+  A1SLAM_REQUIRE_SHARED(reference, "carmen/intel-corrected.log.gz");
   SlamConfig config;
   config.motion.use_odometry = true;
   Pipeline pipeline(config);
@@ -260,6 +293,9 @@ TEST(PipelineShared, RealLogCompletesWithoutJumps) {
     EXPECT_LE((t[i].pose.translation() - t[i - 1].pose.translation()).norm(), 2.3)
         << "jump at pose " << i;
   }
+  const eval::ApeResult ape = eval::ape(io::read_trajectory(reference), t);
+  EXPECT_LE(ape.translation.rmse, 0.25);
+  RecordProperty("ape_rmse", std::to_string(ape.translation.rmse));
 }
 
 // A real log thinned to keyframes (GMapping's result log of freiburg-079), from the scans

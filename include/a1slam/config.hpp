@@ -117,6 +117,13 @@ void visit_fields(Config& c, Visitor&& v) {
     "m/s; an odometry step faster (plus 0.5 m) is a jump, not used for prediction or factors");
   v("motion.odometry_max_turn_rate_deg", m.odometry_max_turn_rate_deg,
     "deg/s; an odometry step turning faster (plus 30 deg) is a jump");
+  v("motion.odometry_search_xy", m.odometry_search_xy,
+    "m; with odometry, the pose is searched within ±(this + odometry_search_share × distance) "
+    "of its step");
+  v("motion.odometry_search_deg", m.odometry_search_deg,
+    "deg; ... and within ±(this + odometry_search_share × turn)");
+  v("motion.odometry_search_share", m.odometry_search_share,
+    "share of odometry's step it may be wrong by, beyond those");
   v("motion.use_imu", m.use_imu, "predict the rotation from gyro yaw rates");
   v("motion.max_gap", m.max_gap, "s; after a longer gap between scans, predict no motion ...");
   v("motion.max_gap_periods", m.max_gap_periods,

@@ -56,6 +56,9 @@ class FactorPolicy {
   Factor prior(std::size_t pose, const SE2& measured) const;
   /// From a registration of pose `to`'s scan onto keyframe `from` that judge() accepts.
   Factor skip(std::size_t from, std::size_t to, const RegistrationResult& r) const;
+  /// From a degenerate registration: skip()'s factor with no information along the
+  /// direction the scans leave unconstrained (for a graph where odometry holds that one).
+  Factor constrained_skip(std::size_t from, std::size_t to, const RegistrationResult& r) const;
   /// From the odometry increment between consecutive poses; its sigma grows with the step.
   Factor odometry(std::size_t from, std::size_t to, const SE2& step) const;
   /// Loosely holds a pose that nothing registered to the motion model's prediction.

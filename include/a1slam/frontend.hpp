@@ -94,10 +94,20 @@ class FrontEnd {
   void settle(const Scan& raw, const RegistrationResult& registered, FrontEndResult* result) const;
   /// The correlative matcher against the window's submap around `predicted`: the pose of a
   /// confident match, with the outcome.
-  std::pair<std::optional<SE2>, CorrelativeOutcome> correlative_pose(const PreparedScan& scan,
-                                                                     const SE2& predicted) const;
+  std::pair<std::optional<SE2>, CorrelativeOutcome> correlative_pose(
+      const PreparedScan& scan, const Prediction& predicted) const;
   std::optional<RegistrationResult> yaw_search(const PreparedScan& scan,
-                                               const SE2& predicted) const;
+                                               const Prediction& predicted) const;
+  /// The correlative search window: the configured one, narrowed to odometry's error bound
+  /// when the prediction is odometry's.
+  CorrelativeSettings search_window(const Prediction& predicted) const;
+  /// Whether a registration onto the keyframe at `keyframe_pose` lands where the prediction
+  /// allows: within odometry's error bound of an odometry step, anywhere otherwise.
+  bool plausible(const RegistrationResult& registered, const SE2& keyframe_pose,
+                 const Prediction& predicted) const;
+  /// Marks the registrations of `registered` that plausible() refuses as implausible.
+  void refuse_implausible(const Prediction& predicted,
+                          std::vector<RegistrationResult>* registered) const;
   std::vector<RegistrationResult> register_window(const PreparedScan& scan, const SE2& from,
                                                   bool anchored) const;
   /// Under turn-rate hypotheses about the time since the last scan: the best, if better.

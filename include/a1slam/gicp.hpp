@@ -31,7 +31,10 @@ enum class RegistrationStatus {
   too_few_points,
   too_few_correspondences,
   not_converged,
-  non_finite
+  non_finite,
+  /// Registered, but further from an odometry prediction than odometry errs (the front end's
+  /// verdict, motion.odometry_search_*): not used.
+  implausible
 };
 std::string to_string(RegistrationStatus status);
 
@@ -50,6 +53,9 @@ struct RegistrationResult {
   /// radius: near 0 when a direction is unconstrained (corridor), up to 1.
   double degeneracy = 0.0;
   double min_eigenvalue = 0.0;  ///< smallest eigenvalue of that scaled information
+  /// Unit direction over (x, y, θ) of that smallest eigenvalue, unscaled: what the scans
+  /// leave unconstrained (a corridor's axis) when the registration is degenerate.
+  Eigen::Vector3d least_constrained = Eigen::Vector3d::Zero();
 
   bool ok() const { return status == RegistrationStatus::ok; }
 };

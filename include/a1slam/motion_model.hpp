@@ -33,7 +33,13 @@ struct MotionSettings {
   /// an overflow), not motion.
   double odometry_max_speed = 5.0;            ///< m/s
   double odometry_max_turn_rate_deg = 360.0;  ///< deg/s
-  bool use_imu = false;                       ///< predict the rotation from gyro yaw rates
+  /// With odometry, registration looks for the pose only within odometry's error of its
+  /// step: ±(odometry_search_xy + odometry_search_share × distance) m and
+  /// ±(odometry_search_deg + odometry_search_share × turn) deg around it.
+  double odometry_search_xy = 0.3;
+  double odometry_search_deg = 10.0;
+  double odometry_search_share = 0.5;
+  bool use_imu = false;  ///< predict the rotation from gyro yaw rates
   double max_gap = 1.0;  ///< s; after a longer gap between scans, predict no motion ...
   /// ... unless it is also no longer than this many of the recent scan intervals (median of
   /// the last ten): a log thinned to keyframes seconds apart is a steady stream, not a gap
@@ -55,6 +61,8 @@ struct MotionSettings {
 struct Prediction {
   SE2 pose;                                         ///< T_world_scan at the scan's timestamp
   Eigen::Vector3d twist = Eigen::Vector3d::Zero();  ///< body frame (m/s, m/s, rad/s)
+  /// The step from the last pose measured by odometry, when it was (its error is bounded).
+  std::optional<SE2> odometry_step;
 };
 
 /// What a motion model remembers between scans (besides the graph), to be saved and restored.

@@ -164,7 +164,7 @@ class Reader {
 // The last enumerator of each enum stored (a new one goes after these).
 constexpr FactorKind kLastFactorKind = FactorKind::loop;
 constexpr RobustKernel kLastKernel = RobustKernel::dcs;
-constexpr RegistrationStatus kLastStatus = RegistrationStatus::non_finite;
+constexpr RegistrationStatus kLastStatus = RegistrationStatus::implausible;
 constexpr ScanRejection kLastRejection = ScanRejection::too_few_points;
 constexpr Anchor kLastAnchor = Anchor::yaw_search;
 constexpr CorrelativeOutcome kLastCorrelative = CorrelativeOutcome::refused;
