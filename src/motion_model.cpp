@@ -20,11 +20,15 @@ Prediction MotionModel::predict(const PoseGraph& graph, double timestamp,
   // Constant velocity, averaged over the last velocity_span seconds of estimates. Taken from
   // the last two poses alone it feeds back: a pose error skews the velocity, the deskewed
   // next scan registers with the opposite error, and the estimates oscillate scan to scan.
+  // The span also covers at least half the usual scan interval: two scans a hundredth of a
+  // second apart in a log of scans seconds apart (intel: 30° "in" 0.01 s) are no velocity.
   Eigen::Vector3d twist = Eigen::Vector3d::Zero();
   if (n >= session_start_ + 2) {
+    const double shortest = 0.5 * scan_period(graph).value_or(0.0);
     std::size_t first = n - 2;
     while (first > session_start_ &&
-           graph.time(n - 1) - graph.time(first - 1) <= settings_.velocity_span)
+           (graph.time(n - 1) - graph.time(first - 1) <= settings_.velocity_span ||
+            graph.time(n - 1) - graph.time(first) < shortest))
       --first;
     const double span = graph.time(n - 1) - graph.time(first);
     if (span > 0.0 && graph.time(n - 1) - graph.time(n - 2) <= gap) {
