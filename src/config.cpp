@@ -82,6 +82,9 @@ void SlamConfig::validate() const {
   require(frontend.max_ambiguity > 0.0 && frontend.max_ambiguity <= 1.0, "frontend.max_ambiguity",
           "must be in (0, 1]");
   require(frontend.submap_keyframes >= 1, "frontend.submap_keyframes", "must be >= 1");
+  require(
+      std::isfinite(frontend.turn_cost) && frontend.turn_cost >= 0.0 && frontend.turn_cost <= 10.0,
+      "frontend.turn_cost", "must be between 0 and 10");
   a1slam::validate(correlative);
   a1slam::validate(loop);
   a1slam::validate(global);

@@ -22,7 +22,8 @@ constexpr std::size_t kMaxCells = std::size_t{1} << 26;
 // The source scan rotated by one candidate angle and placed at the prior's translation, as
 // finest-grid cells; a translation candidate (dx, dy) shifts every cell by that much.
 struct RotatedScan {
-  double angle = 0.0;  // rad, relative to the prior's
+  double angle = 0.0;         // rad, relative to the prior's
+  std::uint32_t penalty = 0;  // taken off every score at this angle (turn_cost)
   std::vector<Eigen::Vector2i> cells;
 };
 
@@ -70,6 +71,9 @@ class Search {
     for (int k = first; k <= last; ++k) {
       RotatedScan scan;
       scan.angle = k * step_;
+      scan.penalty =
+          static_cast<std::uint32_t>(std::lround(settings_.turn_cost * scan.angle * scan.angle *
+                                                 255.0 * static_cast<double>(source.size())));
       const Eigen::Matrix2d r = SE2(0.0, 0.0, prior.theta() + scan.angle).rotation();
       scan.cells.reserve(source.size());
       for (const auto& p : source) scan.cells.push_back(target.cell(r * p + t));
@@ -86,12 +90,14 @@ class Search {
     const std::uint8_t* grid = target_.level(level);
     const auto width = static_cast<unsigned>(target_.width());
     const auto height = static_cast<unsigned>(target_.height());
+    const RotatedScan& scan = scans_[static_cast<std::size_t>(angle)];
     std::uint32_t sum = 0;
-    for (const auto& c : scans_[static_cast<std::size_t>(angle)].cells) {
+    for (const auto& c : scan.cells) {
       const auto cx = static_cast<unsigned>(c.x() + x), cy = static_cast<unsigned>(c.y() + y);
       if (cx < width && cy < height) sum += grid[cy * width + cx];  // negative wraps: outside
     }
-    return sum;
+    // The same penalty at every level of one angle: a node's bound stays a bound.
+    return sum > scan.penalty ? sum - scan.penalty : 0;
   }
 
   // The highest-scoring pose whose score exceeds `floor` and that `allowed` admits, by branch
@@ -337,6 +343,8 @@ void validate(const CorrelativeSettings& s) {
           "correlative.distinct_distance", "must be >= 0");
   require(std::isfinite(s.distinct_angle_deg) && s.distinct_angle_deg >= 0.0,
           "correlative.distinct_angle_deg", "must be >= 0");
+  require(std::isfinite(s.turn_cost) && s.turn_cost >= 0.0 && s.turn_cost <= 10.0,
+          "frontend.turn_cost", "must be between 0 and 10");
 }
 
 CorrelativeTarget::CorrelativeTarget(const std::vector<Eigen::Vector2d>& points,

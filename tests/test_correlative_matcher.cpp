@@ -83,6 +83,7 @@ TEST(CorrelativeMatcher, BranchAndBoundEqualsExhaustiveSearch) {
   settings.angular_window_deg = 25.0;
   for (const int depth : {1, 3, 5, 7}) {
     settings.depth = depth;
+    settings.turn_cost = depth == 5 ? 0.5 : 0.0;  // a prior on the turn keeps bounds bounds
     const CorrelativeTarget target(scan_points(room, SE2(0.3, -0.2, 0.0), 180, 0.01, 3), settings);
     for (unsigned seed = 1; seed <= 3; ++seed) {
       const SE2 b(0.3 + 0.1 * seed, -0.2 - 0.15 * seed, 0.1 * seed);
@@ -115,6 +116,33 @@ TEST(CorrelativeMatcher, BranchAndBoundEqualsExhaustiveSearch) {
       }
     }
   }
+}
+
+TEST(CorrelativeMatcher, ATurnCostPicksTheLeastTurnedOfLookAlikeMatches) {
+  // An empty square room seen from its centre looks the same every quarter turn. Source and
+  // target are taken at the same pose; from a prior turned 80°, the match at -80° from the
+  // prior (the true one) and at +10° (the room's symmetry) score alike: the turn cost picks
+  // the latter, the least turned from the prior; without the cost the scores tie.
+  sim::World square;
+  square.add_box({-3.0, -3.0}, {3.0, 3.0});
+  CorrelativeSettings settings;
+  const CorrelativeTarget plain(scan_points(square, SE2()), settings);
+  settings.turn_cost = 0.05;
+  const CorrelativeTarget costly(scan_points(square, SE2()), settings);
+  const auto source = scan_points(square, SE2(), 720, 0.0, 2);
+  const SE2 prior(0.0, 0.0, 80.0 * kDeg);
+  const CorrelativeMatch m = match(costly, source, prior, {1, 0.5});
+  ASSERT_TRUE(m.found);
+  expect_pose_near(m.T_target_source, SE2(0.0, 0.0, 90.0 * kDeg), 0.06, 1.0 * kDeg);
+  ASSERT_FALSE(m.rivals.empty());  // the true one, 80° from the prior: 0.1 below
+  expect_pose_near(m.rivals.front().T_target_source, SE2(), 0.06, 1.0 * kDeg);
+  EXPECT_LT(m.rivals.front().score, m.score - 0.08);
+  const CorrelativeMatch tie = match(plain, source, prior, {1, 0.5});
+  ASSERT_TRUE(tie.found);
+  ASSERT_FALSE(tie.rivals.empty());
+  EXPECT_GT(tie.rivals.front().score, 0.97 * tie.score);
+  // The penalty is the cost times the squared turn: 0.05 × (10°)² in rad².
+  EXPECT_NEAR(m.score, tie.score - 0.05 * std::pow(10.0 * kDeg, 2), 0.02);
 }
 
 TEST(CorrelativeMatcher, WholeCircleSearchFindsAnyTurn) {

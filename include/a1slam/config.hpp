@@ -161,6 +161,10 @@ void visit_fields(Config& c, Visitor&& v) {
     "used (0..1)");
   v("frontend.submap_keyframes", fe.submap_keyframes,
     "newest window keyframes rasterised into the correlative matcher's target");
+  v("frontend.turn_cost", fe.turn_cost,
+    "correlative score (0..1) taken off per squared radian turned from the prediction: of "
+    "near-equal "
+    "matches the least turned wins");
   auto& cm = c.correlative;
   v("correlative.resolution", cm.resolution,
     "m, finest cell of the correlative matcher's likelihood grid");

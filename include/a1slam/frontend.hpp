@@ -34,6 +34,11 @@ struct FrontEndSettings {
   /// score is ambiguous (a corridor) and not used.
   double max_ambiguity = 1.0;
   int submap_keyframes = 12;  ///< newest window keyframes rasterised into the matcher's target
+  /// Score the correlative matcher takes off per squared radian turned from the prediction:
+  /// of near-equal matches (look-alike rooms a quarter turn apart) the least turned wins,
+  /// while small turns cost next to nothing (15°: 0.003, 90°: 0.12). Intel from scans alone
+  /// 15.8 -> 4.9 m APE; 0.12 broke aces.
+  double turn_cost = 0.05;
 };
 
 /// How the scan was placed before the window registered it.
