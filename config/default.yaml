@@ -75,6 +75,7 @@ frontend:
   max_ambiguity: 1  # a correlative match whose clearly different rival scores above this share of its score is not used (0..1)
   submap_keyframes: 12  # newest window keyframes rasterised into the correlative matcher's target
   turn_cost: 0.05  # correlative score (0..1) taken off per squared radian turned from the prediction: of near-equal matches the least turned wins
+  translation_cost: 0.02  # the same per squared metre moved from the predicted position
 
 correlative:
   resolution: 0.05  # m, finest cell of the correlative matcher's likelihood grid

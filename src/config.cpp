@@ -85,6 +85,9 @@ void SlamConfig::validate() const {
   require(
       std::isfinite(frontend.turn_cost) && frontend.turn_cost >= 0.0 && frontend.turn_cost <= 10.0,
       "frontend.turn_cost", "must be between 0 and 10");
+  require(std::isfinite(frontend.translation_cost) && frontend.translation_cost >= 0.0 &&
+              frontend.translation_cost <= 10.0,
+          "frontend.translation_cost", "must be between 0 and 10");
   a1slam::validate(correlative);
   a1slam::validate(loop);
   a1slam::validate(global);

@@ -42,6 +42,8 @@ class Search {
       : target_(target), settings_(target.settings()), prior_(prior) {
     const double res = settings_.resolution;
     window_ = static_cast<int>(std::ceil(settings_.linear_window / res));
+    translation_unit_ =
+        settings_.translation_cost * res * res * 255.0 * static_cast<double>(source.size());
     std::vector<double> ranges;
     ranges.reserve(source.size());
     for (const auto& p : source) ranges.push_back(p.norm());
@@ -96,8 +98,10 @@ class Search {
       const auto cx = static_cast<unsigned>(c.x() + x), cy = static_cast<unsigned>(c.y() + y);
       if (cx < width && cy < height) sum += grid[cy * width + cx];  // negative wraps: outside
     }
-    // The same penalty at every level of one angle: a node's bound stays a bound.
-    return sum > scan.penalty ? sum - scan.penalty : 0;
+    // The same turn penalty at every level of one angle, and the translation penalty of the
+    // node's pose nearest the prior: a node's bound stays a bound.
+    const std::uint32_t penalty = scan.penalty + translation_penalty(level, x, y);
+    return sum > penalty ? sum - penalty : 0;
   }
 
   // The highest-scoring pose whose score exceeds `floor` and that `allowed` admits, by branch
@@ -190,6 +194,17 @@ class Search {
   int window() const { return window_; }
 
  private:
+  // translation_cost at the pose of the node [x, x + 2^level)² nearest the prior (cell 0, 0).
+  std::uint32_t translation_penalty(int level, int x, int y) const {
+    if (translation_unit_ == 0.0) return 0;
+    const int last = (1 << level) - 1;
+    const auto nearest = [last](int from) {
+      return from > 0 ? from : (from + last < 0 ? -(from + last) : 0);
+    };
+    const double dx = nearest(x), dy = nearest(y);
+    return static_cast<std::uint32_t>(std::lround(translation_unit_ * (dx * dx + dy * dy)));
+  }
+
   template <class Allowed>
   void descend(std::span<const Candidate> nodes, int level, std::uint32_t floor,
                const Allowed& allowed, std::optional<Candidate>* best) {
@@ -222,6 +237,7 @@ class Search {
   const CorrelativeTarget& target_;
   const CorrelativeSettings& settings_;
   SE2 prior_;
+  double translation_unit_ = 0.0;  // penalty per squared cell of translation
   int window_ = 0;
   double step_ = 0.0;
   std::vector<RotatedScan> scans_;
@@ -345,6 +361,9 @@ void validate(const CorrelativeSettings& s) {
           "correlative.distinct_angle_deg", "must be >= 0");
   require(std::isfinite(s.turn_cost) && s.turn_cost >= 0.0 && s.turn_cost <= 10.0,
           "frontend.turn_cost", "must be between 0 and 10");
+  require(
+      std::isfinite(s.translation_cost) && s.translation_cost >= 0.0 && s.translation_cost <= 10.0,
+      "frontend.translation_cost", "must be between 0 and 10");
 }
 
 CorrelativeTarget::CorrelativeTarget(const std::vector<Eigen::Vector2d>& points,

@@ -175,6 +175,7 @@ std::optional<RegistrationResult> FrontEnd::yaw_search(const PreparedScan& scan,
 CorrelativeSettings FrontEnd::search_window(const Prediction& predicted) const {
   CorrelativeSettings window = correlative_;
   window.turn_cost = settings_.turn_cost;
+  window.translation_cost = settings_.translation_cost;
   if (!predicted.odometry_step) return window;
   const SE2& step = *predicted.odometry_step;
   window.linear_window =

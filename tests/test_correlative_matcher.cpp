@@ -83,7 +83,9 @@ TEST(CorrelativeMatcher, BranchAndBoundEqualsExhaustiveSearch) {
   settings.angular_window_deg = 25.0;
   for (const int depth : {1, 3, 5, 7}) {
     settings.depth = depth;
-    settings.turn_cost = depth == 5 ? 0.5 : 0.0;  // a prior on the turn keeps bounds bounds
+    // Priors on the turn and the translation keep bounds bounds.
+    settings.turn_cost = depth == 5 ? 0.5 : 0.0;
+    settings.translation_cost = depth >= 5 ? 0.3 : 0.0;
     const CorrelativeTarget target(scan_points(room, SE2(0.3, -0.2, 0.0), 180, 0.01, 3), settings);
     for (unsigned seed = 1; seed <= 3; ++seed) {
       const SE2 b(0.3 + 0.1 * seed, -0.2 - 0.15 * seed, 0.1 * seed);
@@ -177,6 +179,28 @@ TEST(CorrelativeMatcher, AmbiguousCorridorMatchIsReportedAsSuch) {
   ASSERT_TRUE(clear.found);
   EXPECT_LT(clear.distinct_score, 0.8 * clear.score)
       << clear.score << " vs " << clear.distinct_score;
+}
+
+TEST(CorrelativeMatcher, ATranslationCostHoldsTheCorridorsAxisAtThePrior) {
+  // Along a featureless corridor every offset scores alike; with a translation cost the
+  // match stays at the prior's position along the axis (the motion model's), while the
+  // across-axis offset and the turn, which the walls fix, are still found.
+  const sim::World corridor = sim::corridor();
+  CorrelativeSettings settings;
+  settings.translation_cost = 0.02;
+  std::vector<Eigen::Vector2d> walls;  // a submap reaching beyond the scan both ways
+  for (const double x : {-3.0, 0.0, 3.0}) {
+    const SE2 at(x, 0.0, 0.0);
+    for (const auto& p : scan_points(corridor, at, 720, 0.0, 1, 8.0)) walls.push_back(at * p);
+  }
+  const CorrelativeTarget target(walls, settings);
+  const SE2 truth(0.8, 0.05, 0.02);
+  const SE2 prior(0.5, 0.3, 0.1);  // 0.3 m short along the axis, 0.25 m and 4.6° off across
+  const CorrelativeMatch m = match(target, scan_points(corridor, truth, 720, 0.0, 2, 5.0), prior);
+  ASSERT_TRUE(m.found);
+  EXPECT_NEAR(m.T_target_source.x(), prior.x(), 0.051);
+  EXPECT_NEAR(m.T_target_source.y(), truth.y(), 0.051);
+  EXPECT_NEAR(m.T_target_source.theta(), truth.theta(), 1.0 * kDeg);
 }
 
 TEST(CorrelativeMatcher, CovarianceFollowsTheScoreSurface) {

@@ -165,6 +165,8 @@ void visit_fields(Config& c, Visitor&& v) {
     "correlative score (0..1) taken off per squared radian turned from the prediction: of "
     "near-equal "
     "matches the least turned wins");
+  v("frontend.translation_cost", fe.translation_cost,
+    "the same per squared metre moved from the predicted position");
   auto& cm = c.correlative;
   v("correlative.resolution", cm.resolution,
     "m, finest cell of the correlative matcher's likelihood grid");

@@ -33,6 +33,8 @@ struct CorrelativeSettings {
   /// that of near-equal matches the one turned least wins (0: every turn alike). Scores,
   /// rivals and the covariance are of the penalised score.
   double turn_cost = 0.0;
+  /// The same per squared metre the pose moves from the prior's position.
+  double translation_cost = 0.0;
 };
 
 /// A target prepared for matching: points rasterised into a likelihood grid (each cell

@@ -39,6 +39,10 @@ struct FrontEndSettings {
   /// while small turns cost next to nothing (15°: 0.003, 90°: 0.12). Intel from scans alone
   /// 15.8 -> 4.9 m APE; 0.12 broke aces.
   double turn_cost = 0.05;
+  /// The same per squared metre moved from the predicted position: along a corridor, where
+  /// the scans cannot tell, the motion model's position wins (0.5 m: 0.005, 2 m: 0.08). Aces
+  /// from scans alone 4.7 -> 3.9 m APE; 0.1 lost intel, aces and acapulco.
+  double translation_cost = 0.02;
 };
 
 /// How the scan was placed before the window registered it.
