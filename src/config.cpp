@@ -82,13 +82,8 @@ void SlamConfig::validate() const {
   require(frontend.max_ambiguity > 0.0 && frontend.max_ambiguity <= 1.0, "frontend.max_ambiguity",
           "must be in (0, 1]");
   require(frontend.submap_keyframes >= 1, "frontend.submap_keyframes", "must be >= 1");
-  require(
-      std::isfinite(frontend.turn_cost) && frontend.turn_cost >= 0.0 && frontend.turn_cost <= 10.0,
-      "frontend.turn_cost", "must be between 0 and 10");
-  require(std::isfinite(frontend.translation_cost) && frontend.translation_cost >= 0.0 &&
-              frontend.translation_cost <= 10.0,
-          "frontend.translation_cost", "must be between 0 and 10");
-  a1slam::validate(correlative);
+  // The front end's searches: the correlative settings with its costs (checked there).
+  a1slam::validate(frontend.search_settings(correlative));
   a1slam::validate(loop);
   a1slam::validate(global);
   a1slam::validate(localization);

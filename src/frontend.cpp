@@ -35,6 +35,13 @@ const char* to_string(CorrelativeOutcome outcome) {
   return "not_run";
 }
 
+CorrelativeSettings FrontEndSettings::search_settings(const CorrelativeSettings& base) const {
+  CorrelativeSettings search = base;
+  search.turn_cost = turn_cost;
+  search.translation_cost = translation_cost;
+  return search;
+}
+
 FrontEnd::FrontEnd(const PreprocessSettings& preprocess, const GicpSettings& gicp,
                    const MotionSettings& motion, const FrontEndSettings& settings,
                    const CorrelativeSettings& correlative, const PoseGraph& graph,
@@ -45,7 +52,7 @@ FrontEnd::FrontEnd(const PreprocessSettings& preprocess, const GicpSettings& gic
       fine_only_(gicp),
       motion_(motion),
       settings_(settings),
-      correlative_(correlative),
+      correlative_(settings.search_settings(correlative)),
       graph_(graph),
       window_(window),
       motion_model_(motion_model),
@@ -174,8 +181,6 @@ std::optional<RegistrationResult> FrontEnd::yaw_search(const PreparedScan& scan,
 
 CorrelativeSettings FrontEnd::search_window(const Prediction& predicted) const {
   CorrelativeSettings window = correlative_;
-  window.turn_cost = settings_.turn_cost;
-  window.translation_cost = settings_.translation_cost;
   if (!predicted.odometry_step) return window;
   const SE2& step = *predicted.odometry_step;
   window.linear_window =

@@ -16,7 +16,8 @@ Prediction MotionModel::predict(const PoseGraph& graph, double timestamp,
     return {session_pose_.value_or(first_pose_), Eigen::Vector3d::Zero(), std::nullopt};
   const SE2& last = graph.pose(n - 1);
   const double dt = timestamp - graph.time(n - 1);
-  const double gap = gap_limit(graph);
+  const std::optional<double> period = scan_period(graph);
+  const double gap = gap_limit(period);
   // Constant velocity, averaged over the last velocity_span seconds of estimates. Taken from
   // the last two poses alone it feeds back: a pose error skews the velocity, the deskewed
   // next scan registers with the opposite error, and the estimates oscillate scan to scan.
@@ -24,7 +25,7 @@ Prediction MotionModel::predict(const PoseGraph& graph, double timestamp,
   // second apart in a log of scans seconds apart (intel: 30° "in" 0.01 s) are no velocity.
   Eigen::Vector3d twist = Eigen::Vector3d::Zero();
   if (n >= session_start_ + 2) {
-    const double shortest = 0.5 * scan_period(graph).value_or(0.0);
+    const double shortest = 0.5 * period.value_or(0.0);
     std::size_t first = n - 2;
     while (first > session_start_ &&
            (graph.time(n - 1) - graph.time(first - 1) <= settings_.velocity_span ||
@@ -73,8 +74,7 @@ std::optional<double> MotionModel::scan_period(const PoseGraph& graph) const {
   return *mid;
 }
 
-double MotionModel::gap_limit(const PoseGraph& graph) const {
-  const std::optional<double> period = scan_period(graph);
+double MotionModel::gap_limit(const std::optional<double>& period) const {
   return period ? std::max(settings_.max_gap, settings_.max_gap_periods * *period)
                 : settings_.max_gap;
 }

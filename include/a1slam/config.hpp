@@ -163,8 +163,7 @@ void visit_fields(Config& c, Visitor&& v) {
     "newest window keyframes rasterised into the correlative matcher's target");
   v("frontend.turn_cost", fe.turn_cost,
     "correlative score (0..1) taken off per squared radian turned from the prediction: of "
-    "near-equal "
-    "matches the least turned wins");
+    "near-equal matches the least turned wins");
   v("frontend.translation_cost", fe.translation_cost,
     "the same per squared metre moved from the predicted position");
   auto& cm = c.correlative;

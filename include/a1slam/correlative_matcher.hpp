@@ -29,9 +29,9 @@ struct CorrelativeSettings {
   /// it, is "clearly different": its best score measures ambiguity.
   double distinct_distance = 0.5;
   double distinct_angle_deg = 10.0;
-  /// Score (0..1) taken off per squared radian a pose turns from the prior: a prior on the turn, so
-  /// that of near-equal matches the one turned least wins (0: every turn alike). Scores,
-  /// rivals and the covariance are of the penalised score.
+  /// Score (0..1) taken off per squared radian a pose turns from the prior: a prior on the
+  /// turn, so that of near-equal matches the one turned least wins (0: every turn alike).
+  /// Scores, rivals and the covariance are of the penalised score.
   double turn_cost = 0.0;
   /// The same per squared metre the pose moves from the prior's position.
   double translation_cost = 0.0;

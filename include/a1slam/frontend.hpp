@@ -43,6 +43,9 @@ struct FrontEndSettings {
   /// the scans cannot tell, the motion model's position wins (0.5 m: 0.005, 2 m: 0.08). Aces
   /// from scans alone 4.7 -> 3.9 m APE; 0.1 lost intel, aces and acapulco.
   double translation_cost = 0.02;
+
+  /// The correlative matcher's settings for the front end's searches: `base` with these costs.
+  CorrelativeSettings search_settings(const CorrelativeSettings& base) const;
 };
 
 /// How the scan was placed before the window registered it.

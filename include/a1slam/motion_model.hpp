@@ -120,8 +120,9 @@ class MotionModel {
 
  private:
   double integrate_yaw(double from, double to) const;
-  /// The longest interval after the graph's last pose that still continues its motion (s).
-  double gap_limit(const PoseGraph& graph) const;
+  /// The longest interval after the graph's last pose that still continues its motion (s),
+  /// given the graph's scan_period().
+  double gap_limit(const std::optional<double>& period) const;
 
   MotionSettings settings_;
   SE2 first_pose_;
