@@ -94,8 +94,9 @@ loop:
   keyframe_distance: 0.3  # m moved since the last kept keyframe to keep a new one (for closures and the map)
   keyframe_angle_deg: 15  # deg turned, the same
   min_travel: 10  # m travelled between two keyframes before they may close a loop
-  search_radius: 1.5  # m around the new keyframe's estimate searched for closures, right after a closure
-  radius_growth: 0.05  # m of search radius per m travelled since the last closure (drift)
+  search_radius: 1.5  # m around the new keyframe's estimate searched for a kept keyframe linked to it, when odometry measured the motion
+  scan_only_search_radius: 3  # m, the same when the motion comes from the scans alone (one wrong wide-search step bends what follows by metres)
+  radius_growth: 0.05  # m of search radius per m between the two keyframes along the graph (kept keyframes in order and accepted closures): drift
   max_search_radius: 5  # m, the most the radius grows to
   angular_window_deg: 30  # deg searched either side of the estimated relative rotation
   attempt_distance: 1  # m travelled between two searches for closures (bounds the work)

@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <functional>
+#include <limits>
+#include <queue>
 #include <stdexcept>
 #include <string>
 
@@ -39,8 +42,10 @@ void validate(const LoopSettings& s) {
   require(non_negative(s.min_travel), "min_travel", "must be >= 0");
   require(positive(s.search_radius), "search_radius", "must be > 0");
   require(non_negative(s.radius_growth), "radius_growth", "must be >= 0");
-  require(s.max_search_radius >= s.search_radius && std::isfinite(s.max_search_radius),
-          "max_search_radius", "must be >= loop.search_radius");
+  require(positive(s.scan_only_search_radius), "scan_only_search_radius", "must be > 0");
+  require(s.max_search_radius >= std::max(s.search_radius, s.scan_only_search_radius) &&
+              std::isfinite(s.max_search_radius),
+          "max_search_radius", "must be >= loop.search_radius and loop.scan_only_search_radius");
   require(s.angular_window_deg >= 0.0 && s.angular_window_deg <= 180.0, "angular_window_deg",
           "must be in 0..180");
   require(non_negative(s.attempt_distance), "attempt_distance", "must be >= 0");
@@ -72,7 +77,6 @@ LoopCloser::LoopCloser(const LoopSettings& loop, const PreprocessSettings& prepr
 
 void LoopCloser::restore(LoopCloserState state) {
   kept_ = std::move(state.kept);
-  travel_at_closure_ = state.travel_at_closure;
   travel_at_search_ = state.travel_at_search;
   stats_ = std::move(state.stats);
 }
@@ -98,10 +102,39 @@ bool LoopCloser::wants(const SE2& pose, const PoseGraph& graph) const {
          std::abs(moved.theta()) >= settings_.keyframe_angle_deg * kRadPerDeg;
 }
 
-double LoopCloser::search_radius() const {
-  const double since_closure = kept_.back().travel - travel_at_closure_;
-  return std::min(settings_.max_search_radius,
-                  settings_.search_radius + settings_.radius_growth * since_closure);
+std::vector<double> LoopCloser::graph_distances(const PoseGraph& graph) const {
+  const std::size_t n = kept_.size();
+  const auto kept_index = [&](std::size_t pose) -> std::optional<std::size_t> {
+    const auto it =
+        std::lower_bound(kept_.begin(), kept_.end(), pose,
+                         [](const StoredKeyframe& k, std::size_t p) { return k.pose < p; });
+    if (it == kept_.end() || it->pose != pose) return std::nullopt;
+    return static_cast<std::size_t>(it - kept_.begin());
+  };
+  // Dijkstra from the newest keyframe: the kept keyframes are a chain (a loop factor is a
+  // shortcut of no length), so the graph is sparse and this costs little beside a search.
+  std::vector<double> distance(n, std::numeric_limits<double>::infinity());
+  using Entry = std::pair<double, std::size_t>;
+  std::priority_queue<Entry, std::vector<Entry>, std::greater<>> frontier;
+  distance[n - 1] = 0.0;
+  frontier.emplace(0.0, n - 1);
+  while (!frontier.empty()) {
+    const auto [d, i] = frontier.top();
+    frontier.pop();
+    if (d > distance[i]) continue;
+    const auto reach = [&, from = d](std::size_t j, double step) {
+      if (from + step < distance[j]) frontier.emplace(distance[j] = from + step, j);
+    };
+    if (i > 0) reach(i - 1, kept_[i].travel - kept_[i - 1].travel);
+    if (i + 1 < n) reach(i + 1, kept_[i + 1].travel - kept_[i].travel);
+    for (const std::size_t f : graph.factors_of(kept_[i].pose)) {
+      const Factor& factor = graph.factors()[f];
+      if (factor.kind != FactorKind::loop) continue;
+      if (const auto j = kept_index(factor.from == kept_[i].pose ? factor.to : factor.from))
+        reach(*j, 0.0);
+    }
+  }
+  return distance;
 }
 
 std::vector<LoopClosure> LoopCloser::add(const PoseGraph& graph, std::size_t pose,
@@ -120,55 +153,61 @@ std::vector<LoopClosure> LoopCloser::add(const PoseGraph& graph, std::size_t pos
     return accepted;
   travel_at_search_ = travel;
   ++stats_.searches;
-  const double radius = search_radius();
-  for (const std::size_t candidate : candidates(graph, oldest_window_pose, radius)) {
+  for (const Candidate& candidate : candidates(graph, oldest_window_pose)) {
     ++stats_.candidates;
-    if (auto closure = verify(graph, candidate, scan, radius)) accepted.push_back(*closure);
+    if (auto closure = verify(graph, candidate, scan)) accepted.push_back(*closure);
   }
-  if (!accepted.empty()) {
-    stats_.accepted += accepted.size();
-    travel_at_closure_ = travel;
-  }
+  stats_.accepted += accepted.size();
   return accepted;
 }
 
-std::vector<std::size_t> LoopCloser::candidates(const PoseGraph& graph,
-                                                std::size_t oldest_window_pose,
-                                                double radius) const {
+std::vector<LoopCloser::Candidate> LoopCloser::candidates(const PoseGraph& graph,
+                                                          std::size_t oldest_window_pose) const {
   const StoredKeyframe& newest = kept_.back();
   const Eigen::Vector2d at = graph.pose(newest.pose).translation();
-  std::vector<std::pair<double, std::size_t>> near;  // (distance, kept index)
+  const std::vector<double> along = graph_distances(graph);
+  const auto& factors = graph.factors_of(newest.pose);
+  const bool odometry = std::any_of(factors.begin(), factors.end(), [&](std::size_t f) {
+    return graph.factors()[f].kind == FactorKind::odometry;
+  });
+  const double base = odometry ? settings_.search_radius : settings_.scan_only_search_radius;
+  std::vector<std::pair<double, Candidate>> near;  // (distance, candidate)
   for (std::size_t i = 0; i + 1 < kept_.size(); ++i) {
     const StoredKeyframe& k = kept_[i];
     if (k.pose >= oldest_window_pose || newest.travel - k.travel < settings_.min_travel) break;
+    const double radius =
+        std::min(settings_.max_search_radius, base + settings_.radius_growth * along[i]);
     const double distance = (graph.pose(k.pose).translation() - at).norm();
-    if (distance <= radius) near.emplace_back(distance, i);
+    if (distance <= radius) near.push_back({distance, {i, radius}});
   }
-  std::sort(near.begin(), near.end());
-  std::vector<std::size_t> chosen;
+  std::sort(near.begin(), near.end(),
+            [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<Candidate> chosen;
   const auto spacing = static_cast<std::size_t>(settings_.submap_keyframes);
-  for (const auto& [distance, i] : near) {
-    const bool overlaps = std::any_of(chosen.begin(), chosen.end(), [&, index = i](std::size_t c) {
-      return (index > c ? index - c : c - index) <= spacing;
+  for (const auto& [distance, candidate] : near) {
+    const bool overlaps = std::any_of(chosen.begin(), chosen.end(), [&](const Candidate& c) {
+      const std::size_t i = candidate.kept;
+      return (i > c.kept ? i - c.kept : c.kept - i) <= spacing;
     });
     if (overlaps) continue;
-    chosen.push_back(i);
+    chosen.push_back(candidate);
     if (chosen.size() >= static_cast<std::size_t>(settings_.max_candidates)) break;
   }
   return chosen;
 }
 
-std::optional<LoopClosure> LoopCloser::verify(const PoseGraph& graph, std::size_t candidate,
-                                              const PreparedScan& scan, double radius) {
+std::optional<LoopClosure> LoopCloser::verify(const PoseGraph& graph, const Candidate& candidate,
+                                              const PreparedScan& scan) {
   const auto reject = [&](LoopRejection why) -> std::optional<LoopClosure> {
     ++stats_.rejected[why];
     return std::nullopt;
   };
   // The submap: kept keyframes either side of the candidate, in the candidate's frame.
-  const SE2& frame = graph.pose(kept_[candidate].pose);
+  const std::size_t centre = candidate.kept;
+  const SE2& frame = graph.pose(kept_[centre].pose);
   const std::size_t spacing = static_cast<std::size_t>(settings_.submap_keyframes);
-  const std::size_t first = candidate > spacing ? candidate - spacing : 0;
-  const std::size_t last = std::min(kept_.size() - 2, candidate + spacing);  // not the newest
+  const std::size_t first = centre > spacing ? centre - spacing : 0;
+  const std::size_t last = std::min(kept_.size() - 2, centre + spacing);  // not the newest
   std::vector<std::vector<Eigen::Vector2d>> sweeps;
   std::vector<Eigen::Vector2d> points;
   for (std::size_t i = first; i <= last; ++i) {
@@ -179,7 +218,7 @@ std::optional<LoopClosure> LoopCloser::verify(const PoseGraph& graph, std::size_
     points.insert(points.end(), sweep.begin(), sweep.end());
   }
   CorrelativeSettings search = correlative_;
-  search.linear_window = radius;
+  search.linear_window = candidate.radius;
   const SE2 prior = frame.between(graph.pose(kept_.back().pose));
   const CorrelativeMatch m = match(CorrelativeTarget(points, search), scan.points, prior);
   if (!m.found) return reject(LoopRejection::weak);
@@ -191,8 +230,8 @@ std::optional<LoopClosure> LoopCloser::verify(const PoseGraph& graph, std::size_
   if (r.fitness > settings_.max_fitness) return reject(LoopRejection::poor_fit);
   if (r.degeneracy < settings_.min_degeneracy) return reject(LoopRejection::degenerate);
   LoopClosure closure;
-  closure.factor = loop_factor(kept_[candidate].pose, kept_.back().pose, r.T_target_source,
-                               settings_, kernel_width_);
+  closure.factor = loop_factor(kept_[centre].pose, kept_.back().pose, r.T_target_source, settings_,
+                               kernel_width_);
   closure.score = m.score;
   closure.fitness = r.fitness;
   return closure;

@@ -8,9 +8,13 @@
 
 #include "a1slam/eval/metrics.hpp"
 #include "a1slam/global_optimizer.hpp"
+#include "a1slam/loop_closure.hpp"
+#include "a1slam/occupancy_grid.hpp"
 #include "a1slam/pipeline.hpp"
+#include "a1slam/preprocess.hpp"
 #include "a1slam/sim/simulator.hpp"
 #include "a1slam/solver.hpp"
+#include "scan_factory.hpp"
 
 namespace a1slam {
 namespace {
@@ -299,6 +303,51 @@ TEST(LoopClosure, BackgroundSolvesAreCarriedInLaterAndKeepTheAccuracy) {
   RecordProperty("ape_background_mm", static_cast<int>(1000 * ape[true]));
   RecordProperty("ape_synchronous_mm", static_cast<int>(1000 * ape[false]));
   EXPECT_LT(ape[false], 0.05);
+}
+
+// The loop closer's search radius. Kept keyframes 0.5 m apart along a 12 m line, then the
+// newest, back at the start but estimated 3.2 m to its side (drift): whether the closer
+// verifies any candidate says whether the start lay within its radius. The radius is
+// loop.search_radius with odometry and loop.scan_only_search_radius without, plus
+// loop.radius_growth per metre between the two along the graph, where a loop factor is a
+// shortcut of no length.
+std::size_t candidates_returning_to_the_start(bool odometry, bool linked_by_closure) {
+  const LoopSettings settings;  // 1.5 / 3 m, 0.05 per m: 2.7 / 4.2 m when unlinked here
+  const Parallel parallel;
+  LoopCloser closer(settings, {}, {}, {}, 3.0, parallel);
+  const sim::World office = sim::office();
+  std::vector<SE2> estimates;
+  for (int i = 0; i <= 24; ++i) estimates.emplace_back(0.5 * i, 0.0, 0.0);
+  estimates.emplace_back(0.0, 3.2, M_PI);
+  PoseGraph g;
+  std::size_t candidates = 0;
+  for (std::size_t i = 0; i < estimates.size(); ++i) {
+    const std::size_t pose = g.add_pose(static_cast<double>(i), estimates[i], true);
+    if (i > 0) {
+      Factor step;
+      step.kind = odometry ? FactorKind::odometry : FactorKind::skip;
+      step.from = pose - 1, step.to = pose;
+      step.measurement = estimates[i - 1].between(estimates[i]);
+      step.information = information_from_sigmas(0.02, 0.02, kRadPerDeg);
+      g.add_factor(step);
+    }
+    const bool newest = i + 1 == estimates.size();
+    if (newest && linked_by_closure) g.add_factor(loop(1, pose, SE2(), RobustKernel::dcs, 3.0));
+    const Scan raw = test::static_scan(office, SE2(2.0 + 0.1 * i, 2.0, 0.0));
+    const PreparedScan scan = preprocess(raw, {});
+    const std::size_t before = closer.stats().candidates;
+    closer.add(g, pose, scan, std::make_shared<const MapScan>(make_map_scan(raw, scan.points)),
+               pose);
+    if (newest) candidates = closer.stats().candidates - before;
+  }
+  return candidates;
+}
+
+TEST(LoopCloser, SearchesFurtherFromScansAloneAndNearerAlongClosures) {
+  EXPECT_EQ(candidates_returning_to_the_start(true, false), 0u) << "2.7 m radius with odometry";
+  EXPECT_GT(candidates_returning_to_the_start(false, false), 0u) << "4.2 m from scans alone";
+  EXPECT_EQ(candidates_returning_to_the_start(false, true), 0u)
+      << "a closure brings the start within 0.5 m along the graph: 3 m radius";
 }
 
 }  // namespace

@@ -195,9 +195,14 @@ void visit_fields(Config& c, Visitor&& v) {
   v("loop.min_travel", l.min_travel,
     "m travelled between two keyframes before they may close a loop");
   v("loop.search_radius", l.search_radius,
-    "m around the new keyframe's estimate searched for closures, right after a closure");
+    "m around the new keyframe's estimate searched for a kept keyframe linked to it, when "
+    "odometry measured the motion");
+  v("loop.scan_only_search_radius", l.scan_only_search_radius,
+    "m, the same when the motion comes from the scans alone (one wrong wide-search step bends "
+    "what follows by metres)");
   v("loop.radius_growth", l.radius_growth,
-    "m of search radius per m travelled since the last closure (drift)");
+    "m of search radius per m between the two keyframes along the graph (kept keyframes in "
+    "order and accepted closures): drift");
   v("loop.max_search_radius", l.max_search_radius, "m, the most the radius grows to");
   v("loop.angular_window_deg", l.angular_window_deg,
     "deg searched either side of the estimated relative rotation");

@@ -1,8 +1,9 @@
 // loop_closure.hpp — finding where the robot has been before. Keyframes are kept beyond the
 // window by distance and rotation (for closures and the map); each new one is compared with
-// the kept keyframes near its estimate, within a radius that grows with the distance travelled
-// since the last closure. A candidate is verified by the correlative matcher against a local
-// submap around it (several consecutive keyframes), refined by GICP and tested before it
+// the kept keyframes near its estimate, each within a radius that grows with the distance
+// between the two along the graph (kept keyframes in order and accepted closures): the drift
+// a closure between them has to undo. A candidate is verified by the correlative matcher against a
+// local submap around it (several consecutive keyframes), refined by GICP and tested before it
 // becomes a loop factor; every rejection is counted by its reason.
 #pragma once
 
@@ -25,9 +26,15 @@ struct LoopSettings {
   bool enabled = true;  ///< search for loop closures (keyframes are kept for the map either way)
   double keyframe_distance = 0.3;    ///< m moved since the last kept keyframe to keep a new one
   double keyframe_angle_deg = 15.0;  ///< deg turned, the same
-  double min_travel = 10.0;     ///< m travelled between two keyframes before they may close a loop
-  double search_radius = 1.5;   ///< m around the new keyframe's estimate, right after a closure
-  double radius_growth = 0.05;  ///< m of radius per m travelled since the last closure
+  double min_travel = 10.0;  ///< m travelled between two keyframes before they may close a loop
+  /// m around the new keyframe's estimate, for a kept keyframe linked to it, when odometry
+  /// measured the motion (an odometry factor on the new keyframe's pose)
+  double search_radius = 1.5;
+  /// m, the same from the scans alone: a wrong step of the front end's wide search (±2 m,
+  /// ±90°) bends what follows by metres at once. Intel from scans alone 4.5 -> 1.1 m APE
+  /// (3 m or more: the same); with odometry 3 m accepted false closures on intel.
+  double scan_only_search_radius = 3.0;
+  double radius_growth = 0.05;       ///< m of radius per m between the two along the graph
   double max_search_radius = 5.0;    ///< m
   double angular_window_deg = 30.0;  ///< deg searched either side of the estimated rotation
   double attempt_distance = 1.0;     ///< m travelled between searches (bounds the work)
@@ -85,7 +92,6 @@ Factor loop_factor(std::size_t from, std::size_t to, const SE2& T_from_to,
 /// What a loop closer remembers, to be saved and restored.
 struct LoopCloserState {
   std::vector<StoredKeyframe> kept;
-  double travel_at_closure = 0.0;  ///< travel of the newest keyframe at the last closure
   double travel_at_search = -1e300;
   LoopStats stats;
 };
@@ -112,18 +118,25 @@ class LoopCloser {
 
   const std::vector<StoredKeyframe>& keyframes() const { return kept_; }
   const LoopStats& stats() const { return stats_; }
-  LoopCloserState state() const { return {kept_, travel_at_closure_, travel_at_search_, stats_}; }
+  LoopCloserState state() const { return {kept_, travel_at_search_, stats_}; }
   void restore(LoopCloserState state);
 
  private:
-  /// Kept keyframes within the search radius of the newest, nearest first, at most
+  /// A kept keyframe to verify, and the radius (m) it was found within.
+  struct Candidate {
+    std::size_t kept = 0;
+    double radius = 0.0;
+  };
+  /// Kept keyframes within their search radius of the newest, nearest first, at most
   /// loop.max_candidates, no two within one submap of each other.
-  std::vector<std::size_t> candidates(const PoseGraph& graph, std::size_t oldest_window_pose,
-                                      double radius) const;
-  /// Verifies the newest keyframe against the submap around kept keyframe `candidate`.
-  std::optional<LoopClosure> verify(const PoseGraph& graph, std::size_t candidate,
-                                    const PreparedScan& scan, double radius);
-  double search_radius() const;
+  std::vector<Candidate> candidates(const PoseGraph& graph, std::size_t oldest_window_pose) const;
+  /// For each kept keyframe, the metres between it and the newest along the shortest path
+  /// through kept keyframes in order (the distance travelled between them) and loop factors
+  /// (none): how far the two estimates may have drifted apart.
+  std::vector<double> graph_distances(const PoseGraph& graph) const;
+  /// Verifies the newest keyframe against the submap around `candidate`.
+  std::optional<LoopClosure> verify(const PoseGraph& graph, const Candidate& candidate,
+                                    const PreparedScan& scan);
 
   LoopSettings settings_;
   PreprocessSettings preprocess_;
@@ -132,7 +145,6 @@ class LoopCloser {
   double kernel_width_;
   const Parallel& parallel_;
   std::vector<StoredKeyframe> kept_;
-  double travel_at_closure_ = 0.0;  // travel of the newest keyframe at the last closure
   double travel_at_search_ = -1e300;
   LoopStats stats_;
 };

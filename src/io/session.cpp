@@ -429,7 +429,6 @@ std::string format_payload(const Pipeline& pipeline, const std::string& input) {
     w.f64(k.travel);
     write_map_scan(*k.scan, &w);
   }
-  w.f64(s.loops.travel_at_closure);
   w.f64(s.loops.travel_at_search);
   for (const std::size_t n :
        {s.loops.stats.searches, s.loops.stats.candidates, s.loops.stats.accepted})
@@ -529,7 +528,6 @@ Session parse_session(std::string_view bytes, const std::string& name) {
     k.scan = read_map_scan(loops);
     s.loops.kept.push_back(std::move(k));
   }
-  s.loops.travel_at_closure = loops.f64();
   s.loops.travel_at_search = loops.f64();
   for (std::size_t* n :
        {&s.loops.stats.searches, &s.loops.stats.candidates, &s.loops.stats.accepted})

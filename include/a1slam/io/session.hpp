@@ -15,7 +15,7 @@
 namespace a1slam::io {
 
 /// The format version this build writes and the newest it reads.
-inline constexpr std::uint32_t kSessionVersion = 3;
+inline constexpr std::uint32_t kSessionVersion = 4;
 
 struct Session {
   SlamConfig config;
