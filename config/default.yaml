@@ -109,6 +109,15 @@ loop:
   min_degeneracy: 0.05  # 0..1; a closure less constrained in some direction (a corridor) is rejected
   sigma_xy: 0.05  # m, sigma of a loop factor
   sigma_theta_deg: 1  # deg, sigma of a loop factor
+  place_search_every: 5  # m travelled between place searches, when no kept keyframe is in reach: the newest is tried at kept places anywhere, in every rotation (drift beyond any radius; 0: never)
+  place_spacing: 3  # m travelled between two places such a search tries
+  max_place_candidates: 64  # places tried per search; when there are more, a different share each time
+  place_linear_window: 1.5  # m searched around each place
+  place_min_score: 0.8  # 0..1, correlative score a place closure needs
+  place_max_ambiguity: 0.8  # the same as loop.max_ambiguity, for a place closure
+  place_confirm_travel: 3  # m travelled before the newest to the kept keyframe whose own search at the place must confirm a place closure ...
+  place_confirm_distance: 0.3  # ... m from where the closure and the path put it ...
+  place_confirm_angle_deg: 3  # ... and deg
 
 global:
   loop_kernel_width: 3  # sigmas of a loop factor's error at which Dynamic Covariance Scaling starts to weigh it down
@@ -119,6 +128,8 @@ global:
   chain_sigma_xy_per_m: 0.02  # ... plus this per m apart
   chain_sigma_theta_deg: 0.05  # deg, the same for rotation ...
   chain_sigma_theta_per_rad: 0.01  # ... plus this per rad turned
+  weak_link_registrations: 2  # a link over a keyframe registered against at most this many window keyframes, with no odometry, is weak ...
+  weak_link_scale: 20  # ... and its sigmas are this many times larger: closures bend the path where the front end was unsure
   background: true  # solve after closures on a thread of its own, so the per-scan pose never waits, and move the poses when it finishes; false: at once (deterministic)
 
 solver:

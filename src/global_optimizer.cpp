@@ -41,6 +41,9 @@ void validate(const GlobalSettings& s) {
   require(positive(s.chain_sigma_theta_deg), "global.chain_sigma_theta_deg", "must be > 0");
   require(non_negative(s.chain_sigma_theta_per_rad), "global.chain_sigma_theta_per_rad",
           "must be >= 0");
+  require(s.weak_link_registrations >= 0, "global.weak_link_registrations", "must be >= 0");
+  require(s.weak_link_scale >= 1.0 && std::isfinite(s.weak_link_scale), "global.weak_link_scale",
+          "must be >= 1");
 }
 
 GlobalOptimizer::GlobalOptimizer(const GlobalSettings& settings, const SolverSettings& solver)
@@ -117,6 +120,27 @@ GlobalReport GlobalOptimizer::optimize_kept(PoseGraph& graph, const std::vector<
   return report;
 }
 
+std::vector<bool> GlobalOptimizer::weak_keyframes(const PoseGraph& graph) const {
+  const auto limit = static_cast<std::size_t>(settings_.weak_link_registrations);
+  std::vector<bool> weak(graph.size(), false);
+  // Only keyframes: later scans register against them alone, so they carry the path (a scan
+  // standing still has no factors at all). The first keyframes had no more to register with.
+  std::size_t keyframes = 0;
+  for (std::size_t pose = 0; pose < graph.size(); ++pose) {
+    if (!graph.keyframe(pose) || keyframes++ <= limit) continue;
+    std::size_t registrations = 0;
+    bool odometry = false;
+    for (const std::size_t f : graph.factors_of(pose)) {
+      const Factor& factor = graph.factors()[f];
+      if (factor.to != pose) continue;
+      registrations += factor.kind == FactorKind::skip ? 1 : 0;
+      odometry = odometry || factor.kind == FactorKind::odometry;
+    }
+    weak[pose] = !odometry && registrations <= limit;
+  }
+  return weak;
+}
+
 KeptProblem GlobalOptimizer::copy_kept(const PoseGraph& graph, std::vector<std::size_t> kept,
                                        const std::vector<std::size_t>& loop_ids,
                                        std::size_t first_new_factor) const {
@@ -135,6 +159,7 @@ KeptProblem GlobalOptimizer::copy_kept(const PoseGraph& graph, std::vector<std::
   anchor.measurement = graph.pose(0);
   anchor.information = information_from_sigmas(1e-4, 1e-4, 1e-5);
   reduced.add_factor(anchor);
+  const std::vector<bool> weak = weak_keyframes(graph);
   for (std::size_t i = 0; i + 1 < kept.size(); ++i) {
     Factor link;
     link.kind = FactorKind::skip;
@@ -146,7 +171,12 @@ KeptProblem GlobalOptimizer::copy_kept(const PoseGraph& graph, std::vector<std::
     const double sigma_xy = settings_.chain_sigma_xy + settings_.chain_sigma_xy_per_m * apart;
     const double sigma_theta =
         settings_.chain_sigma_theta_deg * kRadPerDeg + settings_.chain_sigma_theta_per_rad * turned;
-    link.information = information_from_sigmas(sigma_xy, sigma_xy, sigma_theta);
+    const bool weak_step = std::any_of(weak.begin() + static_cast<std::ptrdiff_t>(kept[i] + 1),
+                                       weak.begin() + static_cast<std::ptrdiff_t>(kept[i + 1] + 1),
+                                       [](bool w) { return w; });
+    const double scale = weak_step ? settings_.weak_link_scale : 1.0;
+    link.information =
+        information_from_sigmas(scale * sigma_xy, scale * sigma_xy, scale * sigma_theta);
     reduced.add_factor(link);
   }
   problem.first_graduated = reduced.factors().size();

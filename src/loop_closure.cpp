@@ -24,6 +24,8 @@ const char* to_string(LoopRejection rejection) {
       return "few inliers";
     case LoopRejection::poor_fit:
       return "poor fit";
+    case LoopRejection::unconfirmed:
+      return "unconfirmed";
     case LoopRejection::degenerate:
       return "degenerate";
   }
@@ -58,6 +60,15 @@ void validate(const LoopSettings& s) {
   require(share(s.min_degeneracy), "min_degeneracy", "must be in 0..1");
   require(positive(s.sigma_xy), "sigma_xy", "must be > 0");
   require(positive(s.sigma_theta_deg), "sigma_theta_deg", "must be > 0");
+  require(non_negative(s.place_search_every), "place_search_every", "must be >= 0");
+  require(positive(s.place_spacing), "place_spacing", "must be > 0");
+  require(s.max_place_candidates >= 1, "max_place_candidates", "must be >= 1");
+  require(positive(s.place_linear_window), "place_linear_window", "must be > 0");
+  require(share(s.place_min_score), "place_min_score", "must be in 0..1");
+  require(share(s.place_max_ambiguity), "place_max_ambiguity", "must be in 0..1");
+  require(positive(s.place_confirm_travel), "place_confirm_travel", "must be > 0");
+  require(positive(s.place_confirm_distance), "place_confirm_distance", "must be > 0");
+  require(positive(s.place_confirm_angle_deg), "place_confirm_angle_deg", "must be > 0");
 }
 
 LoopCloser::LoopCloser(const LoopSettings& loop, const PreprocessSettings& preprocess,
@@ -151,14 +162,49 @@ std::vector<LoopClosure> LoopCloser::add(const PoseGraph& graph, std::size_t pos
   std::vector<LoopClosure> accepted;
   if (!settings_.enabled || travel - travel_at_search_ < settings_.attempt_distance)
     return accepted;
+  const double every = settings_.place_search_every;
+  const bool place_search_due =
+      every > 0.0 && std::floor(travel_at_search_ / every) != std::floor(travel / every);
   travel_at_search_ = travel;
   ++stats_.searches;
-  for (const Candidate& candidate : candidates(graph, oldest_window_pose)) {
+  std::vector<Candidate> tried = candidates(graph, oldest_window_pose);
+  if (tried.empty() && place_search_due) {
+    tried = place_candidates(oldest_window_pose, static_cast<std::size_t>(travel / every));
+    if (!tried.empty()) ++stats_.place_searches;
+  }
+  for (const Candidate& candidate : tried) {
     ++stats_.candidates;
-    if (auto closure = verify(graph, candidate, scan)) accepted.push_back(*closure);
+    if (auto closure = verify(graph, candidate, scan)) {
+      accepted.push_back(*closure);
+      if (candidate.place) ++stats_.place_accepted;
+    }
   }
   stats_.accepted += accepted.size();
   return accepted;
+}
+
+bool LoopCloser::confirmed(const PoseGraph& graph, const CorrelativeTarget& place,
+                           const SE2& T_place_newest) const {
+  const StoredKeyframe& newest = kept_.back();
+  // The latest kept keyframe loop.place_confirm_travel or more before the newest.
+  std::size_t earlier = kept_.size() - 1;
+  while (earlier > 0 && newest.travel - kept_[earlier].travel < settings_.place_confirm_travel)
+    --earlier;
+  if (newest.travel - kept_[earlier].travel < settings_.place_confirm_travel) return false;
+  const SE2 expected =
+      T_place_newest * graph.pose(newest.pose).between(graph.pose(kept_[earlier].pose));
+  std::vector<Eigen::Vector2d> points;
+  for (const auto& p : kept_[earlier].scan->points) points.push_back(p.cast<double>());
+  const CorrelativeMatch m = match(place, points, expected);
+  if (!m.found) return false;
+  const SE2 off = expected.between(m.T_target_source);
+  return off.translation().norm() <= settings_.place_confirm_distance &&
+         std::abs(off.theta()) <= settings_.place_confirm_angle_deg * kRadPerDeg;
+}
+
+bool LoopCloser::may_close(std::size_t i, std::size_t oldest_window_pose) const {
+  return i + 1 < kept_.size() && kept_[i].pose < oldest_window_pose &&
+         kept_.back().travel - kept_[i].travel >= settings_.min_travel;
 }
 
 std::vector<LoopCloser::Candidate> LoopCloser::candidates(const PoseGraph& graph,
@@ -172,9 +218,8 @@ std::vector<LoopCloser::Candidate> LoopCloser::candidates(const PoseGraph& graph
   });
   const double base = odometry ? settings_.search_radius : settings_.scan_only_search_radius;
   std::vector<std::pair<double, Candidate>> near;  // (distance, candidate)
-  for (std::size_t i = 0; i + 1 < kept_.size(); ++i) {
+  for (std::size_t i = 0; may_close(i, oldest_window_pose); ++i) {
     const StoredKeyframe& k = kept_[i];
-    if (k.pose >= oldest_window_pose || newest.travel - k.travel < settings_.min_travel) break;
     const double radius =
         std::min(settings_.max_search_radius, base + settings_.radius_growth * along[i]);
     const double distance = (graph.pose(k.pose).translation() - at).norm();
@@ -193,6 +238,25 @@ std::vector<LoopCloser::Candidate> LoopCloser::candidates(const PoseGraph& graph
     chosen.push_back(candidate);
     if (chosen.size() >= static_cast<std::size_t>(settings_.max_candidates)) break;
   }
+  return chosen;
+}
+
+std::vector<LoopCloser::Candidate> LoopCloser::place_candidates(std::size_t oldest_window_pose,
+                                                                std::size_t turn) const {
+  std::vector<std::size_t> places;
+  double last_travel = -std::numeric_limits<double>::infinity();
+  for (std::size_t i = 0; may_close(i, oldest_window_pose); ++i) {
+    if (kept_[i].travel - last_travel < settings_.place_spacing) continue;
+    last_travel = kept_[i].travel;
+    places.push_back(i);
+  }
+  // Every stride-th place, a different share each turn: the work per search stays bounded
+  // however long the run, and successive searches still reach every place.
+  const auto most = static_cast<std::size_t>(settings_.max_place_candidates);
+  const std::size_t stride = (places.size() + most - 1) / most;
+  std::vector<Candidate> chosen;
+  for (std::size_t j = stride > 0 ? turn % stride : 0; j < places.size(); j += stride)
+    chosen.push_back({places[j], settings_.place_linear_window, true});
   return chosen;
 }
 
@@ -219,16 +283,26 @@ std::optional<LoopClosure> LoopCloser::verify(const PoseGraph& graph, const Cand
   }
   CorrelativeSettings search = correlative_;
   search.linear_window = candidate.radius;
-  const SE2 prior = frame.between(graph.pose(kept_.back().pose));
-  const CorrelativeMatch m = match(CorrelativeTarget(points, search), scan.points, prior);
+  SE2 prior = frame.between(graph.pose(kept_.back().pose));
+  double max_ambiguity = settings_.max_ambiguity;
+  if (candidate.place) {  // on the place itself, in every rotation
+    prior = SE2(0.0, 0.0, prior.theta());
+    search.angular_window_deg = 180.0;
+    search.min_score = settings_.place_min_score;
+    max_ambiguity = settings_.place_max_ambiguity;
+  }
+  const CorrelativeTarget grid(points, search);
+  const CorrelativeMatch m = match(grid, scan.points, prior);
   if (!m.found) return reject(LoopRejection::weak);
-  if (m.distinct_score > settings_.max_ambiguity * m.score) return reject(LoopRejection::ambiguous);
+  if (m.distinct_score > max_ambiguity * m.score) return reject(LoopRejection::ambiguous);
   const PreparedScan target = prepare_submap(sweeps, preprocess_);
   const RegistrationResult r = register_scans(target, scan, m.T_target_source, gicp_, &parallel_);
   if (!r.ok()) return reject(LoopRejection::not_refined);
   if (r.inlier_ratio < settings_.min_inlier_ratio) return reject(LoopRejection::few_inliers);
   if (r.fitness > settings_.max_fitness) return reject(LoopRejection::poor_fit);
   if (r.degeneracy < settings_.min_degeneracy) return reject(LoopRejection::degenerate);
+  if (candidate.place && !confirmed(graph, grid, r.T_target_source))
+    return reject(LoopRejection::unconfirmed);
   LoopClosure closure;
   closure.factor = loop_factor(kept_[centre].pose, kept_.back().pose, r.T_target_source, settings_,
                                kernel_width_);

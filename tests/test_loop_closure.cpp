@@ -312,7 +312,8 @@ TEST(LoopClosure, BackgroundSolvesAreCarriedInLaterAndKeepTheAccuracy) {
 // loop.radius_growth per metre between the two along the graph, where a loop factor is a
 // shortcut of no length.
 std::size_t candidates_returning_to_the_start(bool odometry, bool linked_by_closure) {
-  const LoopSettings settings;  // 1.5 / 3 m, 0.05 per m: 2.7 / 4.2 m when unlinked here
+  LoopSettings settings;              // 1.5 / 3 m, 0.05 per m: 2.7 / 4.2 m when unlinked here
+  settings.place_search_every = 0.0;  // the radius alone
   const Parallel parallel;
   LoopCloser closer(settings, {}, {}, {}, 3.0, parallel);
   const sim::World office = sim::office();
@@ -348,6 +349,110 @@ TEST(LoopCloser, SearchesFurtherFromScansAloneAndNearerAlongClosures) {
   EXPECT_GT(candidates_returning_to_the_start(false, false), 0u) << "4.2 m from scans alone";
   EXPECT_EQ(candidates_returning_to_the_start(false, true), 0u)
       << "a closure brings the start within 0.5 m along the graph: 3 m radius";
+}
+
+// A place search. Kept keyframes 0.5 m apart along the office's top corridor (16 m, from its
+// corner), then the robot, come back, 3.5 m before the newest and at the newest, truly near
+// the corner again, but estimated 10 m away in the bottom corridor, beyond every radius. A
+// place search at every search.
+struct PlaceSearch {
+  std::vector<LoopClosure> closures;  ///< accepted for the newest
+  LoopStats stats;
+};
+const SE2 kCornerPlace(-9.0, 5.0, 0.0);       // the first kept keyframe
+const SE2 kBackAtTheCorner(-8.6, 4.7, 3.05);  // where the newest truly is
+PlaceSearch search_from_far_away(LoopSettings settings, double confirming_error) {
+  if (settings.place_search_every > 0.0) settings.place_search_every = 1.0;  // at every search
+  const Parallel parallel;
+  LoopCloser closer(settings, {}, {}, {}, 3.0, parallel);
+  const sim::World office = sim::office();
+  std::vector<SE2> truth;
+  for (int i = 0; i <= 32; ++i) truth.push_back(kCornerPlace * SE2(0.5 * i, 0.0, 0.0));
+  const SE2 confirming = kBackAtTheCorner * SE2(-3.5, 0.0, 0.0);  // came from there
+  truth.push_back(confirming);
+  truth.push_back(kBackAtTheCorner);
+  const SE2 drifted(-6.0, -5.0, 0.5);  // the newest's estimate
+  const SE2 step = confirming.between(kBackAtTheCorner) * SE2(confirming_error, 0.0, 0.0);
+  PoseGraph g;
+  PlaceSearch out;
+  for (std::size_t i = 0; i < truth.size(); ++i) {
+    const bool newest = i + 1 == truth.size(), before = i + 2 == truth.size();
+    const SE2 estimate = newest ? drifted : before ? drifted * step.inverse() : truth[i];
+    const std::size_t pose = g.add_pose(static_cast<double>(i), estimate, true);
+    if (i > 0) {
+      Factor skip;
+      skip.from = pose - 1, skip.to = pose;
+      skip.measurement = g.pose(pose - 1).between(estimate);
+      g.add_factor(skip);
+    }
+    const Scan raw = test::static_scan(office, truth[i]);
+    const PreparedScan scan = preprocess(raw, {});
+    out.closures = closer.add(
+        g, pose, scan, std::make_shared<const MapScan>(make_map_scan(raw, scan.points)), pose);
+  }
+  out.stats = closer.stats();
+  return out;
+}
+
+TEST(LoopCloser, APlaceSearchFindsWhereTheRobotIsBeyondEveryRadius) {
+  const PlaceSearch found = search_from_far_away({}, 0.0);
+  ASSERT_EQ(found.closures.size(), 1u);
+  EXPECT_EQ(found.stats.accepted, 1u) << "nothing before: the corridor looks alike along it";
+  EXPECT_EQ(found.stats.place_accepted, 1u);
+  EXPECT_GE(found.stats.place_searches, 7u) << "from 10 m along the corridor on";
+  const Factor& f = found.closures.front().factor;
+  EXPECT_EQ(f.from, 0u) << "the corner's place";
+  const SE2 error = kCornerPlace.between(kBackAtTheCorner).between(f.measurement);
+  EXPECT_LT(error.translation().norm(), 0.05);
+  EXPECT_LT(std::abs(error.theta()), 1.0 * kRadPerDeg);
+
+  const PlaceSearch unconfirmed = search_from_far_away({}, 0.6);  // the path between is wrong
+  EXPECT_TRUE(unconfirmed.closures.empty());
+  EXPECT_GE(unconfirmed.stats.rejected.at(LoopRejection::unconfirmed), 1u);
+
+  LoopSettings never;
+  never.place_search_every = 0.0;
+  const PlaceSearch radius_alone = search_from_far_away(never, 0.0);
+  EXPECT_TRUE(radius_alone.closures.empty());
+  EXPECT_EQ(radius_alone.stats.place_searches, 0u);
+}
+
+// A lap of the rectangle whose front end guessed one step 15° wrong (a wide search with one
+// registration), every other keyframe registered against the three before it; one closure
+// back at the start. A weak link takes the whole turn there and the poses either side stay
+// true; links alike spread it round the lap.
+double lap_error_after_one_closure(double weak_link_scale) {
+  const std::vector<SE2> truth = two_laps();
+  const std::size_t wrong = kLap / 2, last = kLap;
+  PoseGraph g;
+  SE2 estimate = truth[0];
+  for (std::size_t i = 0; i <= last; ++i) {
+    if (i > 0)
+      estimate = estimate * (i == wrong ? drifted_step(truth, i, 15.0 * kRadPerDeg)
+                                        : truth[i - 1].between(truth[i]));
+    g.add_pose(static_cast<double>(i), estimate, true);
+    for (std::size_t back = 1; back <= (i == wrong ? 1u : 3u) && back <= i; ++back) {
+      Factor skip;
+      skip.from = i - back, skip.to = i;
+      skip.measurement = g.pose(i - back).between(estimate);
+      g.add_factor(skip);
+    }
+  }
+  g.add_factor(loop(0, last, truth[0].between(truth[last]), RobustKernel::dcs, 3.0));
+  std::vector<std::size_t> kept;
+  for (std::size_t i = 0; i <= last; ++i) kept.push_back(i);
+  GlobalSettings settings;
+  settings.weak_link_scale = weak_link_scale;
+  GlobalOptimizer(settings, {}).optimize_kept(g, kept, 0);
+  return max_error(g, std::vector<SE2>(truth.begin(), truth.begin() + last + 1));
+}
+
+TEST(GlobalOptimizer, AClosureBendsTheLapAtItsWeakLink) {
+  const double weak = lap_error_after_one_closure(GlobalSettings{}.weak_link_scale);
+  const double alike = lap_error_after_one_closure(1.0);
+  EXPECT_LT(weak, 0.02) << alike;
+  EXPECT_GT(alike, 0.2) << "links alike spread the turn round the lap";
+  EXPECT_GT(alike, 10.0 * weak);
 }
 
 }  // namespace

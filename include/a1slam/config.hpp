@@ -221,6 +221,22 @@ void visit_fields(Config& c, Visitor&& v) {
     "0..1; a closure less constrained in some direction (a corridor) is rejected");
   v("loop.sigma_xy", l.sigma_xy, "m, sigma of a loop factor");
   v("loop.sigma_theta_deg", l.sigma_theta_deg, "deg, sigma of a loop factor");
+  v("loop.place_search_every", l.place_search_every,
+    "m travelled between place searches, when no kept keyframe is in reach: the newest is "
+    "tried at kept places anywhere, in every rotation (drift beyond any radius; 0: never)");
+  v("loop.place_spacing", l.place_spacing, "m travelled between two places such a search tries");
+  v("loop.max_place_candidates", l.max_place_candidates,
+    "places tried per search; when there are more, a different share each time");
+  v("loop.place_linear_window", l.place_linear_window, "m searched around each place");
+  v("loop.place_min_score", l.place_min_score, "0..1, correlative score a place closure needs");
+  v("loop.place_max_ambiguity", l.place_max_ambiguity,
+    "the same as loop.max_ambiguity, for a place closure");
+  v("loop.place_confirm_travel", l.place_confirm_travel,
+    "m travelled before the newest to the kept keyframe whose own search at the place must "
+    "confirm a place closure ...");
+  v("loop.place_confirm_distance", l.place_confirm_distance,
+    "... m from where the closure and the path put it ...");
+  v("loop.place_confirm_angle_deg", l.place_confirm_angle_deg, "... and deg");
   auto& gl = c.global;
   v("global.loop_kernel_width", gl.loop_kernel_width,
     "sigmas of a loop factor's error at which Dynamic Covariance Scaling starts to weigh it down");
@@ -237,6 +253,12 @@ void visit_fields(Config& c, Visitor&& v) {
   v("global.chain_sigma_theta_deg", gl.chain_sigma_theta_deg, "deg, the same for rotation ...");
   v("global.chain_sigma_theta_per_rad", gl.chain_sigma_theta_per_rad,
     "... plus this per rad turned");
+  v("global.weak_link_registrations", gl.weak_link_registrations,
+    "a link over a keyframe registered against at most this many window keyframes, with no "
+    "odometry, is weak ...");
+  v("global.weak_link_scale", gl.weak_link_scale,
+    "... and its sigmas are this many times larger: closures bend the path where the front "
+    "end was unsure");
   v("global.background", gl.background,
     "solve after closures on a thread of its own, so the per-scan pose never waits, and move "
     "the poses when it finishes; false: at once (deterministic)");

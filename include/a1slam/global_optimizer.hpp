@@ -28,6 +28,14 @@ struct GlobalSettings {
   double chain_sigma_xy_per_m = 0.02;
   double chain_sigma_theta_deg = 0.05;  ///< deg, plus chain_sigma_theta_per_rad per rad turned
   double chain_sigma_theta_per_rad = 0.01;
+  /// A link over a keyframe registered against at most this many window keyframes, with no
+  /// odometry, is a step the front end was unsure of (a wide search's guess, a motion-only
+  /// scan; not the run's first keyframes, which had no more to register with): its
+  /// sigmas are weak_link_scale times larger, so that closures bend the path there instead of
+  /// spreading the error over the whole loop (scale 1: every link alike). Together with place
+  /// closures fhw from scans alone 12.3 -> 0.67 m APE; place closures alone 11.8.
+  int weak_link_registrations = 2;
+  double weak_link_scale = 20.0;
   /// Solve after closures on a thread of its own, on a snapshot of the kept keyframes, so the
   /// per-scan pose never waits; when it finishes, every pose, the window and the online pose
   /// with them, moves by its kept keyframe's correction. false: solve at once on the scan's
@@ -91,6 +99,9 @@ class GlobalOptimizer {
   double loop_weight(const PoseGraph& graph, std::size_t id) const;
 
  private:
+  /// For each pose, whether it is a keyframe global.weak_link_registrations calls weak.
+  std::vector<bool> weak_keyframes(const PoseGraph& graph) const;
+
   GlobalSettings settings_;
   SolverSettings solver_;
   SparseSolver sparse_;

@@ -2,8 +2,10 @@
 // window by distance and rotation (for closures and the map); each new one is compared with
 // the kept keyframes near its estimate, each within a radius that grows with the distance
 // between the two along the graph (kept keyframes in order and accepted closures): the drift
-// a closure between them has to undo. A candidate is verified by the correlative matcher against a
-// local submap around it (several consecutive keyframes), refined by GICP and tested before it
+// a closure between them has to undo. Drift beyond any radius is met by a place search: every
+// few metres with no candidate in reach, the newest is tried at kept places all along the path,
+// in any orientation. A candidate is verified by the correlative matcher against a local
+// submap around it (several consecutive keyframes), refined by GICP and tested before it
 // becomes a loop factor; every rejection is counted by its reason.
 #pragma once
 
@@ -47,6 +49,26 @@ struct LoopSettings {
   double min_degeneracy = 0.05;   ///< a closure less constrained in some direction is rejected
   double sigma_xy = 0.05;         ///< m, loop factor sigma
   double sigma_theta_deg = 1.0;   ///< deg, loop factor sigma
+  /// Place search, for drift no radius covers (a long run from the scans alone): every this
+  /// many m travelled with no kept keyframe in reach of the newest, it is tried at kept places
+  /// anywhere, as if it stood on each (0: never). With global.weak_link_*: fhw from scans alone
+  /// 12.3 -> 0.67 m APE.
+  double place_search_every = 5.0;
+  double place_spacing = 3.0;        ///< m travelled between two kept places such a search tries
+  int max_place_candidates = 64;     ///< places tried per search; more: a different share each time
+  double place_linear_window = 1.5;  ///< m searched around each place (every rotation)
+  /// Correlative score and ambiguity a place closure needs: stricter than near ones, as
+  /// nothing but the scans say the robot is there (0.65 admitted a false one on aces).
+  double place_min_score = 0.8;
+  double place_max_ambiguity = 0.8;
+  /// A place closure is confirmed by the kept keyframe this many m travelled before the newest:
+  /// its own search at the place, in every rotation, must put it within place_confirm_distance
+  /// and place_confirm_angle_deg of where the newest's match and the path between them do. A
+  /// look-alike corridor or room matches one scan, rarely two from different spots (in the
+  /// symmetric office all nine accepted unconfirmed were false).
+  double place_confirm_travel = 3.0;
+  double place_confirm_distance = 0.3;  ///< m
+  double place_confirm_angle_deg = 3.0;
 };
 
 /// Why a candidate did not become a loop closure.
@@ -57,6 +79,7 @@ enum class LoopRejection : std::uint8_t {
   few_inliers,  ///< below loop.min_inlier_ratio
   poor_fit,     ///< above loop.max_fitness
   degenerate,   ///< below loop.min_degeneracy (a corridor)
+  unconfirmed,  ///< a place closure the keyframe before did not confirm (loop.place_confirm_*)
 };
 const char* to_string(LoopRejection rejection);
 
@@ -71,6 +94,8 @@ struct LoopStats {
   std::size_t searches = 0;    ///< times candidates were looked for
   std::size_t candidates = 0;  ///< verified
   std::size_t accepted = 0;
+  std::size_t place_searches = 0;  ///< of the searches, those that tried places anywhere
+  std::size_t place_accepted = 0;  ///< of the accepted, those found so
   std::map<LoopRejection, std::size_t> rejected;
 };
 
@@ -122,14 +147,26 @@ class LoopCloser {
   void restore(LoopCloserState state);
 
  private:
-  /// A kept keyframe to verify, and the radius (m) it was found within.
+  /// A kept keyframe to verify, and the radius (m) searched around the newest's estimate, or
+  /// around the place itself for a place search (`place`: every rotation, no estimate).
   struct Candidate {
     std::size_t kept = 0;
     double radius = 0.0;
+    bool place = false;
   };
   /// Kept keyframes within their search radius of the newest, nearest first, at most
   /// loop.max_candidates, no two within one submap of each other.
   std::vector<Candidate> candidates(const PoseGraph& graph, std::size_t oldest_window_pose) const;
+  /// Kept keyframes loop.place_spacing apart along the path, at most loop.max_place_candidates
+  /// of them (every k-th, starting where `turn` says, when there are more).
+  std::vector<Candidate> place_candidates(std::size_t oldest_window_pose, std::size_t turn) const;
+  /// Whether kept keyframe `i` may close a loop with the newest (older than the window and
+  /// loop.min_travel behind it). Kept keyframes are in order: once one may not, none after may.
+  bool may_close(std::size_t i, std::size_t oldest_window_pose) const;
+  /// Whether the kept keyframe loop.place_confirm_travel before the newest matches `place`
+  /// where the newest's pose there (`T_place_newest`) and the path between them put it.
+  bool confirmed(const PoseGraph& graph, const CorrelativeTarget& place,
+                 const SE2& T_place_newest) const;
   /// For each kept keyframe, the metres between it and the newest along the shortest path
   /// through kept keyframes in order (the distance travelled between them) and loop factors
   /// (none): how far the two estimates may have drifted apart.

@@ -123,10 +123,11 @@ std::string format_stats_json(const Pipeline& pipeline, const RunInfo& info) {
   j["sweep"] = {{"inferred_scans", s.inferred_sweeps}, {"inferred_time_s", s.inferred_sweep_time}};
   const LoopStats& loops = pipeline.loop_stats();
   j["loops"] = {
-      {"kept_keyframes", s.kept_keyframes},    {"searches", loops.searches},
-      {"candidates", loops.candidates},        {"accepted", loops.accepted},
-      {"rejected", by_name(loops.rejected)},   {"outliers_in_graph", s.last_global.outliers},
-      {"global_solves", s.global_solves},      {"global_solve_seconds", s.global_seconds},
+      {"kept_keyframes", s.kept_keyframes},     {"searches", loops.searches},
+      {"candidates", loops.candidates},         {"accepted", loops.accepted},
+      {"place_searches", loops.place_searches}, {"place_accepted", loops.place_accepted},
+      {"rejected", by_name(loops.rejected)},    {"outliers_in_graph", s.last_global.outliers},
+      {"global_solves", s.global_solves},       {"global_solve_seconds", s.global_seconds},
       {"global_lag_scans", s.global_lag_scans}};
   j["graph"] = {{"poses", pipeline.graph().size()}, {"factors", pipeline.graph().factors().size()}};
   if (!info.continued.session.empty()) {

@@ -168,7 +168,7 @@ constexpr RegistrationStatus kLastStatus = RegistrationStatus::implausible;
 constexpr ScanRejection kLastRejection = ScanRejection::too_few_points;
 constexpr Anchor kLastAnchor = Anchor::yaw_search;
 constexpr CorrelativeOutcome kLastCorrelative = CorrelativeOutcome::refused;
-constexpr LoopRejection kLastLoopRejection = LoopRejection::degenerate;
+constexpr LoopRejection kLastLoopRejection = LoopRejection::unconfirmed;
 
 void write_graph(const PoseGraph& g, Writer* w) {
   w->u64(g.size());
@@ -431,7 +431,8 @@ std::string format_payload(const Pipeline& pipeline, const std::string& input) {
   }
   w.f64(s.loops.travel_at_search);
   for (const std::size_t n :
-       {s.loops.stats.searches, s.loops.stats.candidates, s.loops.stats.accepted})
+       {s.loops.stats.searches, s.loops.stats.candidates, s.loops.stats.accepted,
+        s.loops.stats.place_searches, s.loops.stats.place_accepted})
     w.u64(n);
   w.counts(s.loops.stats.rejected);
   out.section(tag("LOOP"), w);
@@ -530,7 +531,8 @@ Session parse_session(std::string_view bytes, const std::string& name) {
   }
   s.loops.travel_at_search = loops.f64();
   for (std::size_t* n :
-       {&s.loops.stats.searches, &s.loops.stats.candidates, &s.loops.stats.accepted})
+       {&s.loops.stats.searches, &s.loops.stats.candidates, &s.loops.stats.accepted,
+        &s.loops.stats.place_searches, &s.loops.stats.place_accepted})
     *n = loops.u64();
   s.loops.stats.rejected = loops.counts(kLastLoopRejection);
   loops.expect_end();
