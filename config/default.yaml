@@ -113,7 +113,8 @@ loop:
   place_spacing: 3  # m travelled between two places such a search tries
   max_place_candidates: 64  # places tried per search; when there are more, a different share each time
   place_linear_window: 1.5  # m searched around each place
-  place_min_score: 0.8  # 0..1, correlative score a place closure needs
+  place_resolution: 0.1  # m, finest cell of a place's likelihood grid (coarser than correlative.resolution: the grids span the places' scans)
+  place_min_score: 0.75  # 0..1, correlative score a place closure needs
   place_max_ambiguity: 0.8  # the same as loop.max_ambiguity, for a place closure
   place_confirm_travel: 3  # m travelled before the newest to the kept keyframe whose own search at the place must confirm a place closure ...
   place_confirm_distance: 0.3  # ... m from where the closure and the path put it ...

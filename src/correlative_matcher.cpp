@@ -423,30 +423,26 @@ CorrelativeTarget::CorrelativeTarget(const std::vector<Eigen::Vector2d>& points,
   }
   // Level h holds the maximum of level h−1 over 2×2 of its own cells 2^(h−1) apart, so over
   // 2^h × 2^h finest cells: along rows into level h, then along its columns in place (row y
-  // takes row y + s, which is not yet changed).
+  // takes row y + s, which is not yet changed). The sizes are local: a byte store may alias a
+  // member, which would reload it per cell and keep the loops from vectorising (they were
+  // half of building a place's grid).
+  const std::size_t width = width_, height = height_;
   for (std::size_t h = 1; h < static_cast<std::size_t>(levels_); ++h) {
     const std::size_t s = std::size_t{1} << (h - 1);
     const std::uint8_t* prev = cells_.get() + (h - 1) * cells;
     std::uint8_t* level = cells_.get() + h * cells;
-    for (std::size_t y = 0; y < height_; ++y) {
-      const std::uint8_t* in = prev + y * width_;
-      std::uint8_t* out = level + y * width_;
-      for (std::size_t x = 0; x + s < width_; ++x) out[x] = std::max(in[x], in[x + s]);
-      for (std::size_t x = width_ > s ? width_ - s : 0; x < width_; ++x) out[x] = in[x];
+    for (std::size_t y = 0; y < height; ++y) {
+      const std::uint8_t* in = prev + y * width;
+      std::uint8_t* out = level + y * width;
+      for (std::size_t x = 0; x + s < width; ++x) out[x] = std::max(in[x], in[x + s]);
+      for (std::size_t x = width > s ? width - s : 0; x < width; ++x) out[x] = in[x];
     }
-    for (std::size_t y = 0; y + s < height_; ++y) {
-      std::uint8_t* out = level + y * width_;
-      const std::uint8_t* below = level + (y + s) * width_;
-      for (std::size_t x = 0; x < width_; ++x) out[x] = std::max(out[x], below[x]);
+    for (std::size_t y = 0; y + s < height; ++y) {
+      std::uint8_t* out = level + y * width;
+      const std::uint8_t* below = level + (y + s) * width;
+      for (std::size_t x = 0; x < width; ++x) out[x] = std::max(out[x], below[x]);
     }
   }
-}
-
-Eigen::Vector2i CorrelativeTarget::cell(const Eigen::Vector2d& point) const {
-  const Eigen::Vector2d c = ((point - origin_) / settings_.resolution).array().floor();
-  // Far outside any grid (or not finite): a cell that reads as empty.
-  if (!(c.cwiseAbs().maxCoeff() < 1e9)) return {-(1 << 30), -(1 << 30)};
-  return c.cast<int>();
 }
 
 const std::uint8_t* CorrelativeTarget::level(int level) const {

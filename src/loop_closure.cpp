@@ -64,6 +64,7 @@ void validate(const LoopSettings& s) {
   require(positive(s.place_spacing), "place_spacing", "must be > 0");
   require(s.max_place_candidates >= 1, "max_place_candidates", "must be >= 1");
   require(positive(s.place_linear_window), "place_linear_window", "must be > 0");
+  require(positive(s.place_resolution), "place_resolution", "must be > 0");
   require(share(s.place_min_score), "place_min_score", "must be in 0..1");
   require(share(s.place_max_ambiguity), "place_max_ambiguity", "must be in 0..1");
   require(positive(s.place_confirm_travel), "place_confirm_travel", "must be > 0");
@@ -172,12 +173,17 @@ std::vector<LoopClosure> LoopCloser::add(const PoseGraph& graph, std::size_t pos
     tried = place_candidates(oldest_window_pose, static_cast<std::size_t>(travel / every));
     if (!tried.empty()) ++stats_.place_searches;
   }
-  for (const Candidate& candidate : tried) {
+  std::vector<Verdict> verdicts(tried.size());
+  parallel_.for_each(tried.size(),
+                     [&](std::size_t i) { verdicts[i] = verify(graph, tried[i], scan); });
+  for (std::size_t i = 0; i < tried.size(); ++i) {  // counted in order: the same on any threads
     ++stats_.candidates;
-    if (auto closure = verify(graph, candidate, scan)) {
-      accepted.push_back(*closure);
-      if (candidate.place) ++stats_.place_accepted;
+    if (!verdicts[i].closure) {
+      ++stats_.rejected[verdicts[i].rejection];
+      continue;
     }
+    accepted.push_back(*verdicts[i].closure);
+    if (tried[i].place) ++stats_.place_accepted;
   }
   stats_.accepted += accepted.size();
   return accepted;
@@ -195,7 +201,7 @@ bool LoopCloser::confirmed(const PoseGraph& graph, const CorrelativeTarget& plac
       T_place_newest * graph.pose(newest.pose).between(graph.pose(kept_[earlier].pose));
   std::vector<Eigen::Vector2d> points;
   for (const auto& p : kept_[earlier].scan->points) points.push_back(p.cast<double>());
-  const CorrelativeMatch m = match(place, points, expected);
+  const CorrelativeMatch m = match(place, points, expected, {0, 1.0});  // the best alone
   if (!m.found) return false;
   const SE2 off = expected.between(m.T_target_source);
   return off.translation().norm() <= settings_.place_confirm_distance &&
@@ -260,12 +266,9 @@ std::vector<LoopCloser::Candidate> LoopCloser::place_candidates(std::size_t olde
   return chosen;
 }
 
-std::optional<LoopClosure> LoopCloser::verify(const PoseGraph& graph, const Candidate& candidate,
-                                              const PreparedScan& scan) {
-  const auto reject = [&](LoopRejection why) -> std::optional<LoopClosure> {
-    ++stats_.rejected[why];
-    return std::nullopt;
-  };
+LoopCloser::Verdict LoopCloser::verify(const PoseGraph& graph, const Candidate& candidate,
+                                       const PreparedScan& scan) const {
+  const auto reject = [](LoopRejection why) { return Verdict{std::nullopt, why}; };
   // The submap: kept keyframes either side of the candidate, in the candidate's frame.
   const std::size_t centre = candidate.kept;
   const SE2& frame = graph.pose(kept_[centre].pose);
@@ -289,10 +292,12 @@ std::optional<LoopClosure> LoopCloser::verify(const PoseGraph& graph, const Cand
     prior = SE2(0.0, 0.0, prior.theta());
     search.angular_window_deg = 180.0;
     search.min_score = settings_.place_min_score;
+    search.resolution = settings_.place_resolution;
     max_ambiguity = settings_.place_max_ambiguity;
   }
   const CorrelativeTarget grid(points, search);
-  const CorrelativeMatch m = match(grid, scan.points, prior);
+  // Rivals below the ambiguity bound could not reject the closure: not searched for.
+  const CorrelativeMatch m = match(grid, scan.points, prior, {1, max_ambiguity});
   if (!m.found) return reject(LoopRejection::weak);
   if (m.distinct_score > max_ambiguity * m.score) return reject(LoopRejection::ambiguous);
   const PreparedScan target = prepare_submap(sweeps, preprocess_);
@@ -308,7 +313,7 @@ std::optional<LoopClosure> LoopCloser::verify(const PoseGraph& graph, const Cand
                                kernel_width_);
   closure.score = m.score;
   closure.fitness = r.fitness;
-  return closure;
+  return {closure, {}};
 }
 
 }  // namespace a1slam

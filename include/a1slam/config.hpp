@@ -228,6 +228,9 @@ void visit_fields(Config& c, Visitor&& v) {
   v("loop.max_place_candidates", l.max_place_candidates,
     "places tried per search; when there are more, a different share each time");
   v("loop.place_linear_window", l.place_linear_window, "m searched around each place");
+  v("loop.place_resolution", l.place_resolution,
+    "m, finest cell of a place's likelihood grid (coarser than correlative.resolution: the "
+    "grids span the places' scans)");
   v("loop.place_min_score", l.place_min_score, "0..1, correlative score a place closure needs");
   v("loop.place_max_ambiguity", l.place_max_ambiguity,
     "the same as loop.max_ambiguity, for a place closure");

@@ -52,7 +52,13 @@ class CorrelativeTarget {
   std::size_t width() const { return width_; }    ///< cells, padding included
   std::size_t height() const { return height_; }  ///< cells, padding included
   /// Cell of a target-frame point, in padded grid coordinates (may lie outside the grid).
-  Eigen::Vector2i cell(const Eigen::Vector2d& point) const;
+  /// Inline: called per source point per rotation of every search.
+  Eigen::Vector2i cell(const Eigen::Vector2d& point) const {
+    const Eigen::Vector2d c = ((point - origin_) / settings_.resolution).array().floor();
+    // Far outside any grid (or not finite): a cell that reads as empty.
+    if (!(c.cwiseAbs().maxCoeff() < 1e9)) return {-(1 << 30), -(1 << 30)};
+    return c.cast<int>();
+  }
   /// Value at a cell of a level (0 = finest): the maximum of the finest grid over the
   /// 2^level × 2^level cells starting there; 0 outside the grid.
   std::uint8_t value(int level, int x, int y) const;

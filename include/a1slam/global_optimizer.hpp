@@ -33,7 +33,7 @@ struct GlobalSettings {
   /// scan; not the run's first keyframes, which had no more to register with): its
   /// sigmas are weak_link_scale times larger, so that closures bend the path there instead of
   /// spreading the error over the whole loop (scale 1: every link alike). Together with place
-  /// closures fhw from scans alone 12.3 -> 0.67 m APE; place closures alone 11.8.
+  /// closures fhw from scans alone 12.3 -> 0.71 m APE; place closures alone 11.8.
   int weak_link_registrations = 2;
   double weak_link_scale = 20.0;
   /// Solve after closures on a thread of its own, on a snapshot of the kept keyframes, so the

@@ -52,14 +52,20 @@ struct LoopSettings {
   /// Place search, for drift no radius covers (a long run from the scans alone): every this
   /// many m travelled with no kept keyframe in reach of the newest, it is tried at kept places
   /// anywhere, as if it stood on each (0: never). With global.weak_link_*: fhw from scans alone
-  /// 12.3 -> 0.67 m APE.
+  /// 12.3 -> 0.71 m APE.
   double place_search_every = 5.0;
   double place_spacing = 3.0;        ///< m travelled between two kept places such a search tries
   int max_place_candidates = 64;     ///< places tried per search; more: a different share each time
   double place_linear_window = 1.5;  ///< m searched around each place (every rotation)
+  /// m, the finest cell of a place's likelihood grid: a quarter of the cells of the 0.05 m
+  /// one (the grid spans the place's scans' 30 m range; building it was most of the work),
+  /// the same closures on the six CARMEN logs but fhw's (0.67 -> 0.71 m), acapulco's run
+  /// 28.6 -> 14.5 s.
+  double place_resolution = 0.1;
   /// Correlative score and ambiguity a place closure needs: stricter than near ones, as
-  /// nothing but the scans say the robot is there (0.65 admitted a false one on aces).
-  double place_min_score = 0.8;
+  /// nothing but the scans say the robot is there (on a 0.05 m grid 0.65 admitted a false one
+  /// on aces; on the 0.1 m grid scores run lower: 0.8 lost the test's confirming match).
+  double place_min_score = 0.75;
   double place_max_ambiguity = 0.8;
   /// A place closure is confirmed by the kept keyframe this many m travelled before the newest:
   /// its own search at the place, in every rotation, must put it within place_confirm_distance
@@ -171,9 +177,15 @@ class LoopCloser {
   /// through kept keyframes in order (the distance travelled between them) and loop factors
   /// (none): how far the two estimates may have drifted apart.
   std::vector<double> graph_distances(const PoseGraph& graph) const;
-  /// Verifies the newest keyframe against the submap around `candidate`.
-  std::optional<LoopClosure> verify(const PoseGraph& graph, const Candidate& candidate,
-                                    const PreparedScan& scan);
+  /// A candidate's closure, or why it is none.
+  struct Verdict {
+    std::optional<LoopClosure> closure;
+    LoopRejection rejection = LoopRejection::weak;
+  };
+  /// Verifies the newest keyframe against the submap around `candidate` (changes nothing:
+  /// candidates are verified in parallel).
+  Verdict verify(const PoseGraph& graph, const Candidate& candidate,
+                 const PreparedScan& scan) const;
 
   LoopSettings settings_;
   PreprocessSettings preprocess_;
