@@ -235,7 +235,8 @@ std::vector<LoopCloser::Candidate> LoopCloser::candidates(const PoseGraph& graph
             [](const auto& a, const auto& b) { return a.first < b.first; });
   std::vector<Candidate> chosen;
   const auto spacing = static_cast<std::size_t>(settings_.submap_keyframes);
-  for (const auto& [distance, candidate] : near) {
+  for (const auto& entry : near) {  // no structured binding: clang 14 cannot capture one
+    const Candidate& candidate = entry.second;
     const bool overlaps = std::any_of(chosen.begin(), chosen.end(), [&](const Candidate& c) {
       const std::size_t i = candidate.kept;
       return (i > c.kept ? i - c.kept : c.kept - i) <= spacing;
