@@ -36,6 +36,7 @@ factors:
   sigma_theta_deg: 1  # deg, fixed sigma of the rotation
   gicp_scale: 0.0001  # scale from GICP information to 1/m^2
   min_degeneracy: 0.01  # registrations less constrained than this add no factor (0..1)
+  weak_degeneracy: 0.2  # with odometry, a registration less constrained than this (0..1) weighs along its least constrained direction only degeneracy/this of its information, so odometry holds what the scans barely do (0: off)
   max_fitness: 0.05  # m, mean distance of the source points to their target lines above which a registration adds no factor
   kernel: none  # robust kernel on skip factors: none, huber, cauchy
   kernel_width: 3  # of that kernel, in sigmas

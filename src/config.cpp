@@ -44,6 +44,8 @@ void SlamConfig::validate() const {
   require(positive(factors.gicp_scale), "factors.gicp_scale", "must be > 0");
   require(factors.min_degeneracy >= 0.0 && factors.min_degeneracy < 1.0, "factors.min_degeneracy",
           "must be in [0, 1)");
+  require(factors.weak_degeneracy >= 0.0 && factors.weak_degeneracy <= 1.0,
+          "factors.weak_degeneracy", "must be in [0, 1]");
   require(positive(factors.max_fitness), "factors.max_fitness", "must be > 0");
   require(positive(factors.kernel_width), "factors.kernel_width", "must be > 0");
   // 1e7 m holds any map coordinates (UTM northings included); beyond is a typo or garbage.

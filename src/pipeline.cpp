@@ -267,7 +267,8 @@ std::size_t Pipeline::add_pose_and_factors(const FrontEndResult& registered,
     counts.iterations += static_cast<std::size_t>(r.iterations);
     switch (policy_.judge(r)) {
       case RegistrationOutcome::factor:
-        graph_.add_factor(policy_.skip(keyframes[i].pose, pose, r));
+        graph_.add_factor(odometry ? policy_.skip_beside_odometry(keyframes[i].pose, pose, r)
+                                   : policy_.skip(keyframes[i].pose, pose, r));
         ++counts.factors;
         counts.fitness_sum += r.fitness;
         break;
@@ -277,7 +278,7 @@ std::size_t Pipeline::add_pose_and_factors(const FrontEndResult& registered,
       case RegistrationOutcome::degenerate:
         // With odometry along the unconstrained direction, the rest still holds (a corridor's
         // walls fix the heading and the side): without it, the rotation drifts as odometry's.
-        if (odometry) graph_.add_factor(policy_.constrained_skip(keyframes[i].pose, pose, r));
+        if (odometry) graph_.add_factor(policy_.skip_beside_odometry(keyframes[i].pose, pose, r));
         ++counts.degenerate;
         break;
       case RegistrationOutcome::poor_fit:

@@ -97,6 +97,10 @@ void visit_fields(Config& c, Visitor&& v) {
   v("factors.gicp_scale", f.gicp_scale, "scale from GICP information to 1/m^2");
   v("factors.min_degeneracy", f.min_degeneracy,
     "registrations less constrained than this add no factor (0..1)");
+  v("factors.weak_degeneracy", f.weak_degeneracy,
+    "with odometry, a registration less constrained than this (0..1) weighs along its least "
+    "constrained direction only degeneracy/this of its information, so odometry holds what the "
+    "scans barely do (0: off)");
   v("factors.max_fitness", f.max_fitness,
     "m, mean distance of the source points to their target lines above which a registration adds "
     "no factor");

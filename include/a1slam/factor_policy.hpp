@@ -25,6 +25,11 @@ struct FactorSettings {
   double sigma_theta_deg = 1.0;  ///< deg, fixed sigma of the rotation
   double gicp_scale = 1e-4;      ///< scale from GICP information (regularised covariances) to 1/m²
   double min_degeneracy = 0.01;  ///< registrations less constrained than this add no factor
+  /// Beside odometry, a registration constrained less than this in some direction weighs
+  /// there only degeneracy / weak_degeneracy of its information: the fixed sigmas claim a
+  /// centimetre along a corridor whose scans barely tell, and twelve such factors overrule the
+  /// odometry that does (0: only degenerate registrations are loosened, to nothing).
+  double weak_degeneracy = 0.2;
   /// m, mean distance of the source points to their target lines above which a registration
   /// adds no factor (real 180-beam logs: 0.01-0.04 m when right)
   double max_fitness = 0.05;
@@ -56,9 +61,10 @@ class FactorPolicy {
   Factor prior(std::size_t pose, const SE2& measured) const;
   /// From a registration of pose `to`'s scan onto keyframe `from` that judge() accepts.
   Factor skip(std::size_t from, std::size_t to, const RegistrationResult& r) const;
-  /// From a degenerate registration: skip()'s factor with no information along the
-  /// direction the scans leave unconstrained (for a graph where odometry holds that one).
-  Factor constrained_skip(std::size_t from, std::size_t to, const RegistrationResult& r) const;
+  /// Beside an odometry factor: skip()'s factor with its information along the direction
+  /// the scans constrain least scaled by how well they do (factors.weak_degeneracy): none for
+  /// a degenerate registration, so odometry holds what the scans leave free.
+  Factor skip_beside_odometry(std::size_t from, std::size_t to, const RegistrationResult& r) const;
   /// From the odometry increment between consecutive poses; its sigma grows with the step.
   Factor odometry(std::size_t from, std::size_t to, const SE2& step) const;
   /// Loosely holds a pose that nothing registered to the motion model's prediction.

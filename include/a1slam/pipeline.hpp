@@ -51,7 +51,7 @@ const char* to_string(ScanRejection rejection);
 struct RegistrationCounts {
   std::size_t total = 0;
   std::size_t factors = 0;     ///< skip factors made
-  std::size_t degenerate = 0;  ///< degenerate: dropped, or with odometry a constrained_skip
+  std::size_t degenerate = 0;  ///< degenerate: dropped, or with odometry a skip_beside_odometry
   std::size_t poor_fit = 0;    ///< dropped for fitness above factors.max_fitness
   std::size_t iterations = 0;  ///< GICP iterations, all of them
   double fitness_sum = 0.0;    ///< m, fitness summed over the registrations that made factors
