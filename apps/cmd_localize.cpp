@@ -33,10 +33,9 @@ struct LocalizeOptions {
 // defaults for a map_server map; -c and --set on top.
 LocalizationMap load_map(const LocalizeOptions& o, SlamConfig* config) {
   if (!o.session.empty()) {
-    io::Session session = io::read_session(o.session);
+    const io::SessionMap session = io::read_session_map(o.session);
     *config = session.config;
-    const auto pipeline = io::restore_pipeline(std::move(session), o.session);
-    return LocalizationMap::from_keyframes(pipeline->map_keyframes());
+    return LocalizationMap::from_keyframes(session.keyframes);
   }
   const io::MapServerMap grid = io::read_map_server(o.map);
   return LocalizationMap::from_grid(io::occupancy_image(grid), o.view_spacing,

@@ -443,13 +443,11 @@ SavedMap load_saved_map(const ros::NodeHandle& pnh) {
     throw std::invalid_argument("~mode localization needs one of ~session_file and ~map_file");
   SavedMap saved;
   if (!session.empty()) {
-    io::Session read = io::read_session(session);
+    const io::SessionMap read = io::read_session_map(session);
     saved.config = load_config(pnh, read.config);
-    const auto pipeline = io::restore_pipeline(std::move(read), session);
-    const std::vector<MapKeyframe> keyframes = pipeline->map_keyframes();
     saved.name = session;
-    saved.map = LocalizationMap::from_keyframes(keyframes);
-    saved.image = io::occupancy_image(build_grid(keyframes, saved.config.map));
+    saved.map = LocalizationMap::from_keyframes(read.keyframes);
+    saved.image = io::occupancy_image(build_grid(read.keyframes, saved.config.map));
   } else {
     saved.config = load_config(pnh);
     const io::MapServerMap grid = io::read_map_server(map_file);

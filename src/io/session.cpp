@@ -566,4 +566,12 @@ std::unique_ptr<Pipeline> restore_pipeline(Session session, const std::string& n
   }
 }
 
+SessionMap read_session_map(const std::filesystem::path& path) {
+  Session session = read_session(path);
+  SessionMap map;
+  map.config = session.config;
+  map.keyframes = restore_pipeline(std::move(session), path.string())->map_keyframes();
+  return map;
+}
+
 }  // namespace a1slam::io

@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include "a1slam/config.hpp"
 #include "a1slam/pipeline.hpp"
@@ -34,5 +35,14 @@ Session parse_session(std::string_view bytes, const std::string& name);
 Session read_session(const std::filesystem::path& path);
 /// A pipeline going on from a session (its parts checked against each other).
 std::unique_ptr<Pipeline> restore_pipeline(Session session, const std::string& name);
+
+/// What localizing in a session needs: the config it was mapped with and its kept keyframes
+/// where the mapping run left them.
+struct SessionMap {
+  SlamConfig config;
+  std::vector<MapKeyframe> keyframes;
+};
+/// Reads the session at `path` (its parts checked against each other, as restore_pipeline).
+SessionMap read_session_map(const std::filesystem::path& path);
 
 }  // namespace a1slam::io
