@@ -60,11 +60,8 @@ LocalizationMap LocalizationMap::from_keyframes(const std::vector<MapKeyframe>& 
   LocalizationMap map;
   for (const auto& k : keyframes) {
     if (!k.scan || k.scan->points.empty()) continue;
-    std::vector<Eigen::Vector2d> points;
-    points.reserve(k.scan->points.size());
-    for (const auto& p : k.scan->points) points.push_back(p.cast<double>());
     map.poses.push_back(k.pose);
-    map.scans.push_back(std::move(points));
+    map.scans.push_back(k.scan->points_in());
   }
   return map;
 }

@@ -199,9 +199,8 @@ bool LoopCloser::confirmed(const PoseGraph& graph, const CorrelativeTarget& plac
   if (newest.travel - kept_[earlier].travel < settings_.place_confirm_travel) return false;
   const SE2 expected =
       T_place_newest * graph.pose(newest.pose).between(graph.pose(kept_[earlier].pose));
-  std::vector<Eigen::Vector2d> points;
-  for (const auto& p : kept_[earlier].scan->points) points.push_back(p.cast<double>());
-  const CorrelativeMatch m = match(place, points, expected, {0, 1.0});  // the best alone
+  const CorrelativeMatch m =
+      match(place, kept_[earlier].scan->points_in(), expected, {0, 1.0});  // the best alone
   if (!m.found) return false;
   const SE2 off = expected.between(m.T_target_source);
   return off.translation().norm() <= settings_.place_confirm_distance &&
@@ -279,10 +278,8 @@ LoopCloser::Verdict LoopCloser::verify(const PoseGraph& graph, const Candidate& 
   std::vector<std::vector<Eigen::Vector2d>> sweeps;
   std::vector<Eigen::Vector2d> points;
   for (std::size_t i = first; i <= last; ++i) {
-    const SE2 T_frame_keyframe = frame.between(graph.pose(kept_[i].pose));
-    std::vector<Eigen::Vector2d>& sweep = sweeps.emplace_back();
-    for (const auto& p : kept_[i].scan->points)
-      sweep.push_back(T_frame_keyframe * p.cast<double>());
+    const std::vector<Eigen::Vector2d>& sweep =
+        sweeps.emplace_back(kept_[i].scan->points_in(frame.between(graph.pose(kept_[i].pose))));
     points.insert(points.end(), sweep.begin(), sweep.end());
   }
   CorrelativeSettings search = correlative_;

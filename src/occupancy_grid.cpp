@@ -14,6 +14,13 @@ namespace {
 double log_odds_of(double p) { return std::log(p / (1.0 - p)); }
 }  // namespace
 
+std::vector<Eigen::Vector2d> MapScan::points_in(const SE2& T) const {
+  std::vector<Eigen::Vector2d> moved;
+  moved.reserve(points.size());
+  for (const auto& p : points) moved.push_back(T * p.cast<double>());
+  return moved;
+}
+
 MapScan make_map_scan(const Scan& raw, const std::vector<Eigen::Vector2d>& points) {
   MapScan out;
   out.points.reserve(points.size());

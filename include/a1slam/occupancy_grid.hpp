@@ -40,6 +40,9 @@ struct MapTooLarge : std::runtime_error {
 struct MapScan {
   std::vector<Eigen::Vector2f> points;     ///< m
   std::vector<Eigen::Vector2f> no_return;  ///< unit vectors
+
+  /// The points in double precision, moved by `T` (into the frame it maps the scan's to).
+  std::vector<Eigen::Vector2d> points_in(const SE2& T = SE2()) const;
 };
 
 /// A map scan from a raw scan: `points` (sensor frame, usually deskewed), and the directions
