@@ -98,12 +98,13 @@ inline void parse_as(std::string_view parser, std::string_view bytes) {
     io::apply_config_yaml(std::string(bytes), "fuzz.yaml", &config);
     return;
   }
-  {
-    std::FILE* f = std::fopen(file.c_str(), "wb");
-    if (f == nullptr) throw std::runtime_error("cannot write " + file.string());
+  const auto write_bytes = [&](const std::filesystem::path& to) {
+    std::FILE* f = std::fopen(to.c_str(), "wb");
+    if (f == nullptr) throw std::runtime_error("cannot write " + to.string());
     std::fwrite(bytes.data(), 1, bytes.size(), f);
     std::fclose(f);
-  }
+  };
+  write_bytes(file);
   if (parser == "mcap") {
     read_ros2_storage(*io::open_mcap(file));
   } else if (parser == "db3") {
@@ -114,8 +115,9 @@ inline void parse_as(std::string_view parser, std::string_view bytes) {
     // A rosbag2 folder with this metadata.yaml and no storage files beside it.
     const std::filesystem::path dir = file.string() + ".bag";
     std::filesystem::create_directories(dir);
-    std::filesystem::copy_file(file, dir / "metadata.yaml",
-                               std::filesystem::copy_options::overwrite_existing);
+    // Written, not copied: copy_file's in-kernel copy fails with EINTR under libFuzzer's
+    // timer signal (a CI run's finding), stdio's write does not.
+    write_bytes(dir / "metadata.yaml");
     io::inspect_ros2_bag(dir);
   } else if (parser == "carmen") {
     io::LogReader reader(file, {});
