@@ -43,9 +43,9 @@ add_library(a1slam_core
   src/se2.cpp src/scan.cpp src/trajectory.cpp src/parallel.cpp src/preprocess.cpp src/gicp.cpp
   src/robust_kernel.cpp src/pose_graph.cpp src/solver.cpp src/sliding_window.cpp src/config.cpp src/pipeline.cpp src/occupancy_grid.cpp
   src/correlative_matcher.cpp src/motion_model.cpp src/factor_policy.cpp src/frontend.cpp
-  src/loop_closure.cpp src/global_optimizer.cpp src/localizer.cpp
+  src/loop_closure.cpp src/place_descriptor.cpp src/global_optimizer.cpp src/localizer.cpp
   src/sim/world.cpp src/sim/motion.cpp src/sim/lidar.cpp src/sim/simulator.cpp
-  src/eval/consistency.cpp
+  src/eval/consistency.cpp src/eval/places.cpp
   src/eval/metrics.cpp)
 add_library(a1slam::core ALIAS a1slam_core)
 target_include_directories(a1slam_core PUBLIC

@@ -6,6 +6,8 @@
 
 #include "a1slam/eval/consistency.hpp"
 #include "a1slam/eval/metrics.hpp"
+#include "a1slam/eval/places.hpp"
+#include "a1slam/io/config_yaml.hpp"
 #include "a1slam/io/log_reader.hpp"
 #include "a1slam/io/map_files.hpp"
 #include "a1slam/io/sim_files.hpp"
@@ -28,6 +30,9 @@ struct EvalOptions {
   double rate = 10.0;             // Hz, CARMEN logs timed in scan order
   std::string odometry_topic;     // ROS 2 bags: the Odometry topic read as a trajectory
   eval::ConsistencySettings consistency;
+  std::string config_file;               // places: the loop.* settings that describe places
+  std::vector<std::string> assignments;  // places: --set
+  eval::PlaceRecallSettings places;
 };
 
 // A trajectory argument: TUM file, CARMEN log or ROS 2 bag.
@@ -203,6 +208,53 @@ int run_consistency(const EvalOptions& o) {
   return 0;
 }
 
+int run_places(EvalOptions o) {
+  SlamConfig config;
+  if (!o.config_file.empty()) io::load_config(o.config_file, &config);
+  for (const auto& a : o.assignments) io::set_config_value(a, &config);
+  config.validate();
+  eval::PlaceRecallSettings& s = o.places;
+  const LoopSettings& loop = config.loop;
+  s.descriptor = loop.place_descriptor;
+  s.keyframe_distance = loop.keyframe_distance;
+  s.keyframe_angle_deg = loop.keyframe_angle_deg;
+  s.keyframes_per_place = loop.place_keyframes;
+  s.min_travel = loop.min_travel;
+  s.revisit_distance = loop.place_linear_window;
+  s.candidates = static_cast<std::size_t>(loop.alike_places);
+  s.max_dt = o.max_dt;
+  const auto r =
+      eval::place_recall(read_scan_points(o.reference, o.rate), trajectory_of(o.estimate, o), s);
+  if (o.json) {
+    fmt::print("{}\n", nlohmann::json{{"metric", "places"},
+                                      {"revisit_distance_m", s.revisit_distance},
+                                      {"max_yaw_error_deg", s.max_yaw_error_deg},
+                                      {"candidates", s.candidates},
+                                      {"precision", s.precision},
+                                      {"places", r.places},
+                                      {"queries", r.queries},
+                                      {"revisits", r.revisits},
+                                      {"best_right", r.best_right},
+                                      {"among_right", r.among_right},
+                                      {"recall_best", r.recall_best},
+                                      {"recall_among", r.recall_among},
+                                      {"recall_at_precision", r.recall_at_precision},
+                                      {"distance_at_precision", r.distance_at_precision}}
+                           .dump(2));
+    return 0;
+  }
+  fmt::print(
+      "places: {} kept keyframes described, {} asked for places {} m or more behind, {} of "
+      "them revisits (a place within {} m)\n",
+      r.places, r.queries, s.min_travel, r.revisits, s.revisit_distance);
+  fmt::print(
+      "recall: best match right {:.1f} %, one of the first {} right {:.1f} %; at {:.0f} % "
+      "precision {:.1f} % (descriptor distance <= {:.3f})\n",
+      100.0 * r.recall_best, s.candidates, 100.0 * r.recall_among, 100.0 * s.precision,
+      100.0 * r.recall_at_precision, r.distance_at_precision);
+  return 0;
+}
+
 CLI::App* add_pair(CLI::App* parent, const char* name, const char* help, EvalOptions& o,
                    const char* first) {
   CLI::App* sub = parent->add_subcommand(name, help);
@@ -229,7 +281,8 @@ CLI::App* add_pair(CLI::App* parent, const char* name, const char* help, EvalOpt
 Command add_eval_command(CLI::App& parent) {
   auto o = std::make_shared<EvalOptions>();
   CLI::App* sub = parent.add_subcommand(
-      "eval", "Trajectory errors: ape, rpe, relations, tracking; map consistency");
+      "eval",
+      "Trajectory errors: ape, rpe, relations, tracking; map consistency; place recognition");
   sub->require_subcommand(1);
   const char* ref = "Reference trajectory (TUM, a CARMEN log's poses, or a ROS 2 bag's odometry)";
   CLI::App* ape = add_pair(sub, "ape", "Absolute pose error after SE(2) alignment", *o, ref);
@@ -269,7 +322,27 @@ Command add_eval_command(CLI::App& parent) {
                    "Points whose nearest such point is further are left out (seen once), m")
       ->capture_default_str()
       ->check(number_at_least(0, true));
-  return {sub, [o, ape, rpe, tracking, consistency] {
+  CLI::App* places =
+      add_pair(sub, "places",
+               "Place recognition: keyframes kept and described as loop closure does, at the "
+               "reference's poses; how often the most alike earlier place is a revisit",
+               *o, "Log with the scans (CARMEN or ROS1 bag)");
+  places->get_option("estimate")->description("Reference trajectory (TUM, CARMEN log's poses)");
+  places->add_option("-c,--config", o->config_file, "YAML config (the loop.* settings apply)");
+  places->add_option("--set", o->assignments, "Override one setting, e.g. loop.place_rings=30")
+      ->allow_extra_args(false);
+  places
+      ->add_option("--precision", o->places.precision,
+                   "Recall is reported at this precision of the best match")
+      ->capture_default_str()
+      ->check(CLI::Range(0.01, 1.0));
+  places
+      ->add_option("--max-yaw-error-deg", o->places.max_yaw_error_deg,
+                   "A match whose rotation is further from the reference's is wrong, deg")
+      ->capture_default_str()
+      ->check(number_at_least(0, true));
+  return {sub, [o, ape, rpe, tracking, consistency, places] {
+            if (places->parsed()) return run_places(*o);
             if (ape->parsed()) return run_ape(*o);
             if (rpe->parsed()) return run_rpe(*o);
             if (tracking->parsed()) return run_tracking(*o);

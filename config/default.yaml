@@ -110,9 +110,14 @@ loop:
   min_degeneracy: 0.05  # 0..1; a closure less constrained in some direction (a corridor) is rejected
   sigma_xy: 0.05  # m, sigma of a loop factor
   sigma_theta_deg: 1  # deg, sigma of a loop factor
-  place_search_every: 5  # m travelled between place searches, when no kept keyframe is in reach: the newest is tried at kept places anywhere, in every rotation (drift beyond any radius; 0: never)
-  place_spacing: 3  # m travelled between two places such a search tries
-  max_place_candidates: 64  # places tried per search; when there are more, a different share each time
+  place_search_every: 5  # m travelled between place searches, when no kept keyframe is in reach: the newest is tried at kept places anywhere, those that look alike first (drift beyond any radius; 0: never)
+  max_place_candidates: 64  # places tried per place search (each a correlative search on a grid of its own)
+  place_keyframes: 10  # kept keyframes before one whose points its place descriptor holds too
+  place_rings: 20  # rings of range in a kept keyframe's place descriptor (its points and those of the loop.place_keyframes kept before it, by range and bearing)
+  place_sectors: 60  # sectors of bearing in it (the rotation a comparison tells is one sector)
+  place_range: 20  # m, its outer ring; further points are left out
+  alike_places: 4  # of those, the kept keyframes whose places look most like the newest's, tried first (loop.angular_window_deg around the rotation the descriptors tell)
+  place_spacing: 3  # m travelled between two places tried after those alike (in every rotation; when there are more, a different share each search)
   place_linear_window: 1.5  # m searched around each place
   place_resolution: 0.1  # m, finest cell of a place's likelihood grid (coarser than correlative.resolution: the grids span the places' scans)
   place_min_score: 0.75  # 0..1, correlative score a place closure needs

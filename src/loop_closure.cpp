@@ -61,6 +61,9 @@ void validate(const LoopSettings& s) {
   require(positive(s.sigma_xy), "sigma_xy", "must be > 0");
   require(positive(s.sigma_theta_deg), "sigma_theta_deg", "must be > 0");
   require(non_negative(s.place_search_every), "place_search_every", "must be >= 0");
+  validate(s.place_descriptor, "loop.place_");
+  require(s.place_keyframes >= 0, "place_keyframes", "must be >= 0");
+  require(s.alike_places >= 0, "alike_places", "must be >= 0");
   require(positive(s.place_spacing), "place_spacing", "must be > 0");
   require(s.max_place_candidates >= 1, "max_place_candidates", "must be >= 1");
   require(positive(s.place_linear_window), "place_linear_window", "must be > 0");
@@ -159,7 +162,8 @@ std::vector<LoopClosure> LoopCloser::add(const PoseGraph& graph, std::size_t pos
              (graph.pose(pose).translation() - graph.pose(kept_.back().pose).translation()).norm();
     if (first_of_session) travel += settings_.min_travel;
   }
-  kept_.push_back({pose, travel, std::move(map_scan)});
+  kept_.push_back({pose, travel, std::move(map_scan), {}});
+  kept_.back().place = describe_newest(graph);
   std::vector<LoopClosure> accepted;
   if (!settings_.enabled || travel - travel_at_search_ < settings_.attempt_distance)
     return accepted;
@@ -232,37 +236,72 @@ std::vector<LoopCloser::Candidate> LoopCloser::candidates(const PoseGraph& graph
   }
   std::sort(near.begin(), near.end(),
             [](const auto& a, const auto& b) { return a.first < b.first; });
+  std::vector<Candidate> ranked;
+  for (const auto& entry : near) ranked.push_back(entry.second);
+  return apart(ranked, settings_.max_candidates);
+}
+
+std::vector<LoopCloser::Candidate> LoopCloser::apart(const std::vector<Candidate>& ranked,
+                                                     int most) const {
   std::vector<Candidate> chosen;
   const auto spacing = static_cast<std::size_t>(settings_.submap_keyframes);
-  for (const auto& entry : near) {  // no structured binding: clang 14 cannot capture one
-    const Candidate& candidate = entry.second;
+  for (const Candidate& candidate : ranked) {
     const bool overlaps = std::any_of(chosen.begin(), chosen.end(), [&](const Candidate& c) {
       const std::size_t i = candidate.kept;
       return (i > c.kept ? i - c.kept : c.kept - i) <= spacing;
     });
     if (overlaps) continue;
     chosen.push_back(candidate);
-    if (chosen.size() >= static_cast<std::size_t>(settings_.max_candidates)) break;
+    if (chosen.size() >= static_cast<std::size_t>(most)) break;
   }
   return chosen;
 }
 
+PlaceDescriptor LoopCloser::describe_newest(const PoseGraph& graph) const {
+  const std::size_t newest = kept_.size() - 1;
+  const auto before = static_cast<std::size_t>(settings_.place_keyframes);
+  const SE2& frame = graph.pose(kept_[newest].pose);
+  std::vector<Eigen::Vector2d> points;
+  for (std::size_t i = newest > before ? newest - before : 0; i <= newest; ++i) {
+    const std::vector<Eigen::Vector2d> sweep =
+        kept_[i].scan->points_in(frame.between(graph.pose(kept_[i].pose)));
+    points.insert(points.end(), sweep.begin(), sweep.end());
+  }
+  return PlaceDescriptor(points, settings_.place_descriptor);
+}
+
 std::vector<LoopCloser::Candidate> LoopCloser::place_candidates(std::size_t oldest_window_pose,
                                                                 std::size_t turn) const {
+  std::vector<const PlaceDescriptor*> descriptors;
+  for (std::size_t i = 0; may_close(i, oldest_window_pose); ++i)
+    descriptors.push_back(&kept_[i].place);
+  // Neighbours of a good match look alike too: enough are ranked that, kept a submap apart,
+  // loop.alike_places remain.
+  const auto alike_count = static_cast<std::size_t>(settings_.alike_places);
+  std::vector<Candidate> ranked;
+  for (const PlaceMatch& m : closest_places(kept_.back().place, descriptors,
+                                            alike_count * (2 * settings_.submap_keyframes + 1)))
+    ranked.push_back({m.index, settings_.place_linear_window, true, m.comparison.yaw});
+  std::vector<Candidate> chosen =
+      apart(ranked, std::min(settings_.alike_places, settings_.max_place_candidates));
+  const std::size_t alike = chosen.size();
   std::vector<std::size_t> places;
   double last_travel = -std::numeric_limits<double>::infinity();
-  for (std::size_t i = 0; may_close(i, oldest_window_pose); ++i) {
+  for (std::size_t i = 0; i < descriptors.size(); ++i) {
     if (kept_[i].travel - last_travel < settings_.place_spacing) continue;
     last_travel = kept_[i].travel;
     places.push_back(i);
   }
   // Every stride-th place, a different share each turn: the work per search stays bounded
   // however long the run, and successive searches still reach every place.
-  const auto most = static_cast<std::size_t>(settings_.max_place_candidates);
+  const std::size_t most =
+      std::max<std::size_t>(1, static_cast<std::size_t>(settings_.max_place_candidates) - alike);
   const std::size_t stride = (places.size() + most - 1) / most;
-  std::vector<Candidate> chosen;
-  for (std::size_t j = stride > 0 ? turn % stride : 0; j < places.size(); j += stride)
-    chosen.push_back({places[j], settings_.place_linear_window, true});
+  for (std::size_t j = stride > 0 ? turn % stride : 0; j < places.size(); j += stride) {
+    const auto taken = [&](const Candidate& c) { return c.kept == places[j]; };
+    if (std::none_of(chosen.begin(), chosen.begin() + static_cast<std::ptrdiff_t>(alike), taken))
+      chosen.push_back({places[j], settings_.place_linear_window, true});
+  }
   return chosen;
 }
 
@@ -286,9 +325,9 @@ LoopCloser::Verdict LoopCloser::verify(const PoseGraph& graph, const Candidate& 
   search.linear_window = candidate.radius;
   SE2 prior = frame.between(graph.pose(kept_.back().pose));
   double max_ambiguity = settings_.max_ambiguity;
-  if (candidate.place) {  // on the place itself, in every rotation
-    prior = SE2(0.0, 0.0, prior.theta());
-    search.angular_window_deg = 180.0;
+  if (candidate.place) {  // on the place itself, in every rotation unless the descriptors tell
+    prior = SE2(0.0, 0.0, candidate.heading.value_or(prior.theta()));
+    if (!candidate.heading) search.angular_window_deg = 180.0;
     search.min_score = settings_.place_min_score;
     search.resolution = settings_.place_resolution;
     max_ambiguity = settings_.place_max_ambiguity;

@@ -3,6 +3,7 @@
 // office world at 800 m with and without closures (and with a tenth of them false).
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 
@@ -396,15 +397,26 @@ PlaceSearch search_from_far_away(LoopSettings settings, double confirming_error)
 
 TEST(LoopCloser, APlaceSearchFindsWhereTheRobotIsBeyondEveryRadius) {
   const PlaceSearch found = search_from_far_away({}, 0.0);
-  ASSERT_EQ(found.closures.size(), 1u);
-  EXPECT_EQ(found.stats.accepted, 1u) << "nothing before: the corridor looks alike along it";
-  EXPECT_EQ(found.stats.place_accepted, 1u);
+  // The corner's place, tried as one of the kept places 3 m apart, and perhaps a kept keyframe
+  // beside it whose place looks most like the newest's.
+  ASSERT_GE(found.closures.size(), 1u);
+  ASSERT_LE(found.closures.size(), 2u);
+  EXPECT_EQ(found.stats.accepted, found.closures.size())
+      << "nothing before: the corridor looks alike along it";
+  EXPECT_EQ(found.stats.place_accepted, found.closures.size());
   EXPECT_GE(found.stats.place_searches, 7u) << "from 10 m along the corridor on";
-  const Factor& f = found.closures.front().factor;
-  EXPECT_EQ(f.from, 0u) << "the corner's place";
-  const SE2 error = kCornerPlace.between(kBackAtTheCorner).between(f.measurement);
-  EXPECT_LT(error.translation().norm(), 0.05);
-  EXPECT_LT(std::abs(error.theta()), 1.0 * kRadPerDeg);
+  EXPECT_TRUE(std::any_of(found.closures.begin(), found.closures.end(), [](const LoopClosure& c) {
+    return c.factor.from == 0;
+  })) << "the corner's place";
+  for (const LoopClosure& closure : found.closures) {
+    const Factor& f = closure.factor;
+    ASSERT_LE(f.from, 3u) << "within 1.5 m of the corner";
+    const SE2 error = (kCornerPlace * SE2(0.5 * static_cast<double>(f.from), 0.0, 0.0))
+                          .between(kBackAtTheCorner)
+                          .between(f.measurement);
+    EXPECT_LT(error.translation().norm(), 0.05);
+    EXPECT_LT(std::abs(error.theta()), 1.0 * kRadPerDeg);
+  }
 
   const PlaceSearch unconfirmed = search_from_far_away({}, 0.6);  // the path between is wrong
   EXPECT_TRUE(unconfirmed.closures.empty());

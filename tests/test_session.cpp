@@ -50,6 +50,13 @@ TEST(Session, ARunSavedHalfWayGoesOnBitForBit) {
     ASSERT_GT(first.stats().global_solves, 0u);
     first_solves = first.stats().global_solves;
     bytes = io::format_session(first, "office");
+    const LoopCloserState saved = io::parse_session(bytes, "office.a1s").state.loops;
+    const auto& kept = first.kept_keyframes();
+    ASSERT_EQ(saved.kept.size(), kept.size());
+    for (std::size_t i = 0; i < kept.size(); ++i) {
+      ASSERT_FALSE(kept[i].place.empty());
+      EXPECT_EQ(saved.kept[i].place.cells(), kept[i].place.cells()) << "place " << i;
+    }
   }
   io::Session session = io::parse_session(bytes, "office.a1s");
   EXPECT_EQ(session.input, "office");

@@ -227,10 +227,24 @@ void visit_fields(Config& c, Visitor&& v) {
   v("loop.sigma_theta_deg", l.sigma_theta_deg, "deg, sigma of a loop factor");
   v("loop.place_search_every", l.place_search_every,
     "m travelled between place searches, when no kept keyframe is in reach: the newest is "
-    "tried at kept places anywhere, in every rotation (drift beyond any radius; 0: never)");
-  v("loop.place_spacing", l.place_spacing, "m travelled between two places such a search tries");
+    "tried at kept places anywhere, those that look alike first (drift beyond any radius; 0: "
+    "never)");
   v("loop.max_place_candidates", l.max_place_candidates,
-    "places tried per search; when there are more, a different share each time");
+    "places tried per place search (each a correlative search on a grid of its own)");
+  v("loop.place_keyframes", l.place_keyframes,
+    "kept keyframes before one whose points its place descriptor holds too");
+  v("loop.place_rings", l.place_descriptor.rings,
+    "rings of range in a kept keyframe's place descriptor (its points and those of the "
+    "loop.place_keyframes kept before it, by range and bearing)");
+  v("loop.place_sectors", l.place_descriptor.sectors,
+    "sectors of bearing in it (the rotation a comparison tells is one sector)");
+  v("loop.place_range", l.place_descriptor.range, "m, its outer ring; further points are left out");
+  v("loop.alike_places", l.alike_places,
+    "of those, the kept keyframes whose places look most like the newest's, tried first "
+    "(loop.angular_window_deg around the rotation the descriptors tell)");
+  v("loop.place_spacing", l.place_spacing,
+    "m travelled between two places tried after those alike (in every rotation; when there "
+    "are more, a different share each search)");
   v("loop.place_linear_window", l.place_linear_window, "m searched around each place");
   v("loop.place_resolution", l.place_resolution,
     "m, finest cell of a place's likelihood grid (coarser than correlative.resolution: the "

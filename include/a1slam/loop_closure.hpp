@@ -3,10 +3,10 @@
 // the kept keyframes near its estimate, each within a radius that grows with the distance
 // between the two along the graph (kept keyframes in order and accepted closures): the drift
 // a closure between them has to undo. Drift beyond any radius is met by a place search: every
-// few metres with no candidate in reach, the newest is tried at kept places all along the path,
-// in any orientation. A candidate is verified by the correlative matcher against a local
-// submap around it (several consecutive keyframes), refined by GICP and tested before it
-// becomes a loop factor; every rejection is counted by its reason.
+// few metres with no candidate in reach, the newest is tried, in any orientation, at the kept
+// keyframes whose places look most like its own (place_descriptor.hpp). A candidate is verified by
+// the correlative matcher against a local submap around it (several consecutive keyframes), refined
+// by GICP and tested before it becomes a loop factor; every rejection is counted by its reason.
 #pragma once
 
 #include <cstdint>
@@ -19,6 +19,7 @@
 #include "a1slam/gicp.hpp"
 #include "a1slam/occupancy_grid.hpp"
 #include "a1slam/parallel.hpp"
+#include "a1slam/place_descriptor.hpp"
 #include "a1slam/pose_graph.hpp"
 #include "a1slam/preprocess.hpp"
 
@@ -54,8 +55,20 @@ struct LoopSettings {
   /// anywhere, as if it stood on each (0: never). With global.weak_link_*: fhw from scans alone
   /// 12.3 -> 0.71 m APE.
   double place_search_every = 5.0;
-  double place_spacing = 3.0;        ///< m travelled between two kept places such a search tries
-  int max_place_candidates = 64;     ///< places tried per search; more: a different share each time
+  /// Places verified per search (each a correlative search on a grid of its own, most of a
+  /// place search's cost): first the loop.alike_places kept keyframes whose places look most
+  /// like the newest's (with the loop.place_keyframes kept before each, in its frame), searched
+  /// loop.angular_window_deg around the rotation their descriptors tell, ...
+  int max_place_candidates = 64;
+  PlaceDescriptorSettings place_descriptor;
+  int place_keyframes = 10;
+  int alike_places = 4;
+  /// ... then kept places loop.place_spacing m apart along the path in every rotation (when
+  /// there are more, a different share each search). The place alike is not always the one
+  /// that verifies: on fhw the closure that mends the map is with a keyframe 1.4 m from the
+  /// most alike, whose own match GICP finds degenerate; 16 alike instead of 4 found no closure
+  /// more on the six CARMEN logs and cost acapulco's run 48 % more.
+  double place_spacing = 3.0;
   double place_linear_window = 1.5;  ///< m searched around each place (every rotation)
   /// m, the finest cell of a place's likelihood grid: a quarter of the cells of the 0.05 m
   /// one (the grid spans the place's scans' 30 m range; building it was most of the work),
@@ -94,6 +107,7 @@ struct StoredKeyframe {
   std::size_t pose = 0;
   double travel = 0.0;  ///< m travelled before it (along the kept keyframes' estimates)
   std::shared_ptr<const MapScan> scan;
+  PlaceDescriptor place;
 };
 
 struct LoopStats {
@@ -159,13 +173,22 @@ class LoopCloser {
     std::size_t kept = 0;
     double radius = 0.0;
     bool place = false;
+    /// rad, a place alike: the newest's heading there as the descriptors tell it, searched
+    /// loop.angular_window_deg either side (none: every rotation)
+    std::optional<double> heading;
   };
   /// Kept keyframes within their search radius of the newest, nearest first, at most
   /// loop.max_candidates, no two within one submap of each other.
   std::vector<Candidate> candidates(const PoseGraph& graph, std::size_t oldest_window_pose) const;
-  /// Kept keyframes loop.place_spacing apart along the path, at most loop.max_place_candidates
-  /// of them (every k-th, starting where `turn` says, when there are more).
+  /// The first `most` of `ranked` (best first) no two of which lie within one submap.
+  std::vector<Candidate> apart(const std::vector<Candidate>& ranked, int most) const;
+  /// The loop.alike_places kept keyframes whose places look most like the newest's, no two
+  /// within one submap of each other, then kept keyframes loop.place_spacing apart along the
+  /// path, loop.max_place_candidates in all (every k-th, starting where `turn` says, when there
+  /// are more).
   std::vector<Candidate> place_candidates(std::size_t oldest_window_pose, std::size_t turn) const;
+  /// The newest kept keyframe's place, with the loop.place_keyframes kept before it.
+  PlaceDescriptor describe_newest(const PoseGraph& graph) const;
   /// Whether kept keyframe `i` may close a loop with the newest (older than the window and
   /// loop.min_travel behind it). Kept keyframes are in order: once one may not, none after may.
   bool may_close(std::size_t i, std::size_t oldest_window_pose) const;

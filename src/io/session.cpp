@@ -256,6 +256,38 @@ void write_map_scan(const MapScan& s, Writer* w) {
   }
 }
 
+// A place descriptor: u32 rings, u32 sectors, its cells a bit each (ring after ring), padded to
+// whole bytes.
+void write_place(const PlaceDescriptor& d, Writer* w) {
+  w->u32(static_cast<std::uint32_t>(d.rings()));
+  w->u32(static_cast<std::uint32_t>(d.sectors()));
+  const std::vector<std::uint8_t>& cells = d.cells();
+  for (std::size_t at = 0; at < cells.size(); at += 8) {
+    std::uint8_t byte = 0;
+    for (std::size_t bit = 0; bit < 8 && at + bit < cells.size(); ++bit)
+      byte |= static_cast<std::uint8_t>(cells[at + bit] << bit);
+    w->u8(byte);
+  }
+}
+
+PlaceDescriptor read_place(Reader& r) {
+  const std::uint32_t rings = r.u32(), sectors = r.u32();
+  if (rings > 1000 || sectors > 1000)
+    r.fail("a place descriptor of more than 1000 rings or sectors");
+  std::vector<std::uint8_t> cells(static_cast<std::size_t>(rings) * sectors);
+  for (std::size_t at = 0; at < cells.size(); at += 8) {
+    const std::uint8_t byte = r.u8();
+    for (std::size_t bit = 0; bit < 8 && at + bit < cells.size(); ++bit)
+      cells[at + bit] = (byte >> bit) & 1;
+  }
+  try {
+    return PlaceDescriptor::from_cells(static_cast<int>(rings), static_cast<int>(sectors),
+                                       std::move(cells));
+  } catch (const std::invalid_argument& e) {
+    r.fail(e.what());
+  }
+}
+
 std::shared_ptr<const MapScan> read_map_scan(Reader& r) {
   auto s = std::make_shared<MapScan>();
   for (auto* points : {&s->points, &s->no_return}) {
@@ -428,6 +460,7 @@ std::string format_payload(const Pipeline& pipeline, const std::string& input) {
     w.u64(k.pose);
     w.f64(k.travel);
     write_map_scan(*k.scan, &w);
+    write_place(k.place, &w);
   }
   w.f64(s.loops.travel_at_search);
   for (const std::size_t n :
@@ -527,6 +560,7 @@ Session parse_session(std::string_view bytes, const std::string& name) {
     k.pose = loops.u64();
     k.travel = loops.finite();
     k.scan = read_map_scan(loops);
+    k.place = read_place(loops);
     s.loops.kept.push_back(std::move(k));
   }
   s.loops.travel_at_search = loops.f64();
