@@ -214,14 +214,9 @@ int run_places(EvalOptions o) {
   for (const auto& a : o.assignments) io::set_config_value(a, &config);
   config.validate();
   eval::PlaceRecallSettings& s = o.places;
-  const LoopSettings& loop = config.loop;
-  s.descriptor = loop.place_descriptor;
-  s.keyframe_distance = loop.keyframe_distance;
-  s.keyframe_angle_deg = loop.keyframe_angle_deg;
-  s.keyframes_per_place = loop.place_keyframes;
-  s.min_travel = loop.min_travel;
-  s.revisit_distance = loop.place_linear_window;
-  s.candidates = static_cast<std::size_t>(loop.alike_places);
+  s.loop = config.loop;
+  s.revisit_distance = s.loop.place_linear_window;
+  s.candidates = static_cast<std::size_t>(s.loop.alike_places);
   s.max_dt = o.max_dt;
   const auto r =
       eval::place_recall(read_scan_points(o.reference, o.rate), trajectory_of(o.estimate, o), s);
@@ -246,7 +241,7 @@ int run_places(EvalOptions o) {
   fmt::print(
       "places: {} kept keyframes described, {} asked for places {} m or more behind, {} of "
       "them revisits (a place within {} m)\n",
-      r.places, r.queries, s.min_travel, r.revisits, s.revisit_distance);
+      r.places, r.queries, s.loop.min_travel, r.revisits, s.revisit_distance);
   fmt::print(
       "recall: best match right {:.1f} %, one of the first {} right {:.1f} %; at {:.0f} % "
       "precision {:.1f} % (descriptor distance <= {:.3f})\n",

@@ -232,7 +232,7 @@ std::vector<LoopCloser::Candidate> LoopCloser::candidates(const PoseGraph& graph
     const double radius =
         std::min(settings_.max_search_radius, base + settings_.radius_growth * along[i]);
     const double distance = (graph.pose(k.pose).translation() - at).norm();
-    if (distance <= radius) near.push_back({distance, {i, radius}});
+    if (distance <= radius) near.push_back({distance, {i, radius, false, std::nullopt}});
   }
   std::sort(near.begin(), near.end(),
             [](const auto& a, const auto& b) { return a.first < b.first; });
@@ -285,6 +285,8 @@ std::vector<LoopCloser::Candidate> LoopCloser::place_candidates(std::size_t olde
   std::vector<Candidate> chosen =
       apart(ranked, std::min(settings_.alike_places, settings_.max_place_candidates));
   const std::size_t alike = chosen.size();
+  const std::size_t most = static_cast<std::size_t>(settings_.max_place_candidates) - alike;
+  if (most == 0) return chosen;
   std::vector<std::size_t> places;
   double last_travel = -std::numeric_limits<double>::infinity();
   for (std::size_t i = 0; i < descriptors.size(); ++i) {
@@ -294,13 +296,11 @@ std::vector<LoopCloser::Candidate> LoopCloser::place_candidates(std::size_t olde
   }
   // Every stride-th place, a different share each turn: the work per search stays bounded
   // however long the run, and successive searches still reach every place.
-  const std::size_t most =
-      std::max<std::size_t>(1, static_cast<std::size_t>(settings_.max_place_candidates) - alike);
   const std::size_t stride = (places.size() + most - 1) / most;
   for (std::size_t j = stride > 0 ? turn % stride : 0; j < places.size(); j += stride) {
     const auto taken = [&](const Candidate& c) { return c.kept == places[j]; };
     if (std::none_of(chosen.begin(), chosen.begin() + static_cast<std::ptrdiff_t>(alike), taken))
-      chosen.push_back({places[j], settings_.place_linear_window, true});
+      chosen.push_back({places[j], settings_.place_linear_window, true, std::nullopt});
   }
   return chosen;
 }

@@ -69,7 +69,7 @@ struct LoopSettings {
   /// most alike, whose own match GICP finds degenerate; 16 alike instead of 4 found no closure
   /// more on the six CARMEN logs and cost acapulco's run 48 % more.
   double place_spacing = 3.0;
-  double place_linear_window = 1.5;  ///< m searched around each place (every rotation)
+  double place_linear_window = 1.5;  ///< m searched around each place
   /// m, the finest cell of a place's likelihood grid: a quarter of the cells of the 0.05 m
   /// one (the grid spans the place's scans' 30 m range; building it was most of the work),
   /// the same closures on the six CARMEN logs but fhw's (0.67 -> 0.71 m), acapulco's run

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <numbers>
 #include <stdexcept>
 
@@ -17,36 +18,26 @@ struct Place {
   PlaceDescriptor descriptor;
 };
 
-// The kept keyframes, each described with the points of those just before it, in its frame.
+// The keyframes a loop closer keeps of the scans at the reference's poses, with the places it
+// describes (it searches for nothing: loop closure is off).
 std::vector<Place> describe_places(const std::vector<TimedPoints>& scans,
                                    const Trajectory& reference, const PlaceRecallSettings& s) {
-  std::vector<Place> places;
-  std::vector<const TimedPoints*> kept_scans;
+  LoopSettings keep_only = s.loop;
+  keep_only.enabled = false;
+  const Parallel parallel;
+  LoopCloser closer(keep_only, {}, {}, {}, 1.0, parallel);
+  PoseGraph graph;
   for (const TimedPoints& scan : scans) {
     const auto at = nearest_pose(reference, scan.time, s.max_dt);
-    if (!at) continue;
-    const SE2& pose = reference[*at].pose;
-    double travel = 0.0;
-    if (!places.empty()) {
-      const SE2 moved = places.back().pose.between(pose);
-      if (moved.translation().norm() < s.keyframe_distance &&
-          std::abs(moved.theta()) < s.keyframe_angle_deg * kRadPerDeg)
-        continue;
-      travel = places.back().travel + moved.translation().norm();
-    }
-    kept_scans.push_back(&scan);
-    places.push_back({pose, travel, {}});
-    std::vector<Eigen::Vector2d> points;
-    const std::size_t newest = places.size() - 1;
-    const std::size_t first = newest > static_cast<std::size_t>(s.keyframes_per_place)
-                                  ? newest - s.keyframes_per_place
-                                  : 0;
-    for (std::size_t k = first; k <= newest; ++k) {
-      const SE2 T = pose.between(places[k].pose);
-      for (const Eigen::Vector2d& p : kept_scans[k]->points) points.push_back(T * p);
-    }
-    places.back().descriptor = PlaceDescriptor(points, s.descriptor);
+    if (!at || !closer.wants(reference[*at].pose, graph)) continue;
+    const std::size_t pose = graph.add_pose(scan.time, reference[*at].pose, true);
+    auto map_scan = std::make_shared<MapScan>();
+    for (const Eigen::Vector2d& p : scan.points) map_scan->points.push_back(p.cast<float>());
+    closer.add(graph, pose, PreparedScan{}, std::move(map_scan), pose);
   }
+  std::vector<Place> places;
+  for (const StoredKeyframe& k : closer.keyframes())
+    places.push_back({graph.pose(k.pose), k.travel, k.place});
   return places;
 }
 
@@ -54,12 +45,11 @@ std::vector<Place> describe_places(const std::vector<TimedPoints>& scans,
 
 PlaceRecallResult place_recall(const std::vector<TimedPoints>& scans, const Trajectory& reference,
                                const PlaceRecallSettings& s) {
-  validate(s.descriptor, "places: descriptor ");
-  if (!(s.revisit_distance > 0.0) || !(s.min_travel >= 0.0) || s.candidates == 0 ||
-      !(s.precision > 0.0 && s.precision <= 1.0) || s.keyframes_per_place < 0)
+  validate(s.loop);
+  if (!(s.revisit_distance > 0.0) || s.candidates == 0 ||
+      !(s.precision > 0.0 && s.precision <= 1.0))
     throw std::invalid_argument(
-        "places: revisit_distance must be > 0, min_travel >= 0, candidates >= 1, precision in "
-        "(0, 1], keyframes_per_place >= 0");
+        "places: revisit_distance must be > 0, candidates >= 1, precision in (0, 1]");
   const std::vector<Place> places = describe_places(scans, reference, s);
   if (places.empty()) throw std::invalid_argument("places: no scan has a reference pose");
   PlaceRecallResult result;
@@ -74,7 +64,7 @@ PlaceRecallResult place_recall(const std::vector<TimedPoints>& scans, const Traj
   std::vector<const PlaceDescriptor*> older;
   std::size_t behind = 0;  // places [0, behind) are min_travel or more behind the query
   for (const Place& query : places) {
-    while (behind < places.size() && query.travel - places[behind].travel >= s.min_travel)
+    while (behind < places.size() && query.travel - places[behind].travel >= s.loop.min_travel)
       older.push_back(&places[behind++].descriptor);
     if (older.empty()) continue;
     ++result.queries;

@@ -8,22 +8,20 @@
 #include <cstddef>
 
 #include "a1slam/eval/consistency.hpp"
-#include "a1slam/place_descriptor.hpp"
+#include "a1slam/loop_closure.hpp"
 #include "a1slam/trajectory.hpp"
 
 namespace a1slam::eval {
 
 struct PlaceRecallSettings {
-  PlaceDescriptorSettings descriptor;
-  double keyframe_distance = 0.3;    ///< m; a keyframe is kept as loop.keyframe_* keep one
-  double keyframe_angle_deg = 15.0;  ///< deg
-  int keyframes_per_place = 5;       ///< kept keyframes before the newest in its descriptor
-  double min_travel = 10.0;          ///< m along the path between a query and a place it may find
-  double revisit_distance = 1.5;     ///< m; a place this close (by the reference) is a revisit
-  double max_yaw_error_deg = 15.0;   ///< deg between the descriptor's rotation and the reference's
-  std::size_t candidates = 16;       ///< the places a search would verify
-  double precision = 0.95;           ///< recall is reported at this precision of the best match
-  double max_dt = 0.01;              ///< s, between a scan and the reference pose it takes
+  /// How keyframes are kept and described (loop.keyframe_*, loop.place_*), and how far along
+  /// the path a place must be behind a query for it to be found (loop.min_travel).
+  LoopSettings loop;
+  double revisit_distance = 1.5;    ///< m; a place this close (by the reference) is a revisit
+  double max_yaw_error_deg = 15.0;  ///< deg between the descriptor's rotation and the reference's
+  std::size_t candidates = 16;      ///< the places a search would verify
+  double precision = 0.95;          ///< recall is reported at this precision of the best match
+  double max_dt = 0.01;             ///< s, between a scan and the reference pose it takes
 };
 
 struct PlaceRecallResult {
