@@ -60,6 +60,7 @@ motion:
   use_imu: false  # predict the rotation from gyro yaw rates
   max_gap: 1  # s; after a longer gap between scans, predict no motion ...
   max_gap_periods: 3  # ... unless it is also no longer than this many recent scan intervals (median of ten): keyframe logs seconds apart keep their motion
+  velocity_agreement: 0.25  # share of the faster (plus 0.05 m/s) the last two steps' velocities may differ by for the velocity to count as measured (frontend.velocity_registrations)
   velocity_span: 0.3  # s of past poses the constant-velocity model (and deskewing) averages over
   redeskew_threshold: 0.005  # m and rad: deskew and register again when the registered motion moves the end of the sweep this much from the prediction
   recovery_yaw_step_deg: 12  # deg, yaw offsets tried when registration against the newest keyframe fails
@@ -77,6 +78,7 @@ frontend:
   submap_keyframes: 12  # newest window keyframes rasterised into the correlative matcher's target
   turn_cost: 0.05  # correlative score (0..1) taken off per squared radian turned from the prediction: of near-equal matches the least turned wins
   translation_cost: 0.02  # the same per squared metre moved from the predicted position
+  velocity_registrations: 3  # a scan making at least this many skip factors measures the velocity: where every registration of a later one is degenerate (a corridor), its pose follows that velocity along the direction they leave free (0: never)
 
 correlative:
   resolution: 0.05  # m, finest cell of the correlative matcher's likelihood grid

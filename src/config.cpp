@@ -68,6 +68,7 @@ void SlamConfig::validate() const {
   require(positive(motion.max_gap), "motion.max_gap", "must be > 0");
   require(positive(motion.max_gap_periods), "motion.max_gap_periods", "must be > 0");
   require(positive(motion.velocity_span), "motion.velocity_span", "must be > 0");
+  require(motion.velocity_agreement >= 0.0, "motion.velocity_agreement", "must be >= 0");
   require(positive(motion.redeskew_threshold), "motion.redeskew_threshold", "must be > 0");
   require(positive(motion.recovery_yaw_step_deg), "motion.recovery_yaw_step_deg", "must be > 0");
   require(motion.recovery_yaw_steps >= 0 && motion.recovery_yaw_steps <= 30,
@@ -84,6 +85,7 @@ void SlamConfig::validate() const {
   require(frontend.max_ambiguity > 0.0 && frontend.max_ambiguity <= 1.0, "frontend.max_ambiguity",
           "must be in (0, 1]");
   require(frontend.submap_keyframes >= 1, "frontend.submap_keyframes", "must be >= 1");
+  require(frontend.velocity_registrations >= 0, "frontend.velocity_registrations", "must be >= 0");
   // The front end's searches: the correlative settings with its costs (checked there).
   a1slam::validate(frontend.search_settings(correlative));
   a1slam::validate(loop);

@@ -90,7 +90,27 @@ FrontEndResult FrontEnd::register_scan(const Scan& raw, std::shared_ptr<const Pr
       best = std::move(plain);
   }
   if (!policy_.most_usable(best.registrations)) try_turn_rates(raw, predicted, &best);
+  if (predicted.measured && settings_.velocity_registrations > 0)
+    best.held = hold_free_direction(predicted, &best);
   return best;
+}
+
+bool FrontEnd::hold_free_direction(const Prediction& predicted, FrontEndResult* result) const {
+  if (result->registrations.empty() || policy_.usable(result->registrations) > 0) return false;
+  const RegistrationResult& newest = result->registrations.back();
+  if (policy_.judge(newest) != RegistrationOutcome::degenerate) return false;
+  // In the newest keyframe's frame, where the registration's information (and so its least
+  // constrained direction) is: x and y additive, θ.
+  const SE2& keyframe_pose = graph_.pose(window_.keyframes().back().pose);
+  const SE2 registered = keyframe_pose.between(result->prediction.pose);
+  const SE2 modelled = keyframe_pose.between(predicted.pose);
+  const Eigen::Vector3d offset(modelled.x() - registered.x(), modelled.y() - registered.y(),
+                               normalize_angle(modelled.theta() - registered.theta()));
+  const Eigen::Vector3d& free = newest.least_constrained;
+  const Eigen::Vector3d held =
+      Eigen::Vector3d(registered.x(), registered.y(), registered.theta()) + free * free.dot(offset);
+  result->prediction.pose = keyframe_pose * SE2(held);
+  return true;
 }
 
 FrontEndResult FrontEnd::attempt(const Scan& raw, std::shared_ptr<const PreparedScan> scan,

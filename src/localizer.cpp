@@ -187,7 +187,7 @@ void Localizer::set_pose(const SE2& pose) {
   known_ = true;
   misses_ = 0;
   recent_ = PoseGraph();
-  motion_.set_last_scan(std::nullopt, false);  // no velocity across the jump
+  motion_.set_last_scan(std::nullopt, false, false);  // no velocity across the jump
 }
 
 void Localizer::remember(double time, const SE2& pose, const std::optional<SE2>& odometry,
@@ -199,7 +199,7 @@ void Localizer::remember(double time, const SE2& pose, const std::optional<SE2>&
     recent_ = std::move(kept);
   }
   recent_.add_pose(time, pose, false);
-  motion_.set_last_scan(odometry, registered);
+  motion_.set_last_scan(odometry, registered, registered);
 }
 
 std::optional<RegistrationResult> Localizer::register_near(const PreparedScan& scan,
@@ -331,7 +331,7 @@ LocalizationResult Localizer::add_scan(const Scan& scan, const std::optional<SE2
   }
   if (known_) {
     const Prediction prediction =
-        pending_pose_ ? Prediction{*pending_pose_, Eigen::Vector3d::Zero(), std::nullopt}
+        pending_pose_ ? Prediction{*pending_pose_, Eigen::Vector3d::Zero(), std::nullopt, false}
                       : motion_.predict(recent_, scan.timestamp, odometry);
     pending_pose_.reset();
     const PreparedScan prepared =

@@ -13,7 +13,7 @@ Prediction MotionModel::predict(const PoseGraph& graph, double timestamp,
                                 const std::optional<SE2>& odometry) const {
   const std::size_t n = graph.size();
   if (n == session_start_)
-    return {session_pose_.value_or(first_pose_), Eigen::Vector3d::Zero(), std::nullopt};
+    return {session_pose_.value_or(first_pose_), Eigen::Vector3d::Zero(), std::nullopt, false};
   const SE2& last = graph.pose(n - 1);
   const double dt = timestamp - graph.time(n - 1);
   const std::optional<double> period = scan_period(graph);
@@ -24,6 +24,7 @@ Prediction MotionModel::predict(const PoseGraph& graph, double timestamp,
   // The span also covers at least half the usual scan interval: two scans a hundredth of a
   // second apart in a log of scans seconds apart (intel: 30° "in" 0.01 s) are no velocity.
   Eigen::Vector3d twist = Eigen::Vector3d::Zero();
+  bool extrapolated = false;
   if (n >= session_start_ + 2) {
     const double shortest = 0.5 * period.value_or(0.0);
     std::size_t first = n - 2;
@@ -34,9 +35,13 @@ Prediction MotionModel::predict(const PoseGraph& graph, double timestamp,
     const double span = graph.time(n - 1) - graph.time(first);
     if (span > 0.0 && graph.time(n - 1) - graph.time(n - 2) <= gap) {
       twist = graph.pose(first).between(last).log() / span;
+      extrapolated = true;
     }
   }
-  if (dt > gap || !last_registered_) twist.setZero();
+  if (dt > gap || !last_registered_) {
+    twist.setZero();
+    extrapolated = false;
+  }
   // Across more than max_gap (a stream of keyframes seconds apart) the translation goes on
   // but the turn rate is not extrapolated: turns come in bursts, and a turn measured over one
   // second extrapolated over five is a spin.
@@ -49,7 +54,21 @@ Prediction MotionModel::predict(const PoseGraph& graph, double timestamp,
   const std::optional<SE2> measured =
       odometry && last_odometry_ ? std::optional<SE2>(motion) : std::nullopt;
   if (dt > 0.0) twist = motion.log() / dt;
-  return {last * motion, twist, measured};
+  return {last * motion, twist, measured,
+          measured || (extrapolated && velocity_measured_ && steady(graph))};
+}
+
+bool MotionModel::steady(const PoseGraph& graph) const {
+  const std::size_t n = graph.size();
+  if (n < session_start_ + 3) return false;
+  const auto velocity = [&graph](std::size_t to) {
+    const double dt = graph.time(to) - graph.time(to - 1);
+    return Eigen::Vector2d((graph.pose(to).translation() - graph.pose(to - 1).translation()) / dt);
+  };
+  const Eigen::Vector2d now = velocity(n - 1), before = velocity(n - 2);
+  constexpr double kSlack = 0.05;  // m/s: standing still, or nearly, is steady too
+  return (now - before).norm() <=
+         settings_.velocity_agreement * std::max(now.norm(), before.norm()) + kSlack;
 }
 
 bool MotionModel::odometry_jumped(const SE2& odometry, double dt) const {
@@ -115,9 +134,11 @@ bool MotionModel::add_imu(double time, double yaw_rate, double keep_after) {
   return true;
 }
 
-void MotionModel::set_last_scan(const std::optional<SE2>& odometry, bool registered) {
+void MotionModel::set_last_scan(const std::optional<SE2>& odometry, bool registered,
+                                bool measured) {
   if (odometry) last_odometry_ = odometry;
   last_registered_ = registered;
+  velocity_measured_ = measured;
 }
 
 bool MotionModel::measures_turns() const {
@@ -128,18 +149,21 @@ void MotionModel::begin_session(const SE2& start, std::size_t first_pose) {
   imu_.clear();
   last_odometry_.reset();
   last_registered_ = true;
+  velocity_measured_ = false;
   session_start_ = first_pose;
   session_pose_ = start;
 }
 
 MotionState MotionModel::state() const {
-  return {imu_, last_odometry_, last_registered_, session_start_, session_pose_};
+  return {imu_,           last_odometry_, last_registered_, velocity_measured_,
+          session_start_, session_pose_};
 }
 
 void MotionModel::restore(MotionState state) {
   imu_ = std::move(state.imu);
   last_odometry_ = state.last_odometry;
   last_registered_ = state.last_registered;
+  velocity_measured_ = state.velocity_measured;
   session_start_ = state.session_start;
   session_pose_ = state.session_pose;
 }

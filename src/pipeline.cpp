@@ -64,6 +64,7 @@ void PipelineStats::count(const ScanResult& r) {
   motion_only += r.motion_only ? 1 : 0;
   standing_still += r.standing_still ? 1 : 0;
   turn_hypotheses += r.turn_hypothesis ? 1 : 0;
+  held += r.held ? 1 : 0;
   kept_keyframes += r.kept ? 1 : 0;
   if (r.inferred_sweep_time > 0.0) {
     ++inferred_sweeps;
@@ -290,7 +291,9 @@ std::size_t Pipeline::add_pose_and_factors(const FrontEndResult& registered,
   if (!first && odometry && last_odometry) {
     graph_.add_factor(policy_.odometry(pose - 1, pose, last_odometry->between(*odometry)));
   }
-  motion_.set_last_scan(odometry, first || counts.factors + counts.degenerate > 0);
+  const auto measuring = static_cast<std::size_t>(config_.frontend.velocity_registrations);
+  motion_.set_last_scan(odometry, first || counts.factors + counts.degenerate > 0,
+                        registered.held || counts.factors >= measuring);
   if (!first && counts.factors == 0) {
     // Nothing registered: hold the pose to the motion model, loosely, so the graph stays
     // connected and the next scan can register again.
@@ -303,6 +306,7 @@ std::size_t Pipeline::add_pose_and_factors(const FrontEndResult& registered,
   out->correlative = registered.correlative;
   out->redeskewed = registered.redeskewed;
   out->turn_hypothesis = registered.turn_hypothesis;
+  out->held = registered.held;
   return pose;
 }
 

@@ -5,7 +5,7 @@ include(GoogleTest)
 add_executable(a1slam_tests
   test_se2.cpp test_scan.cpp test_trajectory.cpp test_tum.cpp test_carmen.cpp
   test_simulator.cpp test_metrics.cpp test_consistency.cpp test_sim_files.cpp
-  test_preprocess.cpp test_gicp.cpp test_pipeline.cpp test_factor_policy.cpp
+  test_preprocess.cpp test_gicp.cpp test_pipeline.cpp test_factor_policy.cpp test_motion_model.cpp
   test_correlative_matcher.cpp test_place_descriptor.cpp test_loop_closure.cpp test_config_yaml.cpp test_g2o.cpp test_solver.cpp test_cli.cpp test_reliability.cpp test_bad_data.cpp test_bag.cpp test_ros2_bag.cpp test_occupancy_grid.cpp test_sliding_window.cpp test_session.cpp test_report.cpp test_localization.cpp)
 target_link_libraries(a1slam_tests PRIVATE a1slam_io GTest::gtest_main fmt::fmt nlohmann_json::nlohmann_json PkgConfig::CAIRO a1slam_warnings)
 add_dependencies(a1slam_tests a1slam)

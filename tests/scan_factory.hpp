@@ -10,12 +10,14 @@
 
 namespace a1slam::test {
 
-/// A 360° scan taken from `pose` in `world`, all beams at once, with Gaussian range noise.
+/// A scan taken from `pose` in `world`, all beams at once, with Gaussian range noise: 360°, or
+/// `field_of_view` radians centred ahead.
 inline Scan static_scan(const sim::World& world, const SE2& pose, int beams = 720,
-                        double noise = 0.0, double range_max = 12.0, unsigned seed = 1) {
+                        double noise = 0.0, double range_max = 12.0, unsigned seed = 1,
+                        double field_of_view = 2 * std::numbers::pi) {
   ScanMetadata m;
-  m.angle_min = -std::numbers::pi;
-  m.angle_increment = 2 * std::numbers::pi / beams;
+  m.angle_min = -0.5 * field_of_view;
+  m.angle_increment = field_of_view / beams;
   m.range_min = 0.05;
   m.range_max = range_max;
   Scan scan = Scan::uniform(0.0, m, std::vector<double>(static_cast<std::size_t>(beams)));

@@ -9,6 +9,7 @@
 #include "a1slam/io/sim_files.hpp"
 #include "a1slam/pipeline.hpp"
 #include "a1slam/sim/simulator.hpp"
+#include "scan_factory.hpp"
 #include "test_helpers.hpp"
 
 namespace a1slam {
@@ -272,6 +273,49 @@ TEST(Pipeline, ACorridorsWallsHoldTheHeadingWhileOdometryTurnsAway) {
   EXPECT_GE(odometry_alone.rotation.max, 3.0);  // the drift to hold against
   EXPECT_LE(ape.rotation.max, 1.5);
   EXPECT_LE(ape.translation.max, 0.12);
+}
+
+// Forward-looking scans (180°, 4 m range) two seconds apart, walking 0.6 m each along a
+// corridor past posts and doorways, then along bare walls: there every registration is
+// degenerate, the correlative matcher runs (the gap bounds nothing), and its best along the
+// axis is biased short (the scan overlaps the map the more, the less it moved). Along the axis
+// the pose follows the velocity measured among the posts instead.
+struct CorridorWalk {
+  double true_x = 0.0, estimated_x = 0.0;
+  std::size_t held = 0;
+};
+
+CorridorWalk walk_past_posts(const SlamConfig& config) {
+  sim::World world;
+  world.segments = {
+      {{-2.0, -1.0}, {40.0, -1.0}}, {{-2.0, 1.0}, {40.0, 1.0}}, {{-2.0, -1.0}, {-2.0, 1.0}}};
+  world.add_box({1.0, 0.7}, {1.6, 1.0});
+  world.add_box({2.3, -1.0}, {2.5, -0.5});
+  world.add_box({3.6, 0.4}, {4.4, 1.0});
+  world.circles = {{{1.2, -0.4}, 0.2}, {{2.9, 0.3}, 0.1}, {{4.8, -0.6}, 0.15}};
+  Pipeline pipeline(config);
+  CorridorWalk walk;
+  for (int k = 0; k < 30; ++k) {
+    walk.true_x = 0.6 * k;
+    Scan scan = test::static_scan(world, SE2(walk.true_x, 0.0, 0.0), 361, 0.005, 4.0, k + 1,
+                                  std::numbers::pi);
+    scan.timestamp = 2.0 * k;
+    pipeline.add_scan(scan);
+  }
+  pipeline.optimize_all();
+  walk.estimated_x = pipeline.trajectory().poses().back().pose.x();
+  walk.held = pipeline.stats().held;
+  return walk;
+}
+
+TEST(Pipeline, AlongABareCorridorThePoseFollowsTheMeasuredVelocity) {
+  const CorridorWalk held = walk_past_posts(SlamConfig{});
+  SlamConfig never;
+  never.frontend.velocity_registrations = 0;
+  const CorridorWalk matched = walk_past_posts(never);
+  EXPECT_GT(held.held, 20u);  // the bare walls from the seventh scan on
+  EXPECT_NEAR(held.estimated_x, held.true_x, 0.2);
+  EXPECT_LT(matched.estimated_x, matched.true_x - 5.0);  // the matcher alone stops there
 }
 
 // Intel's raw odometry errs by up to 0.2 m and 11° a step (and its heading drifts): searched

@@ -133,6 +133,9 @@ void visit_fields(Config& c, Visitor&& v) {
   v("motion.max_gap_periods", m.max_gap_periods,
     "... unless it is also no longer than this many recent scan intervals (median of ten): "
     "keyframe logs seconds apart keep their motion");
+  v("motion.velocity_agreement", m.velocity_agreement,
+    "share of the faster (plus 0.05 m/s) the last two steps' velocities may differ by for the "
+    "velocity to count as measured (frontend.velocity_registrations)");
   v("motion.velocity_span", m.velocity_span,
     "s of past poses the constant-velocity model (and deskewing) averages over");
   v("motion.redeskew_threshold", m.redeskew_threshold,
@@ -170,6 +173,10 @@ void visit_fields(Config& c, Visitor&& v) {
     "near-equal matches the least turned wins");
   v("frontend.translation_cost", fe.translation_cost,
     "the same per squared metre moved from the predicted position");
+  v("frontend.velocity_registrations", fe.velocity_registrations,
+    "a scan making at least this many skip factors measures the velocity: where every "
+    "registration of a later one is degenerate (a corridor), its pose follows that velocity along "
+    "the direction they leave free (0: never)");
   auto& cm = c.correlative;
   v("correlative.resolution", cm.resolution,
     "m, finest cell of the correlative matcher's likelihood grid");

@@ -43,6 +43,14 @@ struct FrontEndSettings {
   /// the scans cannot tell, the motion model's position wins (0.5 m: 0.005, 2 m: 0.08). Aces
   /// from scans alone 4.7 -> 3.9 m APE; 0.1 lost intel, aces and acapulco.
   double translation_cost = 0.02;
+  /// A scan that makes at least this many skip factors measures the velocity. Where every
+  /// registration of a later scan is degenerate (a corridor), the scans cannot tell its
+  /// motion along their least constrained direction, and the matcher's best there is biased
+  /// short (a forward-looking scanner overlaps the map more the less it moved): the pose
+  /// follows the measured velocity along it instead (FrontEndResult::held), and the velocity
+  /// carries on. 0: never. Intel from scans alone 13.8 -> 11.2 % bad pairs (0.96 -> 0.49 m
+  /// APE), acapulco 18.8 -> 17.6 %; at 4 intel's gain is gone.
+  int velocity_registrations = 3;
 
   /// The correlative matcher's settings for the front end's searches: `base` with these costs.
   CorrelativeSettings search_settings(const CorrelativeSettings& base) const;
@@ -75,6 +83,9 @@ struct FrontEndResult {
   CorrelativeOutcome correlative = CorrelativeOutcome::not_run;
   bool redeskewed = false;       ///< deskewed again with the motion the anchor measured
   bool turn_hypothesis = false;  ///< registered under a turn-rate hypothesis (motion.turn_rate_*)
+  /// Every registration degenerate: along their least constrained direction the pose follows
+  /// the measured motion (FrontEndSettings::velocity_registrations).
+  bool held = false;
 };
 
 class FrontEnd {
@@ -125,6 +136,10 @@ class FrontEnd {
   /// Under turn-rate hypotheses about the time since the last scan: the best, if better.
   void try_turn_rates(const Scan& raw, const Prediction& predicted, FrontEndResult* best) const;
   bool trusted(const SE2& registered, const SE2& predicted) const;
+  /// When no registration of `result` makes a factor and the newest keyframe's is degenerate,
+  /// moves its pose along that registration's least constrained direction to `predicted`'s.
+  /// Returns whether it did.
+  bool hold_free_direction(const Prediction& predicted, FrontEndResult* result) const;
   /// Seconds from the graph's last pose to the scan (the graph is not empty).
   double since_last_pose(const Scan& raw) const;
 

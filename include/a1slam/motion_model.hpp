@@ -44,7 +44,11 @@ struct MotionSettings {
   /// ... unless it is also no longer than this many of the recent scan intervals (median of
   /// the last ten): a log thinned to keyframes seconds apart is a steady stream, not a gap
   double max_gap_periods = 3.0;
-  double velocity_span = 0.3;         ///< s of past poses the constant-velocity model averages over
+  double velocity_span = 0.3;  ///< s of past poses the constant-velocity model averages over
+  /// The last two steps' velocities may differ by this share of the faster (plus 0.05 m/s) for
+  /// the velocity to count as measured (Prediction::measured): one wrong registration then
+  /// cannot set the speed a bare corridor is walked at.
+  double velocity_agreement = 0.25;
   double redeskew_threshold = 0.005;  ///< m (and rad): deskew again when the registered motion
                                       ///< moves the sweep's end this much
   double recovery_yaw_step_deg =
@@ -63,6 +67,10 @@ struct Prediction {
   Eigen::Vector3d twist = Eigen::Vector3d::Zero();  ///< body frame (m/s, m/s, rad/s)
   /// The step from the last pose measured by odometry, when it was (its error is bounded).
   std::optional<SE2> odometry_step;
+  /// The motion extrapolated was measured: odometry's step, or the velocity of scans that
+  /// registered well (MotionModel::set_last_scan), with no gap since. Not a guess that
+  /// follows a stop, a gap or a stretch the scans could not tell.
+  bool measured = false;
 };
 
 /// What a motion model remembers between scans (besides the graph), to be saved and restored.
@@ -70,6 +78,7 @@ struct MotionState {
   std::deque<std::pair<double, double>> imu;  ///< (time s, yaw rate rad/s), oldest first
   std::optional<SE2> last_odometry;
   bool last_registered = true;
+  bool velocity_measured = false;  ///< see MotionModel::set_last_scan
   /// The graph pose at which the current session's trajectory starts (0: the first run's) ...
   std::size_t session_start = 0;
   /// ... and that first pose's place in the map, when a session was continued (otherwise the
@@ -95,10 +104,12 @@ class MotionModel {
   bool add_imu(double time, double yaw_rate, double keep_after);
   /// rad/s: 2000 deg/s, the top of MEMS gyro ranges, is 35.
   static constexpr double kMaxYawRate = 50.0;
-  /// Remembers the scan just added: its odometry pose (the start of the next increment), and
-  /// whether registration placed it. A pose the motion model alone placed says nothing about
-  /// the velocity: extrapolating it again runs away (metres per scan on a thinned log).
-  void set_last_scan(const std::optional<SE2>& odometry, bool registered);
+  /// Remembers the scan just added: its odometry pose (the start of the next increment),
+  /// whether registration placed it, and whether it measured the velocity (registered well,
+  /// or followed a measured velocity where its scans could not tell). A pose the motion model
+  /// alone placed says nothing about the velocity: extrapolating it again runs away (metres
+  /// per scan on a thinned log).
+  void set_last_scan(const std::optional<SE2>& odometry, bool registered, bool measured);
   /// Whether the step from the last odometry reading to `odometry`, over `dt` seconds, is
   /// one no robot makes (odometry_max_speed, odometry_max_turn_rate_deg).
   bool odometry_jumped(const SE2& odometry, double dt) const;
@@ -120,6 +131,9 @@ class MotionModel {
 
  private:
   double integrate_yaw(double from, double to) const;
+  /// Whether the last two steps of the graph moved at about the same velocity
+  /// (velocity_agreement).
+  bool steady(const PoseGraph& graph) const;
   /// The longest interval after the graph's last pose that still continues its motion (s),
   /// given the graph's scan_period().
   double gap_limit(const std::optional<double>& period) const;
@@ -129,6 +143,7 @@ class MotionModel {
   std::deque<std::pair<double, double>> imu_;  // (time, yaw rate), oldest first
   std::optional<SE2> last_odometry_;
   bool last_registered_ = true;
+  bool velocity_measured_ = false;
   std::size_t session_start_ = 0;
   std::optional<SE2> session_pose_;
 };

@@ -77,6 +77,9 @@ struct ScanResult {
   bool turn_hypothesis =
       false;  ///< registered under a turn-rate hypothesis (most of the window failed otherwise)
   bool motion_only = false;  ///< no registration made a factor: held by the motion model alone
+  /// Every registration degenerate: along their free direction the pose follows the measured
+  /// velocity (frontend.velocity_registrations).
+  bool held = false;
   /// Within window.still_* of the newest keyframe: no keyframe, and its factors not kept.
   bool standing_still = false;
   /// s; the sweep time given to a 360° scan without beam timing (0: none was needed)
@@ -119,10 +122,11 @@ struct PipelineStats {
   std::map<CorrelativeOutcome, std::size_t> correlative;  ///< correlative matcher runs by outcome
   std::size_t redeskews = 0;
   std::size_t motion_only = 0;
-  std::size_t standing_still = 0;     ///< scans that had not moved from the newest keyframe
-  std::size_t odometry_jumps = 0;     ///< odometry steps faster than any robot, not used
-  std::size_t imu_ignored = 0;        ///< gyro samples not finite, out of order or beyond any gyro
-  std::size_t turn_hypotheses = 0;    ///< scans registered under a turn-rate hypothesis
+  std::size_t standing_still = 0;   ///< scans that had not moved from the newest keyframe
+  std::size_t odometry_jumps = 0;   ///< odometry steps faster than any robot, not used
+  std::size_t imu_ignored = 0;      ///< gyro samples not finite, out of order or beyond any gyro
+  std::size_t turn_hypotheses = 0;  ///< scans registered under a turn-rate hypothesis
+  std::size_t held = 0;  ///< scans that followed the measured velocity along a free direction
   std::size_t window_iterations = 0;  ///< Gauss-Newton iterations of the window solves
   std::size_t inferred_sweeps = 0;    ///< 360° scans deskewed over the median scan period
   double inferred_sweep_time = 0.0;   ///< s, the last such period

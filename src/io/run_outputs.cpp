@@ -118,6 +118,7 @@ std::string format_stats_json(const Pipeline& pipeline, const RunInfo& info) {
                  {"motion_only_scans", s.motion_only},
                  {"standing_still_scans", s.standing_still},
                  {"turn_hypotheses", s.turn_hypotheses},
+                 {"held_along_free_direction", s.held},
                  {"imu_ignored", s.imu_ignored},
                  {"odometry_jumps", s.odometry_jumps}};
   j["sweep"] = {{"inferred_scans", s.inferred_sweeps}, {"inferred_time_s", s.inferred_sweep_time}};

@@ -385,7 +385,7 @@ void write_stats(const PipelineStats& s, Writer* w) {
   w->counts(s.correlative);
   for (const std::size_t n :
        {s.redeskews, s.motion_only, s.standing_still, s.odometry_jumps, s.imu_ignored,
-        s.turn_hypotheses, s.window_iterations, s.inferred_sweeps})
+        s.turn_hypotheses, s.held, s.window_iterations, s.inferred_sweeps})
     w->u64(n);
   w->f64(s.inferred_sweep_time);
   w->u64(s.kept_keyframes);
@@ -409,7 +409,7 @@ PipelineStats read_stats(Reader r) {
   s.correlative = r.counts(kLastCorrelative);
   for (std::size_t* n :
        {&s.redeskews, &s.motion_only, &s.standing_still, &s.odometry_jumps, &s.imu_ignored,
-        &s.turn_hypotheses, &s.window_iterations, &s.inferred_sweeps})
+        &s.turn_hypotheses, &s.held, &s.window_iterations, &s.inferred_sweeps})
     *n = r.u64();
   s.inferred_sweep_time = r.f64();
   s.kept_keyframes = r.u64();
@@ -450,6 +450,7 @@ std::string format_payload(const Pipeline& pipeline, const std::string& input) {
   w.flag(s.motion.last_odometry.has_value());
   if (s.motion.last_odometry) w.pose(*s.motion.last_odometry);
   w.flag(s.motion.last_registered);
+  w.flag(s.motion.velocity_measured);
   w.u64(s.motion.session_start);
   w.flag(s.motion.session_pose.has_value());
   if (s.motion.session_pose) w.pose(*s.motion.session_pose);
@@ -551,6 +552,7 @@ Session parse_session(std::string_view bytes, const std::string& name) {
   }
   if (motion.flag()) s.motion.last_odometry = motion.pose();
   s.motion.last_registered = motion.flag();
+  s.motion.velocity_measured = motion.flag();
   s.motion.session_start = motion.u64();
   if (motion.flag()) s.motion.session_pose = motion.pose();
   motion.expect_end();
