@@ -185,9 +185,11 @@ Rows summary_rows(const RunFiles& run) {
   for (const ScanRecord& r : run.scans) recovered += r.recovered() ? 1 : 0;
   rows.emplace_back(
       "motion model only",
-      fmt::format("{:.0f} scans held by the motion model alone; {:.0f} standing still; {:.0f} "
+      fmt::format("{:.0f} scans held by the motion model alone ({:.0f} of them along a free "
+                  "direction at the measured velocity); {:.0f} standing still; {:.0f} "
                   "odometry jumps left out",
                   number(s, {"motion", "motion_only_scans"}),
+                  number(s, {"motion", "held_along_free_direction"}),
                   number(s, {"motion", "standing_still_scans"}),
                   number(s, {"motion", "odometry_jumps"})));
   rows.emplace_back(
