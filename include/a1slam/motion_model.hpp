@@ -67,9 +67,10 @@ struct Prediction {
   Eigen::Vector3d twist = Eigen::Vector3d::Zero();  ///< body frame (m/s, m/s, rad/s)
   /// The step from the last pose measured by odometry, when it was (its error is bounded).
   std::optional<SE2> odometry_step;
-  /// The motion extrapolated was measured: odometry's step, or the velocity of scans that
-  /// registered well (MotionModel::set_last_scan), with no gap since. Not a guess that
-  /// follows a stop, a gap or a stretch the scans could not tell.
+  /// The motion extrapolated was measured: odometry's step, or the velocity of a last scan
+  /// that measured it (MotionModel::set_last_scan) whose step agrees with the one before
+  /// (velocity_agreement), with no gap since. Not a guess that follows a stop, a gap, one
+  /// wrong registration or a stretch the scans could not tell.
   bool measured = false;
 };
 
