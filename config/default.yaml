@@ -38,7 +38,7 @@ factors:
   min_degeneracy: 0.01  # registrations less constrained than this add no factor (0..1)
   weak_degeneracy: 0.2  # with odometry, a registration less constrained than this (0..1) weighs along its least constrained direction only degeneracy/this of its information, so odometry holds what the scans barely do (0: off)
   max_fitness: 0.05  # m, mean distance of the source points to their target lines above which a registration adds no factor
-  kernel: none  # robust kernel on skip factors: none, huber, cauchy
+  kernel: cauchy  # robust kernel on skip and odometry factors: none, huber, cauchy
   kernel_width: 3  # of that kernel, in sigmas
 
 prior:

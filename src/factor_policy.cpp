@@ -64,8 +64,15 @@ Factor FactorPolicy::odometry(std::size_t from, std::size_t to, const SE2& step)
   const double sigma_xy = motion_.odometry_sigma_xy * std::max(step.translation().norm(), 0.01);
   const double sigma_theta =
       motion_.odometry_sigma_theta_deg * kRadPerDeg * std::abs(step.theta()) + 0.5 * kRadPerDeg;
-  return {FactorKind::odometry, from, to, step,
-          information_from_sigmas(sigma_xy, sigma_xy, sigma_theta)};
+  // Under the skip factors' kernel too: a wheel that slips is as much an outlier among the
+  // window's registrations as a wrong registration is beside the odometry.
+  return {FactorKind::odometry,
+          from,
+          to,
+          step,
+          information_from_sigmas(sigma_xy, sigma_xy, sigma_theta),
+          factors_.kernel,
+          factors_.kernel_width};
 }
 
 Factor FactorPolicy::motion(std::size_t from, std::size_t to, const SE2& predicted_step) const {

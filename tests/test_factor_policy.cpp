@@ -3,6 +3,7 @@
 
 #include "a1slam/config.hpp"
 #include "a1slam/factor_policy.hpp"
+#include "a1slam/solver.hpp"
 
 namespace a1slam {
 namespace {
@@ -40,6 +41,40 @@ TEST(FactorPolicy, BesideOdometryAWeakDirectionWeighsAsLittleAsTheScansTellIt) {
   const FactorPolicy off(config);
   EXPECT_TRUE(
       off.skip_beside_odometry(0, 1, along_x_registration(0.05)).information.isApprox(fixed));
+}
+
+RegistrationResult registration(const SE2& T_target_source) {
+  RegistrationResult r = along_x_registration(1.0);
+  r.T_target_source = T_target_source;
+  return r;
+}
+
+// Six held window keyframes on an arc and a new pose registered against each, two of the
+// registrations wrong by 15° and 0.3 m (a look-alike wall), with odometry that slipped 20°: the
+// new pose after the window solve, and how far it turned from the truth.
+double turned_by_outliers(const SlamConfig& config) {
+  const FactorPolicy policy(config);
+  PoseGraph graph;
+  std::vector<SE2> truth;
+  for (int i = 0; i <= 6; ++i) truth.emplace_back(0.8 * i, 0.1 * i * i, 0.2 * i);
+  for (int i = 0; i < 6; ++i) graph.add_pose(i, truth[i], true);
+  const std::size_t newest = graph.add_pose(6, truth[5], false);
+  const SE2 look_alike(0.3, 0.0, 15.0 * kRadPerDeg);
+  for (std::size_t i = 0; i < 6; ++i) {
+    const SE2 measured = truth[i].between(truth[6]) * (i >= 4 ? look_alike : SE2());
+    graph.add_factor(policy.skip(i, newest, registration(measured)));
+  }
+  graph.add_factor(
+      policy.odometry(5, newest, truth[5].between(truth[6]) * SE2(0, 0, 20.0 * kRadPerDeg)));
+  DenseSolver().solve(graph, {newest}, 50, 1e-9);
+  return std::abs(truth[6].between(graph.pose(newest)).theta()) / kRadPerDeg;
+}
+
+TEST(FactorPolicy, TheWindowOutvotesAWrongRegistrationAndASlippedOdometry) {
+  SlamConfig config;  // Cauchy at 3 sigmas by default
+  EXPECT_LT(turned_by_outliers(config), 0.5);
+  config.factors.kernel = RobustKernel::none;
+  EXPECT_GT(turned_by_outliers(config), 5.0);  // bent by them
 }
 
 }  // namespace

@@ -104,7 +104,7 @@ void visit_fields(Config& c, Visitor&& v) {
   v("factors.max_fitness", f.max_fitness,
     "m, mean distance of the source points to their target lines above which a registration adds "
     "no factor");
-  v("factors.kernel", f.kernel, "robust kernel on skip factors: none, huber, cauchy");
+  v("factors.kernel", f.kernel, "robust kernel on skip and odometry factors: none, huber, cauchy");
   v("factors.kernel_width", f.kernel_width, "of that kernel, in sigmas");
   auto& pr = c.prior;
   v("prior.x", pr.x, "m, first pose");

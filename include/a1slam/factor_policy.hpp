@@ -33,8 +33,14 @@ struct FactorSettings {
   /// m, mean distance of the source points to their target lines above which a registration
   /// adds no factor (real 180-beam logs: 0.01-0.04 m when right)
   double max_fitness = 0.05;
-  RobustKernel kernel = RobustKernel::none;  ///< on skip factors in the graph
-  double kernel_width = 3.0;                 ///< of that kernel, in sigmas
+  /// On skip and odometry factors: where one of the window's registrations (or the odometry)
+  /// is wrong, the others outvote it instead of being bent by it. Without a kernel, a wrong
+  /// registration of acapulco's scan 311 turned pose 305 by 17° against its six agreeing
+  /// factors. From scans alone, bad pairs on intel 11.2 -> 5.9 %, fhw 22.2 -> 15.6 %,
+  /// acapulco 17.6 -> 14.0 %; with odometry aces-noisyodom 0.123 -> 0.107 m APE. Huber (its
+  /// pull never fades) let the outliers bend loops closed later: intel 10.9 m.
+  RobustKernel kernel = RobustKernel::cauchy;
+  double kernel_width = 3.0;  ///< of that kernel, in sigmas
 };
 
 /// What became of one registration.
