@@ -6,7 +6,8 @@ preprocess:
   range_max: 30  # m; longer beams are dropped
   voxel_size: 0.04  # m; points sharing a voxel are merged (0 = off)
   covariance_neighbors: 15  # points around each point, in sweep order, for its covariance
-  neighbor_radius: 0.5  # m; farther neighbours are not used
+  neighbor_radius: 0.5  # m; farther neighbours are not used, unless within neighbor_spacings
+  neighbor_spacings: 3  # beam spacings at a point's range its neighbours may be apart (0 = the radius alone)
   covariance_epsilon: 0.001  # GICP regularisation: eigenvalues become (1, epsilon)
   deskew: true  # undo motion during the sweep with the predicted velocity
   infer_sweep_time: true  # 360-degree scans without beam timing: spread their beams over the median scan period (a rotating scanner)

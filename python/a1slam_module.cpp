@@ -277,8 +277,11 @@ RegistrationResult register_points(const DoubleArray& source_xy, const DoubleArr
   const std::vector<Eigen::Vector2d> source = points_of(source_xy, "source_xy"),
                                      target = points_of(target_xy, "target_xy");
   py::gil_scoped_release release;
-  const PreparedScan s = prepare_submap({source}, config.preprocess);
-  const PreparedScan t = prepare_submap({target}, config.preprocess);
+  // Each cloud is a sweep seen from its own frame's origin.
+  const PreparedScan s =
+      prepare_submap({SubmapSweep{Eigen::Vector2d::Zero(), source}}, config.preprocess);
+  const PreparedScan t =
+      prepare_submap({SubmapSweep{Eigen::Vector2d::Zero(), target}}, config.preprocess);
   return register_scans(t, s, guess, config.gicp);
 }
 

@@ -20,6 +20,8 @@ void SlamConfig::validate() const {
   require(preprocess.covariance_neighbors >= 3 && preprocess.covariance_neighbors <= 127,
           "preprocess.covariance_neighbors", "must be between 3 and 127");
   require(positive(preprocess.neighbor_radius), "preprocess.neighbor_radius", "must be > 0");
+  require(non_negative(preprocess.neighbor_spacings), "preprocess.neighbor_spacings",
+          "must be >= 0");
   require(positive(preprocess.covariance_epsilon) && preprocess.covariance_epsilon < 1.0,
           "preprocess.covariance_epsilon", "must be in (0, 1)");
   require(positive(gicp.max_correspondence_distance), "gicp.max_correspondence_distance",

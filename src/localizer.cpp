@@ -225,13 +225,12 @@ std::optional<RegistrationResult> Localizer::register_near(const PreparedScan& s
     submap->T_map_submap = map_.poses[nearest];
     submap->built_for = guess.translation();
     const SE2 T_submap_map = submap->T_map_submap.inverse();
-    std::vector<std::vector<Eigen::Vector2d>> sweeps;
+    std::vector<SubmapSweep> sweeps;
     for (const std::size_t k : chosen) {
       const SE2 T_submap_k = T_submap_map * map_.poses[k];
-      std::vector<Eigen::Vector2d> sweep;
-      sweep.reserve(map_.scans[k].size());
-      for (const auto& p : map_.scans[k]) sweep.push_back(T_submap_k * p);
-      sweeps.push_back(std::move(sweep));
+      SubmapSweep& sweep = sweeps.emplace_back(SubmapSweep{T_submap_k.translation(), {}});
+      sweep.points.reserve(map_.scans[k].size());
+      for (const auto& p : map_.scans[k]) sweep.points.push_back(T_submap_k * p);
     }
     submap->target = prepare_submap(sweeps, preprocess_);
     submap_ = std::move(submap);

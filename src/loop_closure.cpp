@@ -314,12 +314,13 @@ LoopCloser::Verdict LoopCloser::verify(const PoseGraph& graph, const Candidate& 
   const std::size_t spacing = static_cast<std::size_t>(settings_.submap_keyframes);
   const std::size_t first = centre > spacing ? centre - spacing : 0;
   const std::size_t last = std::min(kept_.size() - 2, centre + spacing);  // not the newest
-  std::vector<std::vector<Eigen::Vector2d>> sweeps;
+  std::vector<SubmapSweep> sweeps;
   std::vector<Eigen::Vector2d> points;
   for (std::size_t i = first; i <= last; ++i) {
-    const std::vector<Eigen::Vector2d>& sweep =
-        sweeps.emplace_back(kept_[i].scan->points_in(frame.between(graph.pose(kept_[i].pose))));
-    points.insert(points.end(), sweep.begin(), sweep.end());
+    const SE2 T_frame_kept = frame.between(graph.pose(kept_[i].pose));
+    const SubmapSweep& sweep = sweeps.emplace_back(
+        SubmapSweep{T_frame_kept.translation(), kept_[i].scan->points_in(T_frame_kept)});
+    points.insert(points.end(), sweep.points.begin(), sweep.points.end());
   }
   CorrelativeSettings search = correlative_;
   search.linear_window = candidate.radius;

@@ -437,26 +437,49 @@ PreparedScan redeskew(const PreparedScan& prepared, const SweepMotion& before,
 
 namespace {
 
-// Appends `timed`'s points to `out` with their GICP covariances. Points come in sweep order,
-// so a point's neighbours on the surface are the points either side of it in that order: k of
-// them, less those beyond the radius (depth jumps). Moments of each window come from prefix
-// sums when the whole window is within the radius (the usual case); a window across a jump is
-// summed point by point.
-void add_with_covariances(const TimedPoints& timed, const PreprocessSettings& settings,
-                          PreparedScan* out) {
+// The scanner's beam spacing (rad), read off a sweep's points seen from `origin`, where it was
+// taken: the median angle between neighbouring points more than two voxels apart. Closer pairs
+// may be voxels of several beams merged; pairs that far apart had no beam between them.
+double beam_spacing(const std::vector<Eigen::Vector2d>& points, const Eigen::Vector2d& origin,
+                    double voxel_size) {
+  const double min_gap_sq = 4.0 * voxel_size * voxel_size;
+  std::vector<double> angles;
+  for (std::size_t i = 1; i < points.size(); ++i) {
+    if ((points[i] - points[i - 1]).squaredNorm() <= min_gap_sq) continue;
+    const Eigen::Vector2d a = points[i - 1] - origin, b = points[i] - origin;
+    angles.push_back(std::abs(std::atan2(a.x() * b.y() - a.y() * b.x(), a.dot(b))));
+  }
+  if (angles.empty()) return 0.0;
+  const auto middle = angles.begin() + static_cast<std::ptrdiff_t>(angles.size() / 2);
+  std::nth_element(angles.begin(), middle, angles.end());
+  return *middle;
+}
+
+// Appends `timed`'s points, seen from `origin`, to `out` with their GICP covariances. Points
+// come in sweep order, so a point's neighbours on the surface are the points either side of it
+// in that order: k of them, less those beyond the radius (depth jumps). The radius covers
+// preprocess.neighbor_spacings beam spacings at the point's range, so that a far wall seen by a
+// sparse scanner keeps its neighbours. Moments of each window come from prefix sums when the
+// whole window is within the radius (the usual case); a window across a jump is summed point
+// by point.
+void add_with_covariances(const TimedPoints& timed, const Eigen::Vector2d& origin,
+                          const PreprocessSettings& settings, PreparedScan* out) {
   const std::vector<Eigen::Vector2d>& points = timed.points;
   const auto n = static_cast<std::ptrdiff_t>(points.size());
   const std::ptrdiff_t half = std::max(settings.covariance_neighbors, 3) / 2;
-  const double radius_sq = settings.neighbor_radius * settings.neighbor_radius;
+  const double spacing =
+      settings.neighbor_spacings * beam_spacing(points, origin, settings.voxel_size);
   out->points.reserve(out->points.size() + points.size());
   out->covariances.reserve(out->covariances.size() + points.size());
   const WindowMoments moments(points);
   for (std::ptrdiff_t i = 0; i < n; ++i) {
     const std::ptrdiff_t lo = std::max<std::ptrdiff_t>(0, i - half), hi = std::min(n - 1, i + half);
+    const double radius = std::max(settings.neighbor_radius, spacing * (points[i] - origin).norm());
+    const double radius_sq = radius * radius;
     Eigen::Vector2d mean;
     Eigen::Matrix2d cov;
     int count = 0;
-    if (moments.span_within(lo, i, hi, settings.neighbor_radius)) {
+    if (moments.span_within(lo, i, hi, radius)) {
       count = static_cast<int>(hi - lo + 1);
       moments.window(lo, hi, &mean, &cov);
     } else {
@@ -489,18 +512,19 @@ PreparedScan preprocess(const Scan& scan, const PreprocessSettings& settings,
   TimedPoints gated = timed_points(scan, settings.deskew ? motion : SweepMotion{},
                                    settings.range_min, settings.range_max);
   out.valid_beams = gated.points.size();
-  add_with_covariances(voxel_downsample(std::move(gated), settings.voxel_size), settings, &out);
+  add_with_covariances(voxel_downsample(std::move(gated), settings.voxel_size),
+                       Eigen::Vector2d::Zero(), settings, &out);
   index_points(&out);
   return out;
 }
 
-PreparedScan prepare_submap(const std::vector<std::vector<Eigen::Vector2d>>& sweeps,
+PreparedScan prepare_submap(const std::vector<SubmapSweep>& sweeps,
                             const PreprocessSettings& settings) {
   PreparedScan out;
-  for (const auto& sweep : sweeps) {
-    const TimedPoints timed{sweep, std::vector<double>(sweep.size(), 0.0)};
-    out.beams += sweep.size();
-    add_with_covariances(timed, settings, &out);
+  for (const SubmapSweep& sweep : sweeps) {
+    const TimedPoints timed{sweep.points, std::vector<double>(sweep.points.size(), 0.0)};
+    out.beams += sweep.points.size();
+    add_with_covariances(timed, sweep.origin, settings, &out);
   }
   out.valid_beams = out.beams;
   index_points(&out);

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <optional>
+
 #include "a1slam/preprocess.hpp"
 #include "a1slam/sim/simulator.hpp"
 #include "scan_factory.hpp"
@@ -28,6 +30,39 @@ TEST(Preprocess, GatesInvalidBeamsAndBuildsLineCovariances) {
   EXPECT_NEAR(c(0, 0), 1e-3, 1e-4);
   EXPECT_NEAR(c(1, 1), 1.0, 1e-3);
   EXPECT_FALSE(p.nearest({0.0, 0.0}, 0.5));
+}
+
+// A 2° scanner's beams are 0.7 m apart on a wall 20 m ahead: beyond the 0.5 m radius, so each
+// point would have no neighbour; within three beam spacings it has three either side.
+TEST(Preprocess, AFarWallOfASparseScannerKeepsItsNeighbours) {
+  sim::World hall;
+  hall.add_box({-25, -25}, {20, 25});
+  const Scan scan = test::static_scan(hall, SE2(), 180, 0.02, 30.0);
+  const auto wall_covariance = [](const PreparedScan& p,
+                                  const Eigen::Vector2d& ahead) -> std::optional<Eigen::Matrix2d> {
+    const auto i = p.nearest(ahead, 0.1);
+    if (!i) return std::nullopt;
+    return p.covariances[*i];
+  };
+  PreprocessSettings radius_alone;
+  radius_alone.neighbor_spacings = 0.0;
+  EXPECT_FALSE(wall_covariance(preprocess(scan, radius_alone), {20.0, 0.0}));
+
+  const PreparedScan p = preprocess(scan, {});
+  const auto c = wall_covariance(p, {20.0, 0.0});
+  ASSERT_TRUE(c);
+  EXPECT_LT((*c)(0, 0), 0.01) << "the wall's normal is the x axis";
+  EXPECT_GT((*c)(1, 1), 0.99);
+
+  // The same sweep in a submap, seen from where it was taken: the same covariances.
+  const SE2 T_submap_scan(-40.0, 30.0, 0.4);
+  SubmapSweep sweep{T_submap_scan.translation(), {}};
+  for (const Eigen::Vector2d& q : p.points) sweep.points.push_back(T_submap_scan * q);
+  const PreparedScan submap = prepare_submap({sweep}, {});
+  const auto moved = wall_covariance(submap, T_submap_scan * Eigen::Vector2d(20.0, 0.0));
+  ASSERT_TRUE(moved);
+  const Eigen::Matrix2d rotation = T_submap_scan.rotation();
+  EXPECT_TRUE(moved->isApprox(rotation * *c * rotation.transpose(), 1e-6));
 }
 
 TEST(Preprocess, VoxelGridMergesPoints) {

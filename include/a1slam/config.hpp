@@ -57,7 +57,10 @@ void visit_fields(Config& c, Visitor&& v) {
   v("preprocess.voxel_size", p.voxel_size, "m; points sharing a voxel are merged (0 = off)");
   v("preprocess.covariance_neighbors", p.covariance_neighbors,
     "points around each point, in sweep order, for its covariance");
-  v("preprocess.neighbor_radius", p.neighbor_radius, "m; farther neighbours are not used");
+  v("preprocess.neighbor_radius", p.neighbor_radius,
+    "m; farther neighbours are not used, unless within neighbor_spacings");
+  v("preprocess.neighbor_spacings", p.neighbor_spacings,
+    "beam spacings at a point's range its neighbours may be apart (0 = the radius alone)");
   v("preprocess.covariance_epsilon", p.covariance_epsilon,
     "GICP regularisation: eigenvalues become (1, epsilon)");
   v("preprocess.deskew", p.deskew, "undo motion during the sweep with the predicted velocity");

@@ -19,7 +19,11 @@ struct PreprocessSettings {
   double range_max = 30.0;        ///< m; longer beams are dropped (on top of the scan's own limit)
   double voxel_size = 0.04;       ///< m; points in one voxel are merged into their mean; 0 = off
   int covariance_neighbors = 15;  ///< k points around each point in sweep order give its covariance
-  double neighbor_radius = 0.5;   ///< m; neighbours farther than this are not used
+  double neighbor_radius = 0.5;   ///< m; neighbours farther than this are not used ...
+  /// ... unless within this many beam spacings at the point's range (the median angle between
+  /// a sweep's neighbouring points): a 1° scanner's beams are 0.35 m apart at 20 m, so a far
+  /// wall would have one neighbour either side within 0.5 m. 0: the radius alone.
+  double neighbor_spacings = 3.0;
   double covariance_epsilon = 1e-3;  ///< GICP regularisation: eigenvalues become (1, ε)
   bool deskew = true;                ///< undo motion during the sweep with the predicted velocity
   /// 360° scans without beam timing (Scan::needs_sweep_time) come from a rotating scanner
@@ -73,10 +77,17 @@ void index_points(PreparedScan* scan);
 PreparedScan preprocess(const Scan& scan, const PreprocessSettings& settings,
                         const SweepMotion& motion = {});
 
-/// A registration target made of several sweeps (a local submap): each sweep's points, in
-/// sweep order and already in the submap's frame, get covariances from their neighbours in
-/// that sweep as preprocess gives them; the sweeps are then indexed as one scan (times 0).
-PreparedScan prepare_submap(const std::vector<std::vector<Eigen::Vector2d>>& sweeps,
+/// One sweep of a local submap: its points in sweep order and where they were seen from, both
+/// in the submap's frame.
+struct SubmapSweep {
+  Eigen::Vector2d origin = Eigen::Vector2d::Zero();
+  std::vector<Eigen::Vector2d> points;
+};
+
+/// A registration target made of several sweeps (a local submap): each sweep's points get
+/// covariances from their neighbours in that sweep as preprocess gives them; the sweeps are
+/// then indexed as one scan (times 0).
+PreparedScan prepare_submap(const std::vector<SubmapSweep>& sweeps,
                             const PreprocessSettings& settings);
 
 /// The same scan as deskewed with `after` instead of `before` (the motions it was prepared

@@ -6,7 +6,8 @@ preprocess:
   range_max: 30  # m; longer beams are dropped
   voxel_size: 0.04  # m; points sharing a voxel are merged (0 = off)
   covariance_neighbors: 15  # points around each point, in sweep order, for its covariance
-  neighbor_radius: 0.5  # m; farther neighbours are not used
+  neighbor_radius: 0.5  # m; farther neighbours are not used, unless within neighbor_spacings
+  neighbor_spacings: 3  # beam spacings at a point's range its neighbours may be apart (0 = the radius alone)
   covariance_epsilon: 0.001  # GICP regularisation: eigenvalues become (1, epsilon)
   deskew: true  # undo motion during the sweep with the predicted velocity
   infer_sweep_time: true  # 360-degree scans without beam timing: spread their beams over the median scan period (a rotating scanner)
@@ -26,6 +27,8 @@ window:
   size: 12  # keyframes each new scan is registered against
   keyframe_distance: 0  # m moved since the last keyframe to make a new one (0 with keyframe_angle 0: every scan)
   keyframe_angle: 0  # rad turned since the last keyframe to make a new one
+  still_distance: 0.003  # m; a scan this close to the newest keyframe (and within still_angle_deg) stands still: it keeps its pose, but is no keyframe and its factors are not kept (0 and 0: off)
+  still_angle_deg: 0.2  # deg, the same for rotation
 
 factors:
   information: fixed  # fixed (the sigmas below) or gicp (registration information x gicp_scale)
@@ -34,8 +37,9 @@ factors:
   sigma_theta_deg: 1  # deg, fixed sigma of the rotation
   gicp_scale: 0.0001  # scale from GICP information to 1/m^2
   min_degeneracy: 0.01  # registrations less constrained than this add no factor (0..1)
+  weak_degeneracy: 0.2  # with odometry, a registration less constrained than this (0..1) weighs along its least constrained direction only degeneracy/this of its information, so odometry holds what the scans barely do (0: off)
   max_fitness: 0.05  # m, mean distance of the source points to their target lines above which a registration adds no factor
-  kernel: none  # robust kernel on skip factors: none, huber, cauchy
+  kernel: cauchy  # robust kernel on skip and odometry factors: none, huber, cauchy
   kernel_width: 3  # of that kernel, in sigmas
 
 prior:
@@ -49,9 +53,15 @@ motion:
   use_odometry: false  # predict from odometry and add odometry factors
   odometry_sigma_xy: 0.05  # m per m travelled, odometry factors
   odometry_sigma_theta_deg: 2  # deg per rad turned (plus 0.5 deg), odometry factors
+  odometry_max_speed: 5  # m/s; an odometry step faster (plus 0.5 m) is a jump, not used for prediction or factors
+  odometry_max_turn_rate_deg: 360  # deg/s; an odometry step turning faster (plus 30 deg) is a jump
+  odometry_search_xy: 0.3  # m; with odometry, the pose is searched within ±(this + odometry_search_share × distance) of its step
+  odometry_search_deg: 10  # deg; ... and within ±(this + odometry_search_share × turn)
+  odometry_search_share: 0.5  # share of odometry's step it may be wrong by, beyond those
   use_imu: false  # predict the rotation from gyro yaw rates
   max_gap: 1  # s; after a longer gap between scans, predict no motion ...
   max_gap_periods: 3  # ... unless it is also no longer than this many recent scan intervals (median of ten): keyframe logs seconds apart keep their motion
+  velocity_agreement: 0.25  # share of the faster (plus 0.05 m/s) the last two steps' velocities may differ by for the velocity to count as measured (frontend.velocity_registrations)
   velocity_span: 0.3  # s of past poses the constant-velocity model (and deskewing) averages over
   redeskew_threshold: 0.005  # m and rad: deskew and register again when the registered motion moves the end of the sweep this much from the prediction
   recovery_yaw_step_deg: 12  # deg, yaw offsets tried when registration against the newest keyframe fails
@@ -63,10 +73,13 @@ motion:
 
 frontend:
   correlative: true  # use the correlative matcher where GICP alone does not hold (failed, or moved further than trusted)
-  trusted_correction: 0.1  # m; an anchor registration moving the prediction further is checked by the correlative matcher
+  trusted_correction: 0.3  # m; an anchor registration moving the prediction further is checked by the correlative matcher
   trusted_correction_deg: 10  # deg, the same for rotation
   max_ambiguity: 1  # a correlative match whose clearly different rival scores above this share of its score is not used (0..1)
   submap_keyframes: 12  # newest window keyframes rasterised into the correlative matcher's target
+  turn_cost: 0.05  # correlative score (0..1) taken off per squared radian turned from the prediction: of near-equal matches the least turned wins
+  translation_cost: 0.02  # the same per squared metre moved from the predicted position
+  velocity_registrations: 3  # a scan making at least this many skip factors measures the velocity: where every registration of a later one is degenerate (a corridor), its pose follows that velocity along the direction they leave free (0: never)
 
 correlative:
   resolution: 0.05  # m, finest cell of the correlative matcher's likelihood grid
@@ -85,8 +98,9 @@ loop:
   keyframe_distance: 0.3  # m moved since the last kept keyframe to keep a new one (for closures and the map)
   keyframe_angle_deg: 15  # deg turned, the same
   min_travel: 10  # m travelled between two keyframes before they may close a loop
-  search_radius: 1.5  # m around the new keyframe's estimate searched for closures, right after a closure
-  radius_growth: 0.05  # m of search radius per m travelled since the last closure (drift)
+  search_radius: 1.5  # m around the new keyframe's estimate searched for a kept keyframe linked to it, when odometry measured the motion
+  scan_only_search_radius: 3  # m, the same when the motion comes from the scans alone (one wrong wide-search step bends what follows by metres)
+  radius_growth: 0.05  # m of search radius per m between the two keyframes along the graph (kept keyframes in order and accepted closures): drift
   max_search_radius: 5  # m, the most the radius grows to
   angular_window_deg: 30  # deg searched either side of the estimated relative rotation
   attempt_distance: 1  # m travelled between two searches for closures (bounds the work)
@@ -99,6 +113,21 @@ loop:
   min_degeneracy: 0.05  # 0..1; a closure less constrained in some direction (a corridor) is rejected
   sigma_xy: 0.05  # m, sigma of a loop factor
   sigma_theta_deg: 1  # deg, sigma of a loop factor
+  place_search_every: 5  # m travelled between place searches, when no kept keyframe is in reach: the newest is tried at kept places anywhere, those that look alike first (drift beyond any radius; 0: never)
+  max_place_candidates: 64  # places tried per place search (each a correlative search on a grid of its own)
+  place_keyframes: 10  # kept keyframes before one whose points its place descriptor holds too
+  place_rings: 20  # rings of range in a kept keyframe's place descriptor (its points and those of the loop.place_keyframes kept before it, by range and bearing)
+  place_sectors: 60  # sectors of bearing in it (the rotation a comparison tells is one sector)
+  place_range: 20  # m, its outer ring; further points are left out
+  alike_places: 4  # of those, the kept keyframes whose places look most like the newest's, tried first (loop.angular_window_deg around the rotation the descriptors tell)
+  place_spacing: 3  # m travelled between two places tried after those alike (in every rotation; when there are more, a different share each search)
+  place_linear_window: 1.5  # m searched around each place
+  place_resolution: 0.1  # m, finest cell of a place's likelihood grid (coarser than correlative.resolution: the grids span the places' scans)
+  place_min_score: 0.75  # 0..1, correlative score a place closure needs
+  place_max_ambiguity: 0.8  # the same as loop.max_ambiguity, for a place closure
+  place_confirm_travel: 3  # m travelled before the newest to the kept keyframe whose own search at the place must confirm a place closure ...
+  place_confirm_distance: 0.3  # ... m from where the closure and the path put it ...
+  place_confirm_angle_deg: 3  # ... and deg
 
 global:
   loop_kernel_width: 3  # sigmas of a loop factor's error at which Dynamic Covariance Scaling starts to weigh it down
@@ -109,6 +138,9 @@ global:
   chain_sigma_xy_per_m: 0.02  # ... plus this per m apart
   chain_sigma_theta_deg: 0.05  # deg, the same for rotation ...
   chain_sigma_theta_per_rad: 0.01  # ... plus this per rad turned
+  weak_link_registrations: 2  # a link over a keyframe registered against at most this many window keyframes, with no odometry, is weak ...
+  weak_link_scale: 20  # ... and its sigmas are this many times larger: closures bend the path where the front end was unsure
+  background: true  # solve after closures on a thread of its own, so the per-scan pose never waits, and move the poses when it finishes; false: at once (deterministic)
 
 solver:
   window_iterations: 5  # Gauss-Newton iterations per scan in the fixed-lag window
@@ -125,3 +157,19 @@ map:
   occupied_threshold: 0.65  # P above which a cell is occupied (map_server)
   free_threshold: 0.196  # P below which a cell is free (map_server)
   max_memory_mib: 512  # MiB the grid may take (4 bytes a cell); a scan that would grow it beyond is left out
+
+localization:
+  submap_radius: 8  # m; saved keyframes within this of a scan's predicted pose ...
+  submap_keyframes: 6  # ... the nearest this many of them are its registration target
+  max_fitness: 0.05  # m, GICP mean point-to-line distance beyond which a scan is not localized (a miss)
+  min_inlier_ratio: 0.5  # share of the scan's points the registration must match (0..1)
+  lost_after: 3  # misses in a row after which tracking is lost and the whole map is searched
+  search_resolution: 0.05  # m, finest cell of the whole map's likelihood grid (global localization)
+  search_min_score: 0.4  # 0..1, score a whole-map match needs
+  search_max_ambiguity: 0.9  # a clearly different pose scoring above this share of the best: ambiguous, searched again (0..1)
+  search_interval: 5  # while lost, the whole map is searched with the first scan and then every this many scans (bounds the per-scan cost)
+  search_hypotheses: 6  # an ambiguous search's best pose and rivals, at most this many, are followed ...
+  hypothesis_scans: 3  # ... this many scans, each registered near it; one that fails is dropped
+  hypothesis_margin: 0.5  # of those that survive, the best is chosen when its share of the last scan unmatched is at most this share of the next one's (0..1)
+  hypothesis_min_inliers: 0.8  # and it must match at least this share of its last scan ...
+  hypothesis_max_fitness: 0.025  # ... within this fitness (m)
