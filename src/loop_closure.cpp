@@ -28,6 +28,8 @@ const char* to_string(LoopRejection rejection) {
       return "unconfirmed";
     case LoopRejection::degenerate:
       return "degenerate";
+    case LoopRejection::implausible:
+      return "implausible";
   }
   return "unknown";
 }
@@ -73,6 +75,7 @@ void validate(const LoopSettings& s) {
   require(positive(s.place_confirm_travel), "place_confirm_travel", "must be > 0");
   require(positive(s.place_confirm_distance), "place_confirm_distance", "must be > 0");
   require(positive(s.place_confirm_angle_deg), "place_confirm_angle_deg", "must be > 0");
+  require(positive(s.place_max_turn_per_m), "place_max_turn_per_m", "must be > 0");
 }
 
 LoopCloser::LoopCloser(const LoopSettings& loop, const PreprocessSettings& preprocess,
@@ -172,9 +175,10 @@ std::vector<LoopClosure> LoopCloser::add(const PoseGraph& graph, std::size_t pos
       every > 0.0 && std::floor(travel_at_search_ / every) != std::floor(travel / every);
   travel_at_search_ = travel;
   ++stats_.searches;
-  std::vector<Candidate> tried = candidates(graph, oldest_window_pose);
+  const std::vector<double> along = graph_distances(graph);
+  std::vector<Candidate> tried = candidates(graph, along, oldest_window_pose);
   if (tried.empty() && place_search_due) {
-    tried = place_candidates(oldest_window_pose, static_cast<std::size_t>(travel / every));
+    tried = place_candidates(along, oldest_window_pose, static_cast<std::size_t>(travel / every));
     if (!tried.empty()) ++stats_.place_searches;
   }
   std::vector<Verdict> verdicts(tried.size());
@@ -217,10 +221,10 @@ bool LoopCloser::may_close(std::size_t i, std::size_t oldest_window_pose) const 
 }
 
 std::vector<LoopCloser::Candidate> LoopCloser::candidates(const PoseGraph& graph,
+                                                          const std::vector<double>& along,
                                                           std::size_t oldest_window_pose) const {
   const StoredKeyframe& newest = kept_.back();
   const Eigen::Vector2d at = graph.pose(newest.pose).translation();
-  const std::vector<double> along = graph_distances(graph);
   const auto& factors = graph.factors_of(newest.pose);
   const bool odometry = std::any_of(factors.begin(), factors.end(), [&](std::size_t f) {
     return graph.factors()[f].kind == FactorKind::odometry;
@@ -232,7 +236,7 @@ std::vector<LoopCloser::Candidate> LoopCloser::candidates(const PoseGraph& graph
     const double radius =
         std::min(settings_.max_search_radius, base + settings_.radius_growth * along[i]);
     const double distance = (graph.pose(k.pose).translation() - at).norm();
-    if (distance <= radius) near.push_back({distance, {i, radius, false, std::nullopt}});
+    if (distance <= radius) near.push_back({distance, {i, radius, along[i], false, std::nullopt}});
   }
   std::sort(near.begin(), near.end(),
             [](const auto& a, const auto& b) { return a.first < b.first; });
@@ -270,7 +274,8 @@ PlaceDescriptor LoopCloser::describe_newest(const PoseGraph& graph) const {
   return PlaceDescriptor(points, settings_.place_descriptor);
 }
 
-std::vector<LoopCloser::Candidate> LoopCloser::place_candidates(std::size_t oldest_window_pose,
+std::vector<LoopCloser::Candidate> LoopCloser::place_candidates(const std::vector<double>& along,
+                                                                std::size_t oldest_window_pose,
                                                                 std::size_t turn) const {
   std::vector<const PlaceDescriptor*> descriptors;
   for (std::size_t i = 0; may_close(i, oldest_window_pose); ++i)
@@ -281,7 +286,8 @@ std::vector<LoopCloser::Candidate> LoopCloser::place_candidates(std::size_t olde
   std::vector<Candidate> ranked;
   for (const PlaceMatch& m : closest_places(kept_.back().place, descriptors,
                                             alike_count * (2 * settings_.submap_keyframes + 1)))
-    ranked.push_back({m.index, settings_.place_linear_window, true, m.comparison.yaw});
+    ranked.push_back(
+        {m.index, settings_.place_linear_window, along[m.index], true, m.comparison.yaw});
   std::vector<Candidate> chosen =
       apart(ranked, std::min(settings_.alike_places, settings_.max_place_candidates));
   const std::size_t alike = chosen.size();
@@ -300,7 +306,8 @@ std::vector<LoopCloser::Candidate> LoopCloser::place_candidates(std::size_t olde
   for (std::size_t j = stride > 0 ? turn % stride : 0; j < places.size(); j += stride) {
     const auto taken = [&](const Candidate& c) { return c.kept == places[j]; };
     if (std::none_of(chosen.begin(), chosen.begin() + static_cast<std::ptrdiff_t>(alike), taken))
-      chosen.push_back({places[j], settings_.place_linear_window, true, std::nullopt});
+      chosen.push_back(
+          {places[j], settings_.place_linear_window, along[places[j]], true, std::nullopt});
   }
   return chosen;
 }
@@ -344,8 +351,14 @@ LoopCloser::Verdict LoopCloser::verify(const PoseGraph& graph, const Candidate& 
   if (r.inlier_ratio < settings_.min_inlier_ratio) return reject(LoopRejection::few_inliers);
   if (r.fitness > settings_.max_fitness) return reject(LoopRejection::poor_fit);
   if (r.degeneracy < settings_.min_degeneracy) return reject(LoopRejection::degenerate);
-  if (candidate.place && !confirmed(graph, grid, r.T_target_source))
-    return reject(LoopRejection::unconfirmed);
+  if (candidate.place) {
+    const double turn =
+        std::abs(frame.between(graph.pose(kept_.back().pose)).between(r.T_target_source).theta());
+    const double most =
+        std::max(settings_.angular_window_deg, settings_.place_max_turn_per_m * candidate.along);
+    if (turn > most * kRadPerDeg) return reject(LoopRejection::implausible);
+    if (!confirmed(graph, grid, r.T_target_source)) return reject(LoopRejection::unconfirmed);
+  }
   LoopClosure closure;
   closure.factor = loop_factor(kept_[centre].pose, kept_.back().pose, r.T_target_source, settings_,
                                kernel_width_);

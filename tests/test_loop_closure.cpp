@@ -354,15 +354,16 @@ TEST(LoopCloser, SearchesFurtherFromScansAloneAndNearerAlongClosures) {
 
 // A place search. Kept keyframes 0.5 m apart along the office's top corridor (16 m, from its
 // corner), then the robot, come back, 3.5 m before the newest and at the newest, truly near
-// the corner again, but estimated 10 m away in the bottom corridor, beyond every radius. A
-// place search at every search.
+// the corner again, but estimated 10 m away in the bottom corridor, beyond every radius, and
+// turned by `heading_drift` (rad). A place search at every search.
 struct PlaceSearch {
   std::vector<LoopClosure> closures;  ///< accepted for the newest
   LoopStats stats;
 };
 const SE2 kCornerPlace(-9.0, 5.0, 0.0);       // the first kept keyframe
 const SE2 kBackAtTheCorner(-8.6, 4.7, 3.05);  // where the newest truly is
-PlaceSearch search_from_far_away(LoopSettings settings, double confirming_error) {
+PlaceSearch search_from_far_away(LoopSettings settings, double confirming_error,
+                                 double heading_drift = 0.25) {
   if (settings.place_search_every > 0.0) settings.place_search_every = 1.0;  // at every search
   const Parallel parallel;
   LoopCloser closer(settings, {}, {}, {}, 3.0, parallel);
@@ -372,7 +373,7 @@ PlaceSearch search_from_far_away(LoopSettings settings, double confirming_error)
   const SE2 confirming = kBackAtTheCorner * SE2(-3.5, 0.0, 0.0);  // came from there
   truth.push_back(confirming);
   truth.push_back(kBackAtTheCorner);
-  const SE2 drifted(-6.0, -5.0, 0.5);  // the newest's estimate
+  const SE2 drifted(-6.0, -5.0, kBackAtTheCorner.theta() + heading_drift);  // the estimate
   const SE2 step = confirming.between(kBackAtTheCorner) * SE2(confirming_error, 0.0, 0.0);
   PoseGraph g;
   PlaceSearch out;
@@ -421,6 +422,15 @@ TEST(LoopCloser, APlaceSearchFindsWhereTheRobotIsBeyondEveryRadius) {
   const PlaceSearch unconfirmed = search_from_far_away({}, 0.6);  // the path between is wrong
   EXPECT_TRUE(unconfirmed.closures.empty());
   EXPECT_GE(unconfirmed.stats.rejected.at(LoopRejection::unconfirmed), 1u);
+
+  // Turned 146° after 33 m along the graph: faster than drift (2°/m), a look-alike.
+  const PlaceSearch spun = search_from_far_away({}, 0.0, -2.55);
+  EXPECT_TRUE(spun.closures.empty());
+  EXPECT_GE(spun.stats.rejected.at(LoopRejection::implausible), 1u);
+  LoopSettings lenient;
+  lenient.place_max_turn_per_m = 10.0;
+  EXPECT_FALSE(search_from_far_away(lenient, 0.0, -2.55).closures.empty())
+      << "the same closure, allowed to turn that far";
 
   LoopSettings never;
   never.place_search_every = 0.0;

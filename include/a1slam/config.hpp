@@ -268,6 +268,9 @@ void visit_fields(Config& c, Visitor&& v) {
   v("loop.place_confirm_distance", l.place_confirm_distance,
     "... m from where the closure and the path put it ...");
   v("loop.place_confirm_angle_deg", l.place_confirm_angle_deg, "... and deg");
+  v("loop.place_max_turn_per_m", l.place_max_turn_per_m,
+    "deg a place closure may turn the estimate per m between the two along the graph (at "
+    "least loop.angular_window_deg)");
   auto& gl = c.global;
   v("global.loop_kernel_width", gl.loop_kernel_width,
     "sigmas of a loop factor's error at which Dynamic Covariance Scaling starts to weigh it down");

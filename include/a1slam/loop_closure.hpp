@@ -88,6 +88,11 @@ struct LoopSettings {
   double place_confirm_travel = 3.0;
   double place_confirm_distance = 0.3;  ///< m
   double place_confirm_angle_deg = 3.0;
+  /// deg of heading a place closure may turn the newest's estimate per m between the two along
+  /// the graph, and never less than loop.angular_window_deg: a look-alike place in another
+  /// orientation is likelier than drift that fast. From the scans alone on aces a false one
+  /// turned 159° after 46 m; fhw's true one turns 126° after 105 m (1: rejected too).
+  double place_max_turn_per_m = 2.0;
 };
 
 /// Why a candidate did not become a loop closure.
@@ -99,6 +104,7 @@ enum class LoopRejection : std::uint8_t {
   poor_fit,     ///< above loop.max_fitness
   degenerate,   ///< below loop.min_degeneracy (a corridor)
   unconfirmed,  ///< a place closure the keyframe before did not confirm (loop.place_confirm_*)
+  implausible,  ///< a place closure turning the estimate faster than loop.place_max_turn_per_m
 };
 const char* to_string(LoopRejection rejection);
 
@@ -172,6 +178,7 @@ class LoopCloser {
   struct Candidate {
     std::size_t kept = 0;
     double radius = 0.0;
+    double along = 0.0;  ///< m between it and the newest along the graph (graph_distances)
     bool place = false;
     /// rad, a place alike: the newest's heading there as the descriptors tell it, searched
     /// loop.angular_window_deg either side (none: every rotation)
@@ -179,14 +186,16 @@ class LoopCloser {
   };
   /// Kept keyframes within their search radius of the newest, nearest first, at most
   /// loop.max_candidates, no two within one submap of each other.
-  std::vector<Candidate> candidates(const PoseGraph& graph, std::size_t oldest_window_pose) const;
+  std::vector<Candidate> candidates(const PoseGraph& graph, const std::vector<double>& along,
+                                    std::size_t oldest_window_pose) const;
   /// The first `most` of `ranked` (best first) no two of which lie within one submap.
   std::vector<Candidate> apart(const std::vector<Candidate>& ranked, int most) const;
   /// The loop.alike_places kept keyframes whose places look most like the newest's, no two
   /// within one submap of each other, then kept keyframes loop.place_spacing apart along the
   /// path, loop.max_place_candidates in all (every k-th, starting where `turn` says, when there
   /// are more).
-  std::vector<Candidate> place_candidates(std::size_t oldest_window_pose, std::size_t turn) const;
+  std::vector<Candidate> place_candidates(const std::vector<double>& along,
+                                          std::size_t oldest_window_pose, std::size_t turn) const;
   /// The newest kept keyframe's place, with the loop.place_keyframes kept before it.
   PlaceDescriptor describe_newest(const PoseGraph& graph) const;
   /// Whether kept keyframe `i` may close a loop with the newest (older than the window and

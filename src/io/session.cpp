@@ -168,7 +168,7 @@ constexpr RegistrationStatus kLastStatus = RegistrationStatus::implausible;
 constexpr ScanRejection kLastRejection = ScanRejection::too_few_points;
 constexpr Anchor kLastAnchor = Anchor::yaw_search;
 constexpr CorrelativeOutcome kLastCorrelative = CorrelativeOutcome::refused;
-constexpr LoopRejection kLastLoopRejection = LoopRejection::unconfirmed;
+constexpr LoopRejection kLastLoopRejection = LoopRejection::implausible;
 
 void write_graph(const PoseGraph& g, Writer* w) {
   w->u64(g.size());

@@ -128,6 +128,7 @@ loop:
   place_confirm_travel: 3  # m travelled before the newest to the kept keyframe whose own search at the place must confirm a place closure ...
   place_confirm_distance: 0.3  # ... m from where the closure and the path put it ...
   place_confirm_angle_deg: 3  # ... and deg
+  place_max_turn_per_m: 2  # deg a place closure may turn the estimate per m between the two along the graph (at least loop.angular_window_deg)
 
 global:
   loop_kernel_width: 3  # sigmas of a loop factor's error at which Dynamic Covariance Scaling starts to weigh it down
