@@ -52,11 +52,7 @@ Factor FactorPolicy::skip_beside_odometry(std::size_t from, std::size_t to,
   const bool degenerate = judge(r) == RegistrationOutcome::degenerate;
   if (!degenerate && r.degeneracy >= factors_.weak_degeneracy) return factor;
   const double kept = degenerate ? 0.0 : r.degeneracy / factors_.weak_degeneracy;
-  const Eigen::Vector3d& free = r.least_constrained;
-  const Eigen::Matrix3d projection = Eigen::Matrix3d::Identity() - free * free.transpose();
-  const Eigen::Matrix3d& information = factor.information;
-  factor.information = projection * information * projection +
-                       kept * free.dot(information * free) * free * free.transpose();
+  factor.information = weakened_along(factor.information, r.least_constrained, kept);
   return factor;
 }
 

@@ -76,6 +76,7 @@ void validate(const LoopSettings& s) {
   require(positive(s.place_confirm_distance), "place_confirm_distance", "must be > 0");
   require(positive(s.place_confirm_angle_deg), "place_confirm_angle_deg", "must be > 0");
   require(positive(s.place_max_turn_per_m), "place_max_turn_per_m", "must be > 0");
+  require(share(s.place_min_degeneracy), "place_min_degeneracy", "must be in 0..1");
 }
 
 LoopCloser::LoopCloser(const LoopSettings& loop, const PreprocessSettings& preprocess,
@@ -350,7 +351,11 @@ LoopCloser::Verdict LoopCloser::verify(const PoseGraph& graph, const Candidate& 
   if (!r.ok()) return reject(LoopRejection::not_refined);
   if (r.inlier_ratio < settings_.min_inlier_ratio) return reject(LoopRejection::few_inliers);
   if (r.fitness > settings_.max_fitness) return reject(LoopRejection::poor_fit);
-  if (r.degeneracy < settings_.min_degeneracy) return reject(LoopRejection::degenerate);
+  const bool corridor = r.degeneracy < settings_.min_degeneracy;
+  const double least = candidate.place
+                           ? std::min(settings_.place_min_degeneracy, settings_.min_degeneracy)
+                           : settings_.min_degeneracy;
+  if (r.degeneracy < least) return reject(LoopRejection::degenerate);
   if (candidate.place) {
     const double turn =
         std::abs(frame.between(graph.pose(kept_.back().pose)).between(r.T_target_source).theta());
@@ -362,6 +367,9 @@ LoopCloser::Verdict LoopCloser::verify(const PoseGraph& graph, const Candidate& 
   LoopClosure closure;
   closure.factor = loop_factor(kept_[centre].pose, kept_.back().pose, r.T_target_source, settings_,
                                kernel_width_);
+  if (corridor)
+    closure.factor.information =
+        weakened_along(closure.factor.information, r.least_constrained, 0.0);
   closure.score = m.score;
   closure.fitness = r.fitness;
   return {closure, {}};

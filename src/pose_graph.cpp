@@ -44,6 +44,13 @@ Eigen::Matrix3d information_from_sigmas(double sigma_x, double sigma_y, double s
       .asDiagonal();
 }
 
+Eigen::Matrix3d weakened_along(const Eigen::Matrix3d& information, const Eigen::Vector3d& free,
+                               double kept) {
+  const Eigen::Matrix3d projection = Eigen::Matrix3d::Identity() - free * free.transpose();
+  return projection * information * projection +
+         kept * free.dot(information * free) * free * free.transpose();
+}
+
 std::size_t PoseGraph::add_pose(double time, const SE2& initial, bool keyframe) {
   if (!initial.is_finite()) throw std::invalid_argument("PoseGraph::add_pose: non-finite pose");
   poses_.push_back(initial);

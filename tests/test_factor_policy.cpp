@@ -1,6 +1,8 @@
 // FactorPolicy: which registrations become factors, and with what information.
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+
 #include "a1slam/config.hpp"
 #include "a1slam/factor_policy.hpp"
 #include "a1slam/solver.hpp"
@@ -15,6 +17,23 @@ RegistrationResult along_x_registration(double degeneracy) {
   r.degeneracy = degeneracy;
   r.least_constrained = Eigen::Vector3d::UnitX();  // a corridor along the keyframe's x
   return r;
+}
+
+TEST(Information, WeakenedAlongADirectionKeepsEveryDirectionAcrossIt) {
+  Eigen::Matrix3d information;
+  information << 400, 50, 10, 50, 900, -20, 10, -20, 3000;
+  const Eigen::Vector3d free = Eigen::Vector3d(1.0, 1.0, 0.2).normalized();  // a diagonal axis
+  const Eigen::Vector3d across = Eigen::Vector3d(1.0, -1.0, 0.0).normalized();
+  const Eigen::Vector3d turn = free.cross(across);
+  for (const double kept : {0.0, 0.25}) {
+    const Eigen::Matrix3d weakened = weakened_along(information, free, kept);
+    EXPECT_NEAR(free.dot(weakened * free), kept * free.dot(information * free), 1e-9);
+    for (const Eigen::Vector3d& u : {across, turn}) {
+      EXPECT_NEAR(u.dot(weakened * u), u.dot(information * u), 1e-9);
+      EXPECT_NEAR(free.dot(weakened * u), 0.0, 1e-9) << "nothing couples the free axis";
+    }
+    EXPECT_NEAR(across.dot(weakened * turn), across.dot(information * turn), 1e-9);
+  }
 }
 
 TEST(FactorPolicy, BesideOdometryAWeakDirectionWeighsAsLittleAsTheScansTellIt) {

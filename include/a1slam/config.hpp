@@ -232,7 +232,8 @@ void visit_fields(Config& c, Visitor&& v) {
     "share of the scan's points GICP must match in the submap");
   v("loop.max_fitness", l.max_fitness, "m, GICP mean point-to-line distance a closure may have");
   v("loop.min_degeneracy", l.min_degeneracy,
-    "0..1; a closure less constrained in some direction (a corridor) is rejected");
+    "0..1; a closure less constrained in some direction (a corridor) is rejected (a place "
+    "closure: see loop.place_min_degeneracy)");
   v("loop.sigma_xy", l.sigma_xy, "m, sigma of a loop factor");
   v("loop.sigma_theta_deg", l.sigma_theta_deg, "deg, sigma of a loop factor");
   v("loop.place_search_every", l.place_search_every,
@@ -268,6 +269,9 @@ void visit_fields(Config& c, Visitor&& v) {
   v("loop.place_confirm_distance", l.place_confirm_distance,
     "... m from where the closure and the path put it ...");
   v("loop.place_confirm_angle_deg", l.place_confirm_angle_deg, "... and deg");
+  v("loop.place_min_degeneracy", l.place_min_degeneracy,
+    "0..1; a place closure less constrained than loop.min_degeneracy but not than this keeps "
+    "the directions it constrains (a corridor: its heading and side)");
   v("loop.place_max_turn_per_m", l.place_max_turn_per_m,
     "deg a place closure may turn the estimate per m between the two along the graph (at "
     "least loop.angular_window_deg)");

@@ -47,7 +47,7 @@ struct LoopSettings {
   double max_ambiguity = 0.9;     ///< a rival pose scoring above this share of the best: rejected
   double min_inlier_ratio = 0.5;  ///< GICP inliers a closure needs (share of the scan's points)
   double max_fitness = 0.04;      ///< m, GICP mean point-to-line distance a closure may have
-  double min_degeneracy = 0.05;   ///< a closure less constrained in some direction is rejected
+  double min_degeneracy = 0.05;   ///< a closure less constrained in some direction is rejected ...
   double sigma_xy = 0.05;         ///< m, loop factor sigma
   double sigma_theta_deg = 1.0;   ///< deg, loop factor sigma
   /// Place search, for drift no radius covers (a long run from the scans alone): every this
@@ -93,6 +93,12 @@ struct LoopSettings {
   /// orientation is likelier than drift that fast. From the scans alone on aces a false one
   /// turned 159° after 46 m; fhw's true one turns 126° after 105 m (1: rejected too).
   double place_max_turn_per_m = 2.0;
+  /// ... but a place closure down to this degeneracy keeps the directions it constrains (its
+  /// factor holds nothing along the least constrained one): a corridor seen again tells the
+  /// heading and the side, not where along it. Near candidates are too many to take so (down
+  /// to 0.02, aces from the scans alone accepted four false ones, 7.9 m APE). Aces' start,
+  /// passed again 170 m later: 3.01 -> 2.74 m.
+  double place_min_degeneracy = 0.01;
 };
 
 /// Why a candidate did not become a loop closure.
@@ -102,7 +108,7 @@ enum class LoopRejection : std::uint8_t {
   not_refined,  ///< GICP failed from the match
   few_inliers,  ///< below loop.min_inlier_ratio
   poor_fit,     ///< above loop.max_fitness
-  degenerate,   ///< below loop.min_degeneracy (a corridor)
+  degenerate,   ///< below loop.min_degeneracy (a corridor; loop.place_min_degeneracy for a place)
   unconfirmed,  ///< a place closure the keyframe before did not confirm (loop.place_confirm_*)
   implausible,  ///< a place closure turning the estimate faster than loop.place_max_turn_per_m
 };

@@ -40,6 +40,12 @@ struct Factor {
 /// Information of independent sigmas (m, m, rad).
 Eigen::Matrix3d information_from_sigmas(double sigma_x, double sigma_y, double sigma_theta);
 
+/// `information` with only `kept` (0..1) of what it holds along the unit direction `free` over
+/// (x, y, θ), the rest unchanged: a measurement that barely constrains that direction (a
+/// corridor's axis) weighs there as little.
+Eigen::Matrix3d weakened_along(const Eigen::Matrix3d& information, const Eigen::Vector3d& free,
+                               double kept);
+
 class PoseGraph {
  public:
   /// Adds a pose at `time` (s); `keyframe` poses may anchor later window solves.

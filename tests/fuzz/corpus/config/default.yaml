@@ -110,7 +110,7 @@ loop:
   max_ambiguity: 0.9  # a clearly different pose scoring above this share of the best: the closure is rejected
   min_inlier_ratio: 0.5  # share of the scan's points GICP must match in the submap
   max_fitness: 0.04  # m, GICP mean point-to-line distance a closure may have
-  min_degeneracy: 0.05  # 0..1; a closure less constrained in some direction (a corridor) is rejected
+  min_degeneracy: 0.05  # 0..1; a closure less constrained in some direction (a corridor) is rejected (a place closure: see loop.place_min_degeneracy)
   sigma_xy: 0.05  # m, sigma of a loop factor
   sigma_theta_deg: 1  # deg, sigma of a loop factor
   place_search_every: 5  # m travelled between place searches, when no kept keyframe is in reach: the newest is tried at kept places anywhere, those that look alike first (drift beyond any radius; 0: never)
@@ -128,6 +128,7 @@ loop:
   place_confirm_travel: 3  # m travelled before the newest to the kept keyframe whose own search at the place must confirm a place closure ...
   place_confirm_distance: 0.3  # ... m from where the closure and the path put it ...
   place_confirm_angle_deg: 3  # ... and deg
+  place_min_degeneracy: 0.01  # 0..1; a place closure less constrained than loop.min_degeneracy but not than this keeps the directions it constrains (a corridor: its heading and side)
   place_max_turn_per_m: 2  # deg a place closure may turn the estimate per m between the two along the graph (at least loop.angular_window_deg)
 
 global:
