@@ -332,7 +332,8 @@ LoopCloser::Verdict LoopCloser::verify(const PoseGraph& graph, const Candidate& 
   }
   CorrelativeSettings search = correlative_;
   search.linear_window = candidate.radius;
-  SE2 prior = frame.between(graph.pose(kept_.back().pose));
+  const SE2 estimated = frame.between(graph.pose(kept_.back().pose));  // the newest, as it is
+  SE2 prior = estimated;
   double max_ambiguity = settings_.max_ambiguity;
   if (candidate.place) {  // on the place itself, in every rotation unless the descriptors tell
     prior = SE2(0.0, 0.0, candidate.heading.value_or(prior.theta()));
@@ -352,13 +353,10 @@ LoopCloser::Verdict LoopCloser::verify(const PoseGraph& graph, const Candidate& 
   if (r.inlier_ratio < settings_.min_inlier_ratio) return reject(LoopRejection::few_inliers);
   if (r.fitness > settings_.max_fitness) return reject(LoopRejection::poor_fit);
   const bool corridor = r.degeneracy < settings_.min_degeneracy;
-  const double least = candidate.place
-                           ? std::min(settings_.place_min_degeneracy, settings_.min_degeneracy)
-                           : settings_.min_degeneracy;
-  if (r.degeneracy < least) return reject(LoopRejection::degenerate);
+  if (corridor && (!candidate.place || r.degeneracy < settings_.place_min_degeneracy))
+    return reject(LoopRejection::degenerate);
   if (candidate.place) {
-    const double turn =
-        std::abs(frame.between(graph.pose(kept_.back().pose)).between(r.T_target_source).theta());
+    const double turn = std::abs(estimated.between(r.T_target_source).theta());
     const double most =
         std::max(settings_.angular_window_deg, settings_.place_max_turn_per_m * candidate.along);
     if (turn > most * kRadPerDeg) return reject(LoopRejection::implausible);

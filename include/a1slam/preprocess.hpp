@@ -21,8 +21,9 @@ struct PreprocessSettings {
   int covariance_neighbors = 15;  ///< k points around each point in sweep order give its covariance
   double neighbor_radius = 0.5;   ///< m; neighbours farther than this are not used ...
   /// ... unless within this many beam spacings at the point's range (the median angle between
-  /// a sweep's neighbouring points): a 1° scanner's beams are 0.35 m apart at 20 m, so a far
-  /// wall would have one neighbour either side within 0.5 m. 0: the radius alone.
+  /// a sweep's neighbouring points more than two voxels apart): a 1° scanner's beams are 0.35 m
+  /// apart at 20 m, so a far wall would have one neighbour either side within 0.5 m. 0: the
+  /// radius alone.
   double neighbor_spacings = 3.0;
   double covariance_epsilon = 1e-3;  ///< GICP regularisation: eigenvalues become (1, ε)
   bool deskew = true;                ///< undo motion during the sweep with the predicted velocity
