@@ -57,7 +57,7 @@ void print_stats(const char* what, const char* unit, const eval::ErrorStats& s,
 void write_ape_plots(const std::string& dir, const Trajectory& reference,
                      const Trajectory& estimate, const eval::ApeResult& result) {
   Trajectory aligned;
-  for (const auto& p : estimate.poses()) aligned.push_back(p.time, result.alignment * p.pose);
+  for (const auto& p : estimate.poses()) aligned.push_back(p.time, result.aligned(p.pose));
   std::filesystem::create_directories(dir);
   io::write_trajectory_plot(
       std::filesystem::path(dir) / "trajectories.png",
@@ -69,20 +69,23 @@ void write_ape_plots(const std::string& dir, const Trajectory& reference,
 }
 
 int run_ape(const EvalOptions& o) {
-  if (o.align != "se2" && o.align != "none") throw std::invalid_argument("--align is se2 or none");
   const Trajectory reference = trajectory_of(o.reference, o),
                    estimate = trajectory_of(o.estimate, o);
-  const auto result = eval::ape(reference, estimate, o.max_dt,
-                                o.align == "se2" ? eval::Alignment::se2 : eval::Alignment::none);
+  const auto result = eval::ape(reference, estimate, o.max_dt, eval::alignment_named(o.align));
   if (!o.plot.empty()) write_ape_plots(o.plot, reference, estimate, result);
   if (o.json) {
     fmt::print("{}\n", nlohmann::json{{"metric", "ape"},
                                       {"alignment", o.align},
+                                      {"scale", result.scale},
                                       {"translation_m", to_json(result.translation)},
                                       {"rotation_deg", to_json(result.rotation)}}
                            .dump(2));
   } else {
-    fmt::print("APE (alignment: {})\n", o.align);
+    if (o.align == "sim2") {
+      fmt::print("APE (alignment: sim2, the estimate scaled by {:.5f})\n", result.scale);
+    } else {
+      fmt::print("APE (alignment: {})\n", o.align);
+    }
     print_stats("translation", "m", result.translation);
     print_stats("rotation", "deg", result.rotation);
   }
@@ -281,7 +284,11 @@ Command add_eval_command(CLI::App& parent) {
   sub->require_subcommand(1);
   const char* ref = "Reference trajectory (TUM, a CARMEN log's poses, or a ROS 2 bag's odometry)";
   CLI::App* ape = add_pair(sub, "ape", "Absolute pose error after SE(2) alignment", *o, ref);
-  ape->add_option("--align", o->align, "se2 (Umeyama, no scale) or none")->capture_default_str();
+  ape->add_option("--align", o->align,
+                  "se2 (Umeyama: rotation and translation), sim2 (with a scale too: a map "
+                  "uniformly too large or small; the scale is reported) or none")
+      ->check(CLI::IsMember({"se2", "sim2", "none"}))
+      ->capture_default_str();
   ape->add_option("--plot", o->plot, "Directory for trajectories.png and ape_over_time.png");
   CLI::App* rpe = add_pair(sub, "rpe", "Relative pose error over a fixed delta", *o, ref);
   rpe->add_option("--delta", o->delta, "Distance between pose pairs")

@@ -581,18 +581,19 @@ PYBIND11_MODULE(a1slam, m) {
       "ape",
       [](const DoubleArray& reference, const DoubleArray& estimate, double max_dt,
          const std::string& align) {
-        if (align != "se2" && align != "none") throw py::value_error("align is 'se2' or 'none'");
         const auto r =
             eval::ape(trajectory_of(reference, "reference"), trajectory_of(estimate, "estimate"),
-                      max_dt, align == "se2" ? eval::Alignment::se2 : eval::Alignment::none);
+                      max_dt, eval::alignment_named(align));
         py::dict d;
         d["translation"] = stats_dict(r.translation);
         d["rotation"] = stats_dict(r.rotation);
         d["alignment"] = tuple_of(r.alignment);
+        d["scale"] = r.scale;
         return d;
       },
       py::arg("reference"), py::arg("estimate"), py::arg("max_dt") = 0.01, py::arg("align") = "se2",
-      "Absolute pose error (m, deg) after SE(2) alignment.");
+      "Absolute pose error (m, deg) after alignment: align 'se2', 'sim2' (with a scale, "
+      "returned as 'scale') or 'none'.");
   ev.def(
       "rpe",
       [](const DoubleArray& reference, const DoubleArray& estimate, double delta,

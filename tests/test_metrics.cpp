@@ -56,6 +56,37 @@ TEST(Metrics, AlignmentRecoversAKnownRigidTransform) {
   EXPECT_NEAR(rpe(t, transformed(t, motion), 5, DeltaUnit::frames).translation.max, 0.0, 1e-9);
 }
 
+TEST(Metrics, Sim2AlignmentRecoversAKnownScaleWhereSe2LeavesItAsError) {
+  // The estimate: the reference's path 4 % smaller, then moved.
+  const Trajectory reference = wavy(60);
+  const SE2 motion(3.0, -2.0, 1.1);
+  Trajectory estimate;
+  for (const auto& p : reference.poses())
+    estimate.push_back(p.time, motion * SE2(0.96 * p.pose.x(), 0.96 * p.pose.y(), p.pose.theta()));
+  const ApeResult sim2 = ape(reference, estimate, 0.01, Alignment::sim2);
+  EXPECT_NEAR(sim2.scale, 1.0 / 0.96, 1e-9);
+  EXPECT_NEAR(sim2.translation.max, 0.0, 1e-9);
+  EXPECT_NEAR(sim2.rotation.max, 0.0, 1e-7);
+  const ApeResult se2 = ape(reference, estimate, 0.01, Alignment::se2);
+  EXPECT_DOUBLE_EQ(se2.scale, 1.0);
+  EXPECT_GT(se2.translation.rmse, 0.05);  // 4 % of a path spanning 6 m by 2 m
+  // Rigidly moved, the scale found is one.
+  EXPECT_NEAR(ape(reference, transformed(reference, motion), 0.01, Alignment::sim2).scale, 1.0,
+              1e-9);
+}
+
+TEST(Metrics, Sim2AlignmentOfPosesAtOnePointIsAnError) {
+  Trajectory reference, estimate;
+  for (int i = 0; i < 5; ++i) {
+    reference.push_back(i, SE2(i, 0, 0));
+    estimate.push_back(i, SE2(1, 1, 0.1 * i));
+  }
+  EXPECT_THROW(ape(reference, estimate, 0.01, Alignment::sim2), std::invalid_argument);
+  EXPECT_NO_THROW(ape(reference, estimate, 0.01, Alignment::se2));
+  EXPECT_EQ(alignment_named("sim2"), Alignment::sim2);
+  EXPECT_THROW(alignment_named("sim3"), std::invalid_argument);
+}
+
 TEST(Metrics, ShiftedCopyWithoutAlignmentHasTheShiftAsError) {
   const Trajectory t = wavy(40);
   const ApeResult r = ape(t, transformed(t, SE2(0.3, 0.4, 0.0)), 0.01, Alignment::none);

@@ -73,7 +73,19 @@ std::vector<std::pair<std::size_t, std::size_t>> associate(const Trajectory& ref
   return pairs;
 }
 
-SE2 align_points(const std::vector<Eigen::Vector2d>& from, const std::vector<Eigen::Vector2d>& to) {
+Alignment alignment_named(const std::string& name) {
+  if (name == "se2") return Alignment::se2;
+  if (name == "sim2") return Alignment::sim2;
+  if (name == "none") return Alignment::none;
+  throw std::invalid_argument("alignment '" + name + "' is none of se2, sim2, none");
+}
+
+SE2 PointAlignment::apply(const SE2& pose) const {
+  return motion * SE2(scale * pose.x(), scale * pose.y(), pose.theta());
+}
+
+PointAlignment align_points(const std::vector<Eigen::Vector2d>& from,
+                            const std::vector<Eigen::Vector2d>& to, bool with_scale) {
   if (from.size() != to.size() || from.empty()) {
     throw std::invalid_argument("align_points: need equal, non-zero numbers of points");
   }
@@ -85,16 +97,24 @@ SE2 align_points(const std::vector<Eigen::Vector2d>& from, const std::vector<Eig
   mean_from /= static_cast<double>(from.size());
   mean_to /= static_cast<double>(to.size());
   Eigen::Matrix2d cov = Eigen::Matrix2d::Zero();
+  double spread = 0.0;  // Σ |from_i − mean|²
   for (std::size_t i = 0; i < from.size(); ++i) {
     cov += (to[i] - mean_to) * (from[i] - mean_from).transpose();
+    spread += (from[i] - mean_from).squaredNorm();
   }
-  // Umeyama (1991), eq. 39-40 without scale: R = U S Vᵀ with S fixing a reflection.
+  // Umeyama (1991), eq. 39-42: R = U S Vᵀ with S fixing a reflection; c = tr(D S) / spread.
   const Eigen::JacobiSVD<Eigen::Matrix2d> svd(cov, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Eigen::Matrix2d s = Eigen::Matrix2d::Identity();
   if (svd.matrixU().determinant() * svd.matrixV().determinant() < 0.0) s(1, 1) = -1.0;
   const Eigen::Matrix2d r = svd.matrixU() * s * svd.matrixV().transpose();
-  const Eigen::Vector2d t = mean_to - r * mean_from;
-  return {t.x(), t.y(), std::atan2(r(1, 0), r(0, 0))};
+  double scale = 1.0;
+  if (with_scale) {
+    if (!(spread > 0.0))
+      throw std::invalid_argument("align_points: a scale needs points that do not all coincide");
+    scale = (svd.singularValues().asDiagonal() * s).trace() / spread;
+  }
+  const Eigen::Vector2d t = mean_to - scale * r * mean_from;
+  return {SE2(t.x(), t.y(), std::atan2(r(1, 0), r(0, 0))), scale};
 }
 
 ApeResult ape(const Trajectory& reference, const Trajectory& estimate, double max_dt,
@@ -106,23 +126,26 @@ ApeResult ape(const Trajectory& reference, const Trajectory& estimate, double ma
                                 " poses, estimate " + std::to_string(estimate.size()) + ")");
   }
   ApeResult result;
-  if (alignment == Alignment::se2) {
+  if (alignment != Alignment::none) {
     // One pair fits any rotation: its error would be zero, whatever the estimate.
     if (pairs.size() < 2) {
       throw std::invalid_argument(
-          "ape: an SE(2) alignment needs at least 2 associated poses, not " +
-          std::to_string(pairs.size()) + " (--align none scores them as they are)");
+          std::string("ape: ") + (alignment == Alignment::se2 ? "an SE(2)" : "a Sim(2)") +
+          " alignment needs at least 2 associated poses, not " + std::to_string(pairs.size()) +
+          " (--align none scores them as they are)");
     }
     std::vector<Eigen::Vector2d> from, to;
     for (const auto& [i, j] : pairs) {
       from.push_back(estimate[j].pose.translation());
       to.push_back(reference[i].pose.translation());
     }
-    result.alignment = align_points(from, to);
+    const PointAlignment fit = align_points(from, to, alignment == Alignment::sim2);
+    result.alignment = fit.motion;
+    result.scale = fit.scale;
   }
   std::vector<double> rotation_errors;
   for (const auto& [i, j] : pairs) {
-    const SE2 aligned = result.alignment * estimate[j].pose;
+    const SE2 aligned = result.aligned(estimate[j].pose);
     const SE2 error = reference[i].pose.between(aligned);
     result.times.push_back(estimate[j].time);
     result.translation_errors.push_back(error.translation().norm());

@@ -69,6 +69,8 @@ def test_errors_raise_with_the_cli_messages(tmp_path):
         config.nothing
     with pytest.raises(ValueError, match="N×4"):
         a1slam.eval.ape(np.zeros((3, 3)), np.c_[np.arange(3.0), np.zeros((3, 3))])
+    with pytest.raises(ValueError, match="none of se2, sim2, none"):
+        a1slam.eval.ape(np.zeros((3, 4)), np.zeros((3, 4)), align="sim3")
 
 
 def test_arrays_have_the_documented_shapes_and_dtypes():
@@ -90,7 +92,10 @@ def test_arrays_have_the_documented_shapes_and_dtypes():
     assert set(np.unique(occupancy)) <= {-1, 0, 100} and (occupancy == 100).any()
     assert grid["resolution"] == pipeline.config.map.resolution
     ape = a1slam.eval.ape(sim.ground_truth, trajectory)
-    assert ape["translation"]["rmse"] < 0.02
+    assert ape["translation"]["rmse"] < 0.02 and ape["scale"] == 1.0
+    scaled = a1slam.eval.ape(sim.ground_truth, trajectory * [1.0, 1.1, 1.1, 1.0], align="sim2")
+    assert abs(scaled["scale"] - 1.0 / 1.1) < 0.005
+    assert scaled["translation"]["rmse"] < 0.02
     assert a1slam.eval.tracking(sim.ground_truth, sim.ground_truth)["bad"] == 0
 
 

@@ -1,5 +1,5 @@
 // eval/metrics.hpp — trajectory error metrics as evo and the SLAM benchmark define them:
-// timestamp association, SE(2) alignment, absolute and relative pose error, and the
+// timestamp association, SE(2) or Sim(2) alignment, absolute and relative pose error, and the
 // relative-relation metric of Kümmerle et al. (2009).
 #pragma once
 
@@ -27,22 +27,42 @@ std::vector<std::pair<std::size_t, std::size_t>> associate(const Trajectory& ref
                                                            const Trajectory& estimate,
                                                            double max_dt);
 
-/// The rigid motion T that best maps `from` onto `to` in the least-squares sense (Umeyama,
-/// no scale): minimises Σ |T·from_i − to_i|². Throws std::invalid_argument when sizes differ
-/// or there are no points.
-SE2 align_points(const std::vector<Eigen::Vector2d>& from, const std::vector<Eigen::Vector2d>& to);
-
-enum class Alignment { none, se2 };
-
-struct ApeResult {
-  ErrorStats translation;                  ///< m
-  ErrorStats rotation;                     ///< deg
-  SE2 alignment;                           ///< T_reference_estimate applied to the estimate
-  std::vector<double> times;               ///< of the associated estimate poses
-  std::vector<double> translation_errors;  ///< m, per associated pose
+/// A rigid motion after a scaling about the origin: p ↦ motion · (scale p).
+struct PointAlignment {
+  SE2 motion;
+  double scale = 1.0;
+  /// A pose moved by it: its position scaled, then moved; its heading turned by the motion.
+  SE2 apply(const SE2& pose) const;
 };
 
-/// Absolute pose error after alignment. Throws std::invalid_argument when nothing associates.
+/// The alignment that best maps `from` onto `to` in the least-squares sense (Umeyama 1991):
+/// minimises Σ |T·(s from_i) − to_i|², with s = 1 unless `with_scale`. Throws
+/// std::invalid_argument when sizes differ, there are no points, or a scale is asked of
+/// points that all coincide.
+PointAlignment align_points(const std::vector<Eigen::Vector2d>& from,
+                            const std::vector<Eigen::Vector2d>& to, bool with_scale = false);
+
+/// se2: rotation and translation (evo's --align); sim2: with a scale too (evo's --align
+/// --correct_scale), for an estimate whose map is uniformly larger or smaller.
+enum class Alignment { none, se2, sim2 };
+/// "none", "se2" or "sim2"; anything else: std::invalid_argument saying which are known.
+Alignment alignment_named(const std::string& name);
+
+struct ApeResult {
+  ErrorStats translation;     ///< m
+  ErrorStats rotation;        ///< deg
+  SE2 alignment;              ///< T_reference_estimate applied to the estimate
+  double scale = 1.0;         ///< the estimate's positions are scaled by this first (sim2 only)
+  std::vector<double> times;  ///< of the associated estimate poses
+  std::vector<double> translation_errors;  ///< m, per associated pose
+  /// An estimate pose in the reference's frame.
+  SE2 aligned(const SE2& estimate_pose) const {
+    return PointAlignment{alignment, scale}.apply(estimate_pose);
+  }
+};
+
+/// Absolute pose error after alignment (position errors in the reference's units). Throws
+/// std::invalid_argument when nothing associates.
 ApeResult ape(const Trajectory& reference, const Trajectory& estimate, double max_dt = 0.01,
               Alignment alignment = Alignment::se2);
 
