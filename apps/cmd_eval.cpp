@@ -283,7 +283,8 @@ Command add_eval_command(CLI::App& parent) {
       "Trajectory errors: ape, rpe, relations, tracking; map consistency; place recognition");
   sub->require_subcommand(1);
   const char* ref = "Reference trajectory (TUM, a CARMEN log's poses, or a ROS 2 bag's odometry)";
-  CLI::App* ape = add_pair(sub, "ape", "Absolute pose error after SE(2) alignment", *o, ref);
+  CLI::App* ape = add_pair(
+      sub, "ape", "Absolute pose error after alignment (SE(2), or Sim(2) with a scale)", *o, ref);
   ape->add_option("--align", o->align,
                   "se2 (Umeyama: rotation and translation), sim2 (with a scale too: a map "
                   "uniformly too large or small; the scale is reported) or none")
