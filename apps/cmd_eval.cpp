@@ -69,9 +69,10 @@ void write_ape_plots(const std::string& dir, const Trajectory& reference,
 }
 
 int run_ape(const EvalOptions& o) {
+  const eval::Alignment alignment = eval::alignment_named(o.align);  // before reading the files
   const Trajectory reference = trajectory_of(o.reference, o),
                    estimate = trajectory_of(o.estimate, o);
-  const auto result = eval::ape(reference, estimate, o.max_dt, eval::alignment_named(o.align));
+  const auto result = eval::ape(reference, estimate, o.max_dt, alignment);
   if (!o.plot.empty()) write_ape_plots(o.plot, reference, estimate, result);
   if (o.json) {
     fmt::print("{}\n", nlohmann::json{{"metric", "ape"},
@@ -288,7 +289,6 @@ Command add_eval_command(CLI::App& parent) {
   ape->add_option("--align", o->align,
                   "se2 (Umeyama: rotation and translation), sim2 (with a scale too: a map "
                   "uniformly too large or small; the scale is reported) or none")
-      ->check(CLI::IsMember({"se2", "sim2", "none"}))
       ->capture_default_str();
   ape->add_option("--plot", o->plot, "Directory for trajectories.png and ape_over_time.png");
   CLI::App* rpe = add_pair(sub, "rpe", "Relative pose error over a fixed delta", *o, ref);

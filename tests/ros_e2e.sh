@@ -41,8 +41,7 @@ poses_to_tum() {
       printf "%.9f %s %s 0 0 0 %s %s\n", t, $col["field.pose.position.x"], $col["field.pose.position.y"],
              $col["field.pose.orientation.z"], $col["field.pose.orientation.w"] }' "$1" > "$2"
 }
-# APE of a trajectory against ground truth within 2 cm over at least `count` poses (nine in
-# ten of the run's: rostopic echo, the recorder, drops a few when the machine is busy).
+# APE of a trajectory against ground truth within 2 cm over at least `count` poses.
 check_ape() {  # ground truth, estimate, count, what
   "$cli" eval ape "$1" "$2" --json > "$work/ape.json" || fail "eval of $4 failed"
   python3 - "$work/ape.json" "$3" "$4" <<'PY' || fail "$4 too far from ground truth: $(cat "$work/ape.json")"
@@ -113,7 +112,7 @@ map_to_base poses
 poses_to_tum "$work/poses.csv" "$work/poses.tum"
 count=$(wc -l < "$work/poses.tum")
 [ "$count" -ge 140 ] || fail "only $count poses published for 144 scans"
-check_ape "$work/sim/ground_truth.tum" "$work/poses.tum" 130 "published poses"
+check_ape "$work/sim/ground_truth.tum" "$work/poses.tum" 140 "published poses"
 
 kill -INT "$node_pid"
 for _ in $(seq 1 100); do kill -0 "$node_pid" 2>/dev/null || break; sleep 0.1; done
@@ -165,6 +164,8 @@ rosservice call /a1slam/save > "$work/save_loc.txt" 2>&1 || fail "save failed: $
 grep -q "success: True" "$work/save_loc.txt" || fail "save: $(cat "$work/save_loc.txt")"
 map_to_base localized
 poses_to_tum "$work/localized.csv" "$work/localized.tum"
+# Nine in ten of its 224 scans: rostopic echo, the recorder, drops a few when the machine is
+# busy (216 once, in a full ctest beside a build).
 check_ape "$work/sim3/ground_truth.tum" "$work/localized.tum" 200 "localization mode"
 python3 - "$work/loc/stats.json" <<'PY' || fail "localization stats: $(cat "$work/loc/stats.json")"
 import json, sys
