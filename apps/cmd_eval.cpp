@@ -140,6 +140,11 @@ int run_relations(const EvalOptions& o) {
   return 0;
 }
 
+nlohmann::json faults_json(const eval::TrackingFaults& f) {
+  return {
+      {"turn", f.turn}, {"short", f.short_step}, {"long", f.long_step}, {"sideways", f.sideways}};
+}
+
 int run_tracking(const EvalOptions& o) {
   const auto r = eval::tracking(trajectory_of(o.reference, o), trajectory_of(o.estimate, o),
                                 o.max_translation, o.max_rotation_deg, o.max_dt);
@@ -149,7 +154,8 @@ int run_tracking(const EvalOptions& o) {
                             {"t2", p.t2},
                             {"translation_error_m", p.translation_error},
                             {"rotation_error_deg", p.rotation_error},
-                            {"bad", p.bad}};
+                            {"bad", p.bad},
+                            {"fault", eval::to_string(p.fault)}};
     };
     nlohmann::json list = nlohmann::json::array();
     for (const auto& p : r.list) list.push_back(pair_json(p));
@@ -159,12 +165,15 @@ int run_tracking(const EvalOptions& o) {
                                       {"pairs", r.pairs},
                                       {"bad", r.bad},
                                       {"bad_share", r.bad_share},
+                                      {"faults", faults_json(r.faults)},
                                       {"worst", pair_json(r.worst)},
                                       {"list", list}}
                            .dump(2));
   } else {
     fmt::print("tracking: {} of {} consecutive pairs bad ({:.1f} %) with bounds {} m, {} deg\n",
                r.bad, r.pairs, 100.0 * r.bad_share, o.max_translation, o.max_rotation_deg);
+    fmt::print("bad pairs by fault: turn {}, short {}, long {}, sideways {}\n", r.faults.turn,
+               r.faults.short_step, r.faults.long_step, r.faults.sideways);
     fmt::print("worst pair: {:.3f} -> {:.3f} s, {:.3f} m, {:.2f} deg\n", r.worst.t1, r.worst.t2,
                r.worst.translation_error, r.worst.rotation_error);
   }
@@ -298,8 +307,10 @@ Command add_eval_command(CLI::App& parent) {
   rpe->add_option("--unit", o->unit, "frames or m")->capture_default_str();
   add_pair(sub, "relations", "Kümmerle et al. 2009 relation metric", *o,
            "Relation file: t1 t2 x y z roll pitch yaw");
-  CLI::App* tracking =
-      add_pair(sub, "tracking", "Share of consecutive pose pairs whose motion is wrong", *o, ref);
+  CLI::App* tracking = add_pair(sub, "tracking",
+                                "Share of consecutive pose pairs whose motion is wrong, by fault "
+                                "(turn, short, long, sideways)",
+                                *o, ref);
   tracking
       ->add_option("--max-translation", o->max_translation,
                    "Bound on a pair's translation error, m")

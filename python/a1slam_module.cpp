@@ -620,9 +620,16 @@ PYBIND11_MODULE(a1slam, m) {
         d["pairs"] = r.pairs;
         d["bad"] = r.bad;
         d["bad_share"] = r.bad_share;
+        py::dict faults;
+        faults["turn"] = r.faults.turn;
+        faults["short"] = r.faults.short_step;
+        faults["long"] = r.faults.long_step;
+        faults["sideways"] = r.faults.sideways;
+        d["faults"] = faults;
         return d;
       },
       py::arg("reference"), py::arg("estimate"), py::arg("max_translation") = 0.1,
       py::arg("max_rotation_deg") = 2.0, py::arg("max_dt") = 0.01,
-      "Share of consecutive pose pairs whose motion is wrong.");
+      "Share of consecutive pose pairs whose motion is wrong (bad, bad_share, pairs), and the bad "
+      "ones by fault: faults = {turn, short, long, sideways}.");
 }

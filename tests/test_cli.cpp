@@ -97,6 +97,15 @@ TEST(Cli, TrackingAndSweepInferenceAreReported) {
   const Result tight = cli("eval tracking " + sim + "/ground_truth.tum " + out +
                            "/trajectory.tum --max-translation 1e-6");
   EXPECT_NE(tight.output.find("49 of 49 consecutive pairs bad"), std::string::npos) << tight.output;
+  EXPECT_NE(tight.output.find("bad pairs by fault: turn 0, short "), std::string::npos)
+      << tight.output;
+  const auto faults =
+      nlohmann::json::parse(cli("eval tracking " + sim + "/ground_truth.tum " + out +
+                                "/trajectory.tum --max-translation 1e-6 --json")
+                                .output)["faults"];
+  EXPECT_EQ(faults["turn"].get<int>() + faults["short"].get<int>() + faults["long"].get<int>() +
+                faults["sideways"].get<int>(),
+            49);
 }
 
 // The room is seen again and again: the points of scans 30 s apart lie on each other, as

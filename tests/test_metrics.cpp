@@ -141,6 +141,48 @@ TEST(Metrics, TrackingCountsThePairsWhoseMotionIsWrong) {
   EXPECT_THROW(tracking(reference, transformed(reference, SE2(), 100.0)), std::invalid_argument);
 }
 
+TEST(Metrics, TrackingTellsWhatEachBadPairGotWrong) {
+  // A straight walk, 0.5 m a step, standing still between poses 16 and 17. The estimate is
+  // the reference with its tail moved rigidly from a few poses on: only the pair into each
+  // such pose is wrong, and by a known fault.
+  Trajectory reference;
+  for (int i = 0; i < 20; ++i)
+    reference.push_back(i, SE2(0.5 * std::min(i, 16) + 0.5 * std::max(i - 17, 0), 0.0, 0.0));
+  const auto turned_about = [](const SE2& at, double deg) {
+    return SE2(at.x(), at.y(), 0.0) * SE2(0.0, 0.0, deg * std::numbers::pi / 180) *
+           SE2(-at.x(), -at.y(), 0.0);
+  };
+  const std::vector<std::pair<int, SE2>> moves = {
+      {3, turned_about(reference[3].pose, 3.0)},  // turned 3° where it did not
+      {7, SE2(-0.2, 0.0, 0.0)},                   // 0.3 m where the robot went 0.5
+      {10, SE2(0.2, 0.0, 0.0)},                   // 0.7 m
+      {13, SE2(0.0, 0.2, 0.0)},                   // 0.2 m to the side
+      {17, SE2(0.15, 0.0, 0.0)},                  // moved while the robot stood
+  };
+  Trajectory estimate;
+  SE2 tail;
+  for (std::size_t i = 0; i < reference.size(); ++i) {
+    for (const auto& [from, move] : moves)
+      if (static_cast<int>(i) == from) tail = move * tail;
+    estimate.push_back(reference[i].time, tail * reference[i].pose);
+  }
+  const TrackingResult r = tracking(reference, estimate);
+  EXPECT_EQ(r.bad, 5u);
+  EXPECT_EQ(r.faults.turn, 1u);
+  EXPECT_EQ(r.faults.short_step, 1u);
+  EXPECT_EQ(r.faults.long_step, 2u);
+  EXPECT_EQ(r.faults.sideways, 1u);
+  EXPECT_EQ(r.list[2].fault, TrackingFault::turn);
+  EXPECT_EQ(r.list[6].fault, TrackingFault::short_step);
+  EXPECT_EQ(r.list[9].fault, TrackingFault::long_step);
+  EXPECT_EQ(r.list[12].fault, TrackingFault::sideways);
+  EXPECT_EQ(r.list[16].fault, TrackingFault::long_step);
+  EXPECT_EQ(r.list[5].fault, TrackingFault::none);
+  EXPECT_STREQ(to_string(r.list[6].fault), "short");
+  // Under a bound of 5°, the 3° turn is no fault at all.
+  EXPECT_EQ(tracking(reference, estimate, 0.1, 5.0).faults.turn, 0u);
+}
+
 TEST(Metrics, RelationsKnownError) {
   Trajectory est;
   est.push_back(0.0, SE2(0, 0, 0));

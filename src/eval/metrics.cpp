@@ -190,6 +190,59 @@ RpeResult rpe(const Trajectory& reference, const Trajectory& estimate, double de
   return {summarize(translation), summarize(rotation)};
 }
 
+const char* to_string(TrackingFault fault) {
+  switch (fault) {
+    case TrackingFault::turn:
+      return "turn";
+    case TrackingFault::short_step:
+      return "short";
+    case TrackingFault::long_step:
+      return "long";
+    case TrackingFault::sideways:
+      return "sideways";
+    case TrackingFault::none:
+      break;
+  }
+  return "none";
+}
+
+namespace {
+
+// The fault of a pair beyond its bounds; each motion in its first pose's frame.
+TrackingFault fault_of(const SE2& ref_motion, const SE2& est_motion, double rotation_error_deg,
+                       double max_translation, double max_rotation_deg) {
+  if (rotation_error_deg > max_rotation_deg) return TrackingFault::turn;
+  const Eigen::Vector2d step = ref_motion.translation();
+  if (step.norm() < max_translation) return TrackingFault::long_step;
+  const Eigen::Vector2d along = step.normalized();
+  const Eigen::Vector2d error = est_motion.translation() - step;
+  const double ahead = error.dot(along);
+  const double across = along.x() * error.y() - along.y() * error.x();
+  if (std::abs(across) > std::abs(ahead)) return TrackingFault::sideways;
+  return ahead < 0.0 ? TrackingFault::short_step : TrackingFault::long_step;
+}
+
+void count(TrackingFault fault, TrackingFaults* faults) {
+  switch (fault) {
+    case TrackingFault::turn:
+      ++faults->turn;
+      break;
+    case TrackingFault::short_step:
+      ++faults->short_step;
+      break;
+    case TrackingFault::long_step:
+      ++faults->long_step;
+      break;
+    case TrackingFault::sideways:
+      ++faults->sideways;
+      break;
+    case TrackingFault::none:
+      break;
+  }
+}
+
+}  // namespace
+
 TrackingResult tracking(const Trajectory& reference, const Trajectory& estimate,
                         double max_translation, double max_rotation_deg, double max_dt) {
   if (!(max_translation > 0.0) || !(max_rotation_deg > 0.0)) {
@@ -206,11 +259,16 @@ TrackingResult tracking(const Trajectory& reference, const Trajectory& estimate,
     const SE2 est_motion = estimate[ei].pose.between(estimate[ej].pose);
     const SE2 error = ref_motion.between(est_motion);
     TrackingPair pair{estimate[ei].time, estimate[ej].time, error.translation().norm(),
-                      std::abs(error.theta()) / kRadPerDeg, false};
+                      std::abs(error.theta()) / kRadPerDeg};
     const double excess =
         std::max(pair.translation_error / max_translation, pair.rotation_error / max_rotation_deg);
     pair.bad = excess > 1.0;
-    result.bad += pair.bad ? 1 : 0;
+    if (pair.bad) {
+      ++result.bad;
+      pair.fault =
+          fault_of(ref_motion, est_motion, pair.rotation_error, max_translation, max_rotation_deg);
+      count(pair.fault, &result.faults);
+    }
     if (excess > worst_excess) {
       worst_excess = excess;
       result.worst = pair;

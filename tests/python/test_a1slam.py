@@ -97,6 +97,9 @@ def test_arrays_have_the_documented_shapes_and_dtypes():
     assert abs(scaled["scale"] - 1.0 / 1.1) < 0.005
     assert scaled["translation"]["rmse"] < 0.02
     assert a1slam.eval.tracking(sim.ground_truth, sim.ground_truth)["bad"] == 0
+    longer = a1slam.eval.tracking(sim.ground_truth, sim.ground_truth * [1.0, 1.1, 1.1, 1.0],
+                                  max_translation=1e-4)
+    assert longer["bad"] > 0 and longer["faults"]["long"] == longer["bad"]
 
 
 def test_a_scan_from_arrays_is_the_scan_from_the_log(simulated):

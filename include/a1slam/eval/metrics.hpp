@@ -78,18 +78,31 @@ struct RpeResult {
 RpeResult rpe(const Trajectory& reference, const Trajectory& estimate, double delta, DeltaUnit unit,
               double max_dt = 0.01);
 
+/// What a bad pair got wrong: its turn (beyond the rotation bound), or else its step, along
+/// the reference's step (too short, too long) or across it. A step shorter than the
+/// translation bound has no direction to be short along: an error there is too long.
+enum class TrackingFault : std::uint8_t { none, turn, short_step, long_step, sideways };
+const char* to_string(TrackingFault fault);  ///< "none", "turn", "short", "long", "sideways"
+
 /// One pair of consecutive estimate poses, scored against the reference's motion between them.
 struct TrackingPair {
   double t1 = 0.0, t2 = 0.0;       ///< s, of the two estimate poses
   double translation_error = 0.0;  ///< m, |translation of (ref motion)⁻¹ (est motion)|
   double rotation_error = 0.0;     ///< deg, |rotation of that error|
   bool bad = false;                ///< beyond either bound
+  TrackingFault fault = TrackingFault::none;  ///< of a bad pair
+};
+
+/// Bad pairs counted by their fault.
+struct TrackingFaults {
+  std::size_t turn = 0, short_step = 0, long_step = 0, sideways = 0;
 };
 
 struct TrackingResult {
   std::size_t pairs = 0;           ///< consecutive pose pairs with reference poses for both
   std::size_t bad = 0;             ///< of them beyond either bound
   double bad_share = 0.0;          ///< bad / pairs
+  TrackingFaults faults;           ///< the bad ones by fault
   TrackingPair worst;              ///< the pair furthest beyond its bounds (largest error / bound)
   std::vector<TrackingPair> list;  ///< every pair, in time order
 };
