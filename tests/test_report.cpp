@@ -130,6 +130,13 @@ TEST(Report, SummaryPlotsMapAndConfigurationOfARun) {
     EXPECT_NE(html.find("<th>" + row + "</th>"), std::string::npos) << row;
   EXPECT_NE(html.find(fmt::format("<td>{} used of {} read", records.size(), records.size())),
             std::string::npos);
+  // The tracking row names what its bad pairs got wrong, as `eval tracking` does.
+  const auto tracking_row = html.find("<th>tracking (0.1 m / 2 deg)</th>");
+  ASSERT_NE(tracking_row, std::string::npos);
+  const std::string tracking_cell =
+      html.substr(tracking_row, html.find("</tr>", tracking_row) - tracking_row);
+  EXPECT_NE(tracking_cell.find("turn "), std::string::npos) << tracking_cell;
+  EXPECT_NE(tracking_cell.find(", sideways "), std::string::npos) << tracking_cell;
   // Plots over the run: stages, factors, iterations, fitness, and the APE with ground truth.
   EXPECT_EQ(occurrences(html, "<svg class=\"plot\""), 5u);
   EXPECT_NE(html.find("APE of the final trajectory"), std::string::npos);
