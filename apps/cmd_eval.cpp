@@ -140,9 +140,10 @@ int run_relations(const EvalOptions& o) {
   return 0;
 }
 
-nlohmann::json faults_json(const eval::TrackingFaults& f) {
-  return {
-      {"turn", f.turn}, {"short", f.short_step}, {"long", f.long_step}, {"sideways", f.sideways}};
+nlohmann::json faults_json(const eval::TrackingFaults& faults) {
+  nlohmann::json json = nlohmann::json::object();
+  for (const auto& [fault, count] : faults.counted()) json[eval::to_string(fault)] = count;
+  return json;
 }
 
 int run_tracking(const EvalOptions& o) {
@@ -172,8 +173,7 @@ int run_tracking(const EvalOptions& o) {
   } else {
     fmt::print("tracking: {} of {} consecutive pairs bad ({:.1f} %) with bounds {} m, {} deg\n",
                r.bad, r.pairs, 100.0 * r.bad_share, o.max_translation, o.max_rotation_deg);
-    fmt::print("bad pairs by fault: turn {}, short {}, long {}, sideways {}\n", r.faults.turn,
-               r.faults.short_step, r.faults.long_step, r.faults.sideways);
+    fmt::print("bad pairs by fault: {}\n", r.faults.describe());
     fmt::print("worst pair: {:.3f} -> {:.3f} s, {:.3f} m, {:.2f} deg\n", r.worst.t1, r.worst.t2,
                r.worst.translation_error, r.worst.rotation_error);
   }

@@ -621,10 +621,8 @@ PYBIND11_MODULE(a1slam, m) {
         d["bad"] = r.bad;
         d["bad_share"] = r.bad_share;
         py::dict faults;
-        faults["turn"] = r.faults.turn;
-        faults["short"] = r.faults.short_step;
-        faults["long"] = r.faults.long_step;
-        faults["sideways"] = r.faults.sideways;
+        for (const auto& [fault, count] : r.faults.counted())
+          faults[eval::to_string(fault)] = count;
         d["faults"] = faults;
         return d;
       },

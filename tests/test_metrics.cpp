@@ -179,6 +179,7 @@ TEST(Metrics, TrackingTellsWhatEachBadPairGotWrong) {
   EXPECT_EQ(r.list[16].fault, TrackingFault::long_step);
   EXPECT_EQ(r.list[5].fault, TrackingFault::none);
   EXPECT_STREQ(to_string(r.list[6].fault), "short");
+  EXPECT_EQ(r.faults.describe(), "turn 1, short 1, long 2, sideways 1");
   // Under a bound of 5°, the 3° turn is no fault at all.
   EXPECT_EQ(tracking(reference, estimate, 0.1, 5.0).faults.turn, 0u);
 }

@@ -243,6 +243,21 @@ void count(TrackingFault fault, TrackingFaults* faults) {
 
 }  // namespace
 
+std::array<std::pair<TrackingFault, std::size_t>, 4> TrackingFaults::counted() const {
+  return {{{TrackingFault::turn, turn},
+           {TrackingFault::short_step, short_step},
+           {TrackingFault::long_step, long_step},
+           {TrackingFault::sideways, sideways}}};
+}
+
+std::string TrackingFaults::describe() const {
+  std::string text;
+  for (const auto& [fault, count] : counted())
+    text +=
+        (text.empty() ? "" : ", ") + std::string(to_string(fault)) + " " + std::to_string(count);
+  return text;
+}
+
 TrackingResult tracking(const Trajectory& reference, const Trajectory& estimate,
                         double max_translation, double max_rotation_deg, double max_dt) {
   if (!(max_translation > 0.0) || !(max_rotation_deg > 0.0)) {

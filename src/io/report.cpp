@@ -268,11 +268,10 @@ std::optional<Truth> score_truth(const RunFiles& run, const ReportOptions& optio
         eval::tracking(*options.ground_truth, run.trajectory, 0.1, 2.0, 0.05);
     rows->emplace_back(
         "tracking (0.1 m / 2 deg)",
-        fmt::format("{} of {} consecutive pairs beyond the bounds ({:.1f} %: turn {}, short {}, "
-                    "long {}, sideways {}); worst at {:.2f} s: {:.3f} m, {:.2f} deg",
-                    t.bad, t.pairs, 100.0 * t.bad_share, t.faults.turn, t.faults.short_step,
-                    t.faults.long_step, t.faults.sideways, t.worst.t1, t.worst.translation_error,
-                    t.worst.rotation_error));
+        fmt::format("{} of {} consecutive pairs beyond the bounds ({:.1f} %: {}); worst at {:.2f} "
+                    "s: {:.3f} m, {:.2f} deg",
+                    t.bad, t.pairs, 100.0 * t.bad_share, t.faults.describe(), t.worst.t1,
+                    t.worst.translation_error, t.worst.rotation_error));
   } catch (const std::invalid_argument& e) {
     rows->emplace_back("tracking (0.1 m / 2 deg)", std::string("not scored: ") + e.what());
   }

@@ -3,8 +3,10 @@
 // relative-relation metric of Kümmerle et al. (2009).
 #pragma once
 
+#include <array>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "a1slam/trajectory.hpp"
@@ -96,6 +98,11 @@ struct TrackingPair {
 /// Bad pairs counted by their fault.
 struct TrackingFaults {
   std::size_t turn = 0, short_step = 0, long_step = 0, sideways = 0;
+
+  /// Each fault and its count, in the order above.
+  std::array<std::pair<TrackingFault, std::size_t>, 4> counted() const;
+  /// "turn 11, short 36, long 18, sideways 2".
+  std::string describe() const;
 };
 
 struct TrackingResult {
