@@ -222,32 +222,26 @@ TrackingFault fault_of(const SE2& ref_motion, const SE2& est_motion, double rota
   return ahead < 0.0 ? TrackingFault::short_step : TrackingFault::long_step;
 }
 
+// Each fault and the member of TrackingFaults that counts it, in its order.
+constexpr std::array<std::pair<TrackingFault, std::size_t TrackingFaults::*>, 4> kFaultCounts{{
+    {TrackingFault::turn, &TrackingFaults::turn},
+    {TrackingFault::short_step, &TrackingFaults::short_step},
+    {TrackingFault::long_step, &TrackingFaults::long_step},
+    {TrackingFault::sideways, &TrackingFaults::sideways},
+}};
+
 void count(TrackingFault fault, TrackingFaults* faults) {
-  switch (fault) {
-    case TrackingFault::turn:
-      ++faults->turn;
-      break;
-    case TrackingFault::short_step:
-      ++faults->short_step;
-      break;
-    case TrackingFault::long_step:
-      ++faults->long_step;
-      break;
-    case TrackingFault::sideways:
-      ++faults->sideways;
-      break;
-    case TrackingFault::none:
-      break;
-  }
+  for (const auto& [counted, member] : kFaultCounts)
+    if (counted == fault) ++(faults->*member);
 }
 
 }  // namespace
 
 std::array<std::pair<TrackingFault, std::size_t>, 4> TrackingFaults::counted() const {
-  return {{{TrackingFault::turn, turn},
-           {TrackingFault::short_step, short_step},
-           {TrackingFault::long_step, long_step},
-           {TrackingFault::sideways, sideways}}};
+  std::array<std::pair<TrackingFault, std::size_t>, 4> out;
+  for (std::size_t i = 0; i < kFaultCounts.size(); ++i)
+    out[i] = {kFaultCounts[i].first, this->*kFaultCounts[i].second};
+  return out;
 }
 
 std::string TrackingFaults::describe() const {
