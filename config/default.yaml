@@ -64,6 +64,9 @@ motion:
   velocity_agreement: 0.25  # share of the faster (plus 0.05 m/s) the last two steps' velocities may differ by for the velocity to count as measured (frontend.velocity_registrations)
   velocity_span: 0.3  # s of past poses the constant-velocity model (and deskewing) averages over
   redeskew_threshold: 0.005  # m and rad: deskew and register again when the registered motion moves the end of the sweep this much from the prediction
+  measure_sweep: true  # correct each scan's deskewing by the motion during its sweep that its window registrations measure, and move them with it (not with use_imu)
+  sweep_max_speed_change: 0.5  # m/s; the most that correction changes the velocity ...
+  sweep_max_turn_change: 1  # rad/s; ... and the turn rate (beyond either: the turn-rate hypotheses are tried first)
   recovery_yaw_step_deg: 12  # deg, yaw offsets tried when registration against the newest keyframe fails
   recovery_yaw_steps: 3  # offsets tried on each side (0 = no recovery search)
   turn_rate_step: 1  # rad/s; when most of the window fails to register (a turn burst bent the sweep), the scan is tried again as if the robot had turned this much faster or slower since the last scan, deskewed and predicted so

@@ -89,7 +89,15 @@ FrontEndResult FrontEnd::register_scan(const Scan& raw, std::shared_ptr<const Pr
     if (policy_.usable(plain.registrations) > policy_.usable(best.registrations))
       best = std::move(plain);
   }
-  if (!policy_.most_usable(best.registrations)) try_turn_rates(raw, predicted, &best);
+  std::optional<Eigen::Vector3d> sweep = sweep_correction(best);
+  if (!policy_.most_usable(best.registrations) ||
+      (sweep && !motion_model_.within_sweep_bounds(*sweep))) {
+    // Most of the window disagrees, or agrees on a sweep bent further than a correction
+    // mends: a turn burst the prediction missed, registered in a wrong minimum.
+    try_turn_rates(raw, predicted, &best);
+    sweep = sweep_correction(best);
+  }
+  if (sweep) deskew_as_measured(*sweep, &best);
   if (predicted.measured && settings_.velocity_registrations > 0)
     best.held = hold_free_direction(predicted, &best);
   return best;
@@ -265,12 +273,10 @@ void FrontEnd::settle(const Scan& raw, const RegistrationResult& registered_resu
   // measured. The error of this pose then only feeds its own deskew.
   const Eigen::Vector3d twist = graph_.pose(n - 1).between(registered).log() / dt;
   const double sweep = raw.sweep_duration();
-  const SE2 drift = SE2::exp(prediction.twist * sweep).between(SE2::exp(twist * sweep));
-  const double threshold = motion_.redeskew_threshold;
-  if (drift.translation().norm() >= threshold || std::abs(drift.theta()) >= threshold) {
-    const SweepMotion before = motion_model_.sweep_motion(prediction.twist, raw);
+  if (motion_model_.bends_sweep(prediction.twist, twist, sweep)) {
+    const SweepMotion before = result->scan->sweep;
     const SweepMotion after = motion_model_.sweep_motion(twist, raw);
-    result->scan = std::make_shared<const PreparedScan>(redeskew(*result->scan, before, after));
+    result->scan = std::make_shared<const PreparedScan>(redeskew(*result->scan, after));
     result->redeskewed = true;
     // The registration fitted the sweep as first deskewed; deskewing again moves each point
     // by after(τ)·before(τ)⁻¹, so the pose that fits the new points moves back by about that
@@ -285,6 +291,36 @@ void FrontEnd::settle(const Scan& raw, const RegistrationResult& registered_resu
     if (again.ok()) prediction.pose = keyframe_pose * again.T_target_source;
   }
   prediction.twist = twist;
+}
+
+std::optional<Eigen::Vector3d> FrontEnd::sweep_correction(const FrontEndResult& result) const {
+  if (!preprocess_.deskew || !motion_model_.measures_sweep(*result.scan) ||
+      !policy_.most_usable(result.registrations))
+    return std::nullopt;
+  // Only registrations that make factors measure; a wrong one would skew the sweep.
+  std::vector<const RegistrationResult*> usable;
+  for (const RegistrationResult& r : result.registrations)
+    if (policy_.judge(r) == RegistrationOutcome::factor) usable.push_back(&r);
+  // Three unknowns more than each pose: one or two registrations (the run's first scans)
+  // measure little but their noise.
+  constexpr std::size_t kFewest = 3;
+  if (usable.size() < kFewest) return std::nullopt;
+  return sweep_twist_correction(usable);
+}
+
+void FrontEnd::deskew_as_measured(const Eigen::Vector3d& correction, FrontEndResult* result) const {
+  const PreparedScan& scan = *result->scan;
+  const std::optional<Eigen::Vector3d> twist = motion_model_.measured_sweep_twist(scan, correction);
+  if (!twist) return;
+  const Eigen::Vector3d moved = *twist - scan.sweep.twist;  // as capped
+  result->scan = std::make_shared<const PreparedScan>(redeskew(scan, SweepMotion{*twist, {}}));
+  for (RegistrationResult& r : result->registrations) {
+    if (policy_.judge(r) != RegistrationOutcome::factor) continue;
+    const Eigen::Vector3d step = pose_step_for_sweep(r, moved);
+    const SE2& T = r.T_target_source;
+    r.T_target_source = SE2(T.x() + step.x(), T.y() + step.y(), T.theta() + step.z());
+  }
+  result->prediction.twist = *twist;
 }
 
 std::vector<RegistrationResult> FrontEnd::register_window(const PreparedScan& scan, const SE2& from,

@@ -18,9 +18,16 @@ struct Normal {
   double distance_sum = 0.0;
   double radius_sq_sum = 0.0;
   std::size_t inliers = 0;
+  // The pose's terms weighed by each point's time in the sweep (τ, τ², τ): the source sweep's
+  // twist as three more unknowns, before turning into the source's frame (fill_sweep_terms).
+  Eigen::Matrix3d h_tau = Eigen::Matrix3d::Zero(), h_tau_sq = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d b_tau = Eigen::Vector3d::Zero();
   void add(const Normal& o) {
     h += o.h;
     b += o.b;
+    h_tau += o.h_tau;
+    h_tau_sq += o.h_tau_sq;
+    b_tau += o.b_tau;
     distance_sum += o.distance_sum;
     radius_sq_sum += o.radius_sq_sum;
     inliers += o.inliers;
@@ -98,11 +105,26 @@ Normal linearize_range(const PreparedScan& target, const PreparedScan& source, c
     const Eigen::Matrix2d ww = (weight * inverse_det) * adjugate;
     const Eigen::Vector2d g(rp.y(), -rp.x());
     const Eigen::Vector2d wg = ww * g, wr = ww * r;
+    const double gwg = g.dot(wg), gwr = g.dot(wr);
     n.h.topLeftCorner<2, 2>() += ww;
     n.h.topRightCorner<2, 1>() -= wg;
-    n.h(2, 2) += g.dot(wg);
+    n.h(2, 2) += gwg;
     n.b.head<2>() -= wr;
-    n.b(2) += g.dot(wr);
+    n.b(2) += gwr;
+    // A point seen τ into the sweep moves by τ·(δv + δω × p) in the source's frame when the
+    // sweep's twist is off by (δv, δω): its Jacobian over δv turned into the target's frame,
+    // and δω, is τ·J. Summed here as the pose's terms weighed by τ, τ² and τ.
+    if (const double tau = source.times.empty() ? 0.0 : source.times[i]; tau != 0.0) {
+      const double tau_sq = tau * tau;
+      n.h_tau.topLeftCorner<2, 2>() += tau * ww;
+      n.h_tau.topRightCorner<2, 1>() -= tau * wg;
+      n.h_tau(2, 2) += tau * gwg;
+      n.h_tau_sq.topLeftCorner<2, 2>() += tau_sq * ww;
+      n.h_tau_sq.topRightCorner<2, 1>() -= tau_sq * wg;
+      n.h_tau_sq(2, 2) += tau_sq * gwg;
+      n.b_tau.head<2>() -= tau * wr;
+      n.b_tau(2) += tau * gwr;
+    }
     // Distance to the target's line through its point: the target covariance is t tᵀ + ε n nᵀ
     // (tangent t, normal n, trace 1 + ε), so t tᵀ = (C − εI) / (1 − ε) and the squared
     // distance along n is |r|² − (r·t)². Unlike the distance between the points it does not
@@ -143,7 +165,19 @@ Normal linearize(Problem& p, const SE2& pose, double max_distance, Search search
   for (const auto& p : partial) total.add(p);
   total.h.bottomLeftCorner<1, 2>() =
       total.h.topRightCorner<2, 1>().transpose();  // only the upper part was summed
+  for (Eigen::Matrix3d* m : {&total.h_tau, &total.h_tau_sq})
+    m->bottomLeftCorner<1, 2>() = m->topRightCorner<2, 1>().transpose();
   return total;
+}
+
+// The sweep's twist in the source's frame: J_s = τ·J·M with M = diag(R, 1), so the coupling is
+// (Σ τ JᵀWJ)·M, its own block Mᵀ(Σ τ² JᵀWJ)M and its gradient Mᵀ(Σ τ JᵀWr).
+void fill_sweep_terms(const Normal& n, const SE2& pose, RegistrationResult* r) {
+  Eigen::Matrix3d m = Eigen::Matrix3d::Identity();
+  m.topLeftCorner<2, 2>() = pose.rotation();
+  r->sweep_coupling = n.h_tau * m;
+  r->sweep_information = m.transpose() * n.h_tau_sq * m;
+  r->sweep_gradient = m.transpose() * n.b_tau;
 }
 
 void fill_quality(const Normal& n, std::size_t source_points, RegistrationResult* r) {
@@ -234,6 +268,7 @@ RegistrationResult register_impl(const PreparedScan& target, const PreparedScan&
   // The last linearisation was taken before an update below tolerance: it is the Hessian at
   // the solution to within that tolerance.
   fill_quality(last, source.size(), &result);
+  fill_sweep_terms(last, pose, &result);
   if (!pose.is_finite() || !result.information.allFinite()) {
     result.status = RegistrationStatus::non_finite;
   } else if (result.inlier_ratio < s.min_inlier_ratio) {
@@ -271,6 +306,32 @@ RegistrationResult register_scans(const PreparedScan& target, const PreparedScan
                                   const Parallel* parallel) {
   return register_impl(target, source, guess, settings,
                        parallel != nullptr && parallel->threads() > 1 ? parallel : nullptr);
+}
+
+std::optional<Eigen::Vector3d> sweep_twist_correction(
+    const std::vector<const RegistrationResult*>& results) {
+  // The twist shared, each pose eliminated (its Schur complement). At each solution the
+  // pose's own gradient is zero, so the twist's reduced gradient is its gradient alone.
+  Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d gradient = Eigen::Vector3d::Zero();
+  for (const RegistrationResult* r : results) {
+    const Eigen::LDLT<Eigen::Matrix3d> pose(r->information);
+    if (pose.info() != Eigen::Success || !pose.isPositive()) continue;
+    information +=
+        r->sweep_information - r->sweep_coupling.transpose() * pose.solve(r->sweep_coupling);
+    gradient += r->sweep_gradient;
+  }
+  const Eigen::LDLT<Eigen::Matrix3d> twist(information);
+  if (twist.info() != Eigen::Success || !twist.isPositive() || !(information.trace() > 0.0))
+    return std::nullopt;
+  const Eigen::Vector3d correction = -twist.solve(gradient);
+  if (!correction.allFinite()) return std::nullopt;
+  return correction;
+}
+
+Eigen::Vector3d pose_step_for_sweep(const RegistrationResult& result,
+                                    const Eigen::Vector3d& correction) {
+  return -result.information.ldlt().solve(result.sweep_coupling * correction);
 }
 
 std::vector<RegistrationResult> register_many(const std::vector<const PreparedScan*>& targets,

@@ -266,6 +266,18 @@ std::optional<SE2> Localizer::search_whole_map(const PreparedScan& scan,
   return m.T_target_source;
 }
 
+std::optional<RegistrationResult> Localizer::registered_as_measured(const PreparedScan& scan,
+                                                                    const RegistrationResult& r) {
+  if (!preprocess_.deskew || !motion_.measures_sweep(scan)) return std::nullopt;
+  const std::optional<Eigen::Vector3d> correction = sweep_twist_correction({&r});
+  if (!correction) return std::nullopt;
+  const std::optional<Eigen::Vector3d> twist = motion_.measured_sweep_twist(scan, *correction);
+  if (!twist) return std::nullopt;
+  std::optional<RegistrationResult> again =
+      register_near(redeskew(scan, SweepMotion{*twist, {}}), r.T_target_source);
+  return good(again) ? again : std::nullopt;
+}
+
 bool Localizer::good(const std::optional<RegistrationResult>& r) const {
   return r && r->ok() && r->fitness <= settings_.max_fitness &&
          r->inlier_ratio >= settings_.min_inlier_ratio;
@@ -335,7 +347,10 @@ LocalizationResult Localizer::add_scan(const Scan& scan, const std::optional<SE2
     pending_pose_.reset();
     const PreparedScan prepared =
         preprocess(scan, preprocess_, motion_.sweep_motion(prediction.twist, scan));
-    const auto registered = register_near(prepared, prediction.pose);
+    std::optional<RegistrationResult> registered = register_near(prepared, prediction.pose);
+    if (good(registered)) {
+      if (auto again = registered_as_measured(prepared, *registered)) registered = again;
+    }
     if (registered) result.registration = *registered;
     if (good(registered)) {
       result.status = LocalizationStatus::tracked;

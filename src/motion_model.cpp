@@ -111,6 +111,36 @@ SweepMotion MotionModel::sweep_motion(const Eigen::Vector3d& twist, const Scan& 
   return motion;
 }
 
+bool MotionModel::measures_sweep(const PreparedScan& scan) const {
+  return settings_.measure_sweep && scan.sweep.yaw.empty() && !scan.times.empty();
+}
+
+bool MotionModel::within_sweep_bounds(const Eigen::Vector3d& correction) const {
+  return correction.head<2>().norm() <= settings_.sweep_max_speed_change &&
+         std::abs(correction.z()) <= settings_.sweep_max_turn_change;
+}
+
+std::optional<Eigen::Vector3d> MotionModel::measured_sweep_twist(const PreparedScan& scan,
+                                                                 Eigen::Vector3d correction) const {
+  if (scan.times.empty()) return std::nullopt;
+  const double speed = correction.head<2>().norm();
+  if (speed > settings_.sweep_max_speed_change)
+    correction.head<2>() *= settings_.sweep_max_speed_change / speed;
+  correction.z() =
+      std::clamp(correction.z(), -settings_.sweep_max_turn_change, settings_.sweep_max_turn_change);
+  const Eigen::Vector3d twist = scan.sweep.twist + correction;
+  const double sweep = *std::max_element(scan.times.begin(), scan.times.end());
+  if (!bends_sweep(scan.sweep.twist, twist, sweep)) return std::nullopt;
+  return twist;
+}
+
+bool MotionModel::bends_sweep(const Eigen::Vector3d& deskewed, const Eigen::Vector3d& moved,
+                              double sweep) const {
+  const SE2 drift = SE2::exp(deskewed * sweep).between(SE2::exp(moved * sweep));
+  const double threshold = settings_.redeskew_threshold;
+  return drift.translation().norm() >= threshold || std::abs(drift.theta()) >= threshold;
+}
+
 double MotionModel::integrate_yaw(double from, double to) const {
   // Trapezoids between samples, the end samples held at the interval's edges.
   double yaw = 0.0;

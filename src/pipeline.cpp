@@ -234,7 +234,11 @@ bool Pipeline::reject(ScanRejection why, const std::string& detail, ScanResult* 
 
 std::optional<Scan> Pipeline::with_inferred_sweep(const Scan& scan, ScanResult* out) const {
   if (!config_.preprocess.infer_sweep_time || !scan.needs_sweep_time()) return std::nullopt;
-  const std::optional<double> period = motion_.scan_period(graph_);
+  std::optional<double> period = motion_.scan_period(graph_);
+  // The second scan has no interval behind it but its own: deskewed from the first interval on
+  // (the first scan, with none, stays as measured).
+  const std::optional<std::size_t> last = last_session_pose();
+  if (!period && last) period = scan.timestamp - graph_.time(*last);
   if (!period || !(*period > 0.0)) return std::nullopt;
   out->inferred_sweep_time = *period;
   return scan.with_sweep_time(*period);

@@ -413,16 +413,17 @@ std::vector<Eigen::Vector2d> deskewed_points(const Scan& scan, const SweepMotion
   return timed_points(scan, motion, range_min, range_max).points;
 }
 
-PreparedScan redeskew(const PreparedScan& prepared, const SweepMotion& before,
-                      const SweepMotion& after) {
+PreparedScan redeskew(const PreparedScan& prepared, const SweepMotion& after) {
   PreparedScan out;
   out.timestamp = prepared.timestamp;
   out.beams = prepared.beams;
   out.valid_beams = prepared.valid_beams;
   out.times = prepared.times;
+  out.sweep = after;
   out.points.reserve(prepared.size());
   out.covariances.reserve(prepared.size());
   const auto [begin, end] = time_span(prepared.times);
+  const SweepMotion& before = prepared.sweep;
   const SampledSweep move(begin, end,
                           [&](double tau) { return after.at(tau) * before.at(tau).inverse(); });
   for (std::size_t i = 0; i < prepared.size(); ++i) {
@@ -509,8 +510,8 @@ PreparedScan preprocess(const Scan& scan, const PreprocessSettings& settings,
   PreparedScan out;
   out.timestamp = scan.timestamp;
   out.beams = scan.size();
-  TimedPoints gated = timed_points(scan, settings.deskew ? motion : SweepMotion{},
-                                   settings.range_min, settings.range_max);
+  if (settings.deskew) out.sweep = motion;
+  TimedPoints gated = timed_points(scan, out.sweep, settings.range_min, settings.range_max);
   out.valid_beams = gated.points.size();
   add_with_covariances(voxel_downsample(std::move(gated), settings.voxel_size),
                        Eigen::Vector2d::Zero(), settings, &out);

@@ -132,5 +132,47 @@ TEST(Gicp, ManyTargetsInParallelMatchSingleRegistrations) {
   EXPECT_EQ(split.T_target_source.x(), serial[0].T_target_source.x());
 }
 
+// A robot standing still whose 0.1 s sweep was deskewed as if it moved: the registrations
+// onto scans of the room measure how far that twist is off, and where their poses go once
+// the scan is deskewed right.
+TEST(Gicp, RegistrationsMeasureTheTwistASweepWasWronglyDeskewedWith) {
+  const sim::World room = sim::mocap_room();
+  const SE2 at(0.3, 0.2, 0.1);
+  const Scan raw = test::static_scan(room, at, 720).with_sweep_time(0.1);
+  const Eigen::Vector3d wrong(0.3, -0.2, 0.8);  // m/s, m/s, rad/s
+  const PreparedScan bent = preprocess(raw, PreprocessSettings{}, SweepMotion{wrong, {}});
+  std::vector<RegistrationResult> results;
+  for (int i = 0; i < 4; ++i) {
+    const SE2 target_pose(0.1 * i, -0.05 * i, 0.03 * i);
+    const PreparedScan target = prepare(room, target_pose, 0.0, 1);
+    results.push_back(register_scans(target, bent, target_pose.between(at), GicpSettings{}));
+    ASSERT_TRUE(results.back().ok());
+  }
+  std::vector<const RegistrationResult*> measured;
+  for (const auto& r : results) measured.push_back(&r);
+  const std::optional<Eigen::Vector3d> correction = sweep_twist_correction(measured);
+  ASSERT_TRUE(correction.has_value());
+  EXPECT_NEAR(correction->x(), -wrong.x(), 0.05);
+  EXPECT_NEAR(correction->y(), -wrong.y(), 0.05);
+  EXPECT_NEAR(correction->z(), -wrong.z(), 0.05);
+  // Deskewed with the corrected twist, the scan registers where the first-order step puts it.
+  const PreparedScan mended = redeskew(bent, SweepMotion{wrong + *correction, {}});
+  for (int i = 0; i < 4; ++i) {
+    const SE2 target_pose(0.1 * i, -0.05 * i, 0.03 * i);
+    const PreparedScan target = prepare(room, target_pose, 0.0, 1);
+    const Eigen::Vector3d step = pose_step_for_sweep(results[i], *correction);
+    const SE2& T = results[i].T_target_source;
+    const SE2 stepped(T.x() + step.x(), T.y() + step.y(), T.theta() + step.z());
+    const RegistrationResult again = register_scans(target, mended, stepped, GicpSettings{});
+    ASSERT_TRUE(again.ok());
+    expect_pose_near(stepped, again.T_target_source, 2e-3, 0.1 * kDeg);
+    expect_pose_near(again.T_target_source, target_pose.between(at), 2e-3, 0.1 * kDeg);
+  }
+  // Beams seen at once (no sweep times) measure nothing.
+  const RegistrationResult flat =
+      register_scans(prepare(room, SE2()), prepare(room, at), at, GicpSettings{});
+  EXPECT_FALSE(sweep_twist_correction({&flat}).has_value());
+}
+
 }  // namespace
 }  // namespace a1slam

@@ -172,7 +172,7 @@ TEST(Localization, TheOfficeIsFoundFromAnUnknownStartWithinThreeScans) {
     fmt::print("office from scan {}: found at scan {}, rmse after {:.4f} max {:.4f}\n", from, first,
                unknown.rmse, unknown.max_error);
     EXPECT_LT(first, 3u) << from;
-    EXPECT_LT(unknown.rmse, 0.02) << from;
+    EXPECT_LT(unknown.rmse, 0.01) << from;
   }
 }
 

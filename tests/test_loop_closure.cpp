@@ -256,7 +256,10 @@ double resolve(const OfficeRun& run, const sim::SimulatedRun& sim, bool falsify)
 }
 
 TEST(LoopClosure, OfficeAt800MetresThreeTimesBetterAndFalseClosuresDoNotBendIt) {
-  sim::SimulationSettings s = sim::preset("office_loop");
+  // The hard profile (tilt, floor hits, 360 beams, more noise): with the sweep measured, the
+  // default one barely drifts (0.018 m in 800 m against 0.007 m with closures), leaving
+  // closures nothing to mend.
+  sim::SimulationSettings s = sim::preset("office_loop", true);
   s.path.duration = 1000.0;  // 800 m, ten laps
   const sim::SimulatedRun sim = sim::simulate(s);
   const OfficeRun with = run_office(sim, true);

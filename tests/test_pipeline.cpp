@@ -97,6 +97,20 @@ TEST_P(AggressiveFiveHertz, FromScansAloneWithinFiveCentimetresOnEverySeed) {
 INSTANTIATE_TEST_SUITE_P(A1, AggressiveFiveHertz,
                          ::testing::Values("a1_1", "a1_2", "a1_3", "a1_4"));
 
+// Where the office loop's corners end a turn, the motion model (past poses) still turns and the
+// sweep is deskewed bent; the window's registrations measure the sweep's own twist.
+TEST(Pipeline, TheSweepsTwistMeasuredByTheWindowKeepsCornersStraight) {
+  sim::SimulationSettings s = sim::preset("office_loop");
+  s.path.duration = 150.0;
+  const sim::SimulatedRun sim = sim::simulate(s);
+  SlamConfig off;
+  off.motion.measure_sweep = false;
+  const double measured = run(sim, SlamConfig{}).final_ape;
+  const double extrapolated = run(sim, off).final_ape;
+  EXPECT_LT(measured, 0.012);
+  EXPECT_LT(2.0 * measured, extrapolated);
+}
+
 // A rotating 360° scanner whose log gives no beam timing: deskewed over the median scan period,
 // as accurate as with the sweep time given (the A1 presets: 20-130 % worse without deskewing).
 TEST(Pipeline, SweepTimeOfUntimedFullTurnsIsInferred) {
@@ -173,7 +187,9 @@ TEST(Pipeline, StandingStillAddsNothingButPoses) {
       keyframes = pipeline.stats().keyframes;
       settled = r.T_world_scan;
     } else if (i > settle) {
-      ASSERT_LT((r.T_world_scan.translation() - settled.translation()).norm(), 1e-3) << i;
+      // The scan repeated was taken walking: its sweep, deskewed as the window measures it
+      // against its own earlier copies, moves it by up to a millimetre either way.
+      ASSERT_LT((r.T_world_scan.translation() - settled.translation()).norm(), 2e-3) << i;
       EXPECT_TRUE(r.standing_still) << i;
     }
   }

@@ -118,7 +118,7 @@ TEST(Preprocess, RedeskewMovesPointsAsPreprocessingWithTheNewMotionWould) {
   PreprocessSettings settings;
   settings.voxel_size = 0.0;  // one point per beam, so both results line up point by point
   const PreparedScan first = preprocess(scan, settings, before);
-  const PreparedScan moved = redeskew(first, before, after);
+  const PreparedScan moved = redeskew(first, after);
   const PreparedScan direct = preprocess(scan, settings, after);
   ASSERT_EQ(moved.size(), direct.size());
   ASSERT_EQ(moved.times.size(), moved.size());

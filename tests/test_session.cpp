@@ -19,7 +19,7 @@ SlamConfig repeatable() {
 const sim::SimulatedRun& office_run() {
   static const sim::SimulatedRun run = [] {
     sim::SimulationSettings s = sim::preset("office_loop", true);  // noisier: it drifts
-    s.path.duration = 200.0;  // three laps: loop closures and global solves before and after
+    s.path.duration = 300.0;  // four laps: loop closures and global solves before and after
     return sim::simulate(s);
   }();
   return run;
@@ -40,7 +40,7 @@ TEST(Session, ARunSavedHalfWayGoesOnBitForBit) {
   Pipeline whole(repeatable());
   for (const Scan& scan : sim.scans) whole.add_scan(scan);
 
-  const std::size_t half = 1000;
+  const std::size_t half = 1500;
   std::string bytes;
   std::size_t first_solves = 0;
   {

@@ -144,6 +144,13 @@ void visit_fields(Config& c, Visitor&& v) {
   v("motion.redeskew_threshold", m.redeskew_threshold,
     "m and rad: deskew and register again when the registered motion moves the end of the sweep "
     "this much from the prediction");
+  v("motion.measure_sweep", m.measure_sweep,
+    "correct each scan's deskewing by the motion during its sweep that its window "
+    "registrations measure, and move them with it (not with use_imu)");
+  v("motion.sweep_max_speed_change", m.sweep_max_speed_change,
+    "m/s; the most that correction changes the velocity ...");
+  v("motion.sweep_max_turn_change", m.sweep_max_turn_change,
+    "rad/s; ... and the turn rate (beyond either: the turn-rate hypotheses are tried first)");
   v("motion.recovery_yaw_step_deg", m.recovery_yaw_step_deg,
     "deg, yaw offsets tried when registration against the newest keyframe fails");
   v("motion.recovery_yaw_steps", m.recovery_yaw_steps,

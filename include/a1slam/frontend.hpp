@@ -136,6 +136,12 @@ class FrontEnd {
   /// Under turn-rate hypotheses about the time since the last scan: the best, if better.
   void try_turn_rates(const Scan& raw, const Prediction& predicted, FrontEndResult* best) const;
   bool trusted(const SE2& registered, const SE2& predicted) const;
+  /// How far off the twist the scan was deskewed with is, as its registrations measure
+  /// during the sweep (motion.measure_sweep); nullopt when they do not.
+  std::optional<Eigen::Vector3d> sweep_correction(const FrontEndResult& result) const;
+  /// Deskews the scan with its twist moved by `correction` (capped), and its registrations
+  /// with it.
+  void deskew_as_measured(const Eigen::Vector3d& correction, FrontEndResult* result) const;
   /// When no registration of `result` makes a factor and the newest keyframe's is degenerate,
   /// moves its pose along that registration's least constrained direction to `predicted`'s.
   /// Returns whether it did.

@@ -4,6 +4,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -56,6 +57,13 @@ struct RegistrationResult {
   /// Unit direction over (x, y, θ) of that smallest eigenvalue, unscaled: what the scans
   /// leave unconstrained (a corridor's axis) when the registration is degenerate.
   Eigen::Vector3d least_constrained = Eigen::Vector3d::Zero();
+  /// The source's sweep twist (body velocity and turn rate during the sweep, the motion it
+  /// was deskewed with) as three more unknowns at the solution: their Hessian block with
+  /// (x, y, θ) (pose rows), their own block and their gradient, in the information's units.
+  /// A point seen τ into the sweep moves τ·(δv + δω × p) when the twist is off by (δv, δω).
+  Eigen::Matrix3d sweep_coupling = Eigen::Matrix3d::Zero();
+  Eigen::Matrix3d sweep_information = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d sweep_gradient = Eigen::Vector3d::Zero();
 
   bool ok() const { return status == RegistrationStatus::ok; }
 };
@@ -67,6 +75,16 @@ struct RegistrationResult {
 RegistrationResult register_scans(const PreparedScan& target, const PreparedScan& source,
                                   const SE2& guess, const GicpSettings& settings,
                                   const Parallel* parallel = nullptr);
+
+/// How far (m/s, m/s, rad/s) the twist a source was deskewed with is off, as its registrations
+/// `results` (of one source onto several targets, each at its solution) agree to first order,
+/// each pose free to follow; nullopt when they cannot tell (no beam times).
+std::optional<Eigen::Vector3d> sweep_twist_correction(
+    const std::vector<const RegistrationResult*>& results);
+/// The first-order step of a registration's pose (x, y additive in the target frame, θ) when
+/// its source is deskewed with its twist moved by `correction`.
+Eigen::Vector3d pose_step_for_sweep(const RegistrationResult& result,
+                                    const Eigen::Vector3d& correction);
 
 /// Registers one source against many targets (guess i for target i) on `parallel`'s threads;
 /// results are in target order and do not depend on the thread count.

@@ -133,6 +133,11 @@ class Localizer {
   std::optional<RegistrationResult> register_near(const PreparedScan& scan, const SE2& guess);
   RegistrationResult register_in(const Submap& submap, const PreparedScan& scan,
                                  const SE2& guess) const;
+  /// `scan` deskewed with the twist its registration `r` measures during the sweep
+  /// (motion.measure_sweep) and registered again from there; nullopt when it measures none,
+  /// or the new registration is not good.
+  std::optional<RegistrationResult> registered_as_measured(const PreparedScan& scan,
+                                                           const RegistrationResult& r);
   std::optional<SE2> search_whole_map(const PreparedScan& scan, LocalizationResult* result);
   /// Registers the scan from every followed hypothesis, drops those that fail, and returns the
   /// pose and registration of the one decided for, if one is.

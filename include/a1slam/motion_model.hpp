@@ -51,6 +51,20 @@ struct MotionSettings {
   double velocity_agreement = 0.25;
   double redeskew_threshold = 0.005;  ///< m (and rad): deskew again when the registered motion
                                       ///< moves the sweep's end this much
+  /// The window's registrations of a scan also measure the motion during its sweep: how far
+  /// the twist it was deskewed with (extrapolated from past poses) is off, to first order.
+  /// The scan is deskewed with the twist so corrected (when that moves its sweep's end
+  /// redeskew_threshold) and its registrations follow. A gait's sway and yaw wobble, and a
+  /// turn that stops, are not in the past poses: simulated presets 0.0057-0.0075 ->
+  /// 0.0031-0.0044 m APE, the office loop 0.029 -> 0.007 m, the aggressive 5 Hz runs
+  /// 0.018-0.034 -> 0.010-0.017 m. Not with a gyro (its yaw over the sweep is measured).
+  bool measure_sweep = true;
+  /// m/s and rad/s: the most that correction changes the velocity and the turn rate. One
+  /// beyond them may be a wrong minimum the window agreed on (a turn burst the prediction
+  /// missed bends the sweep): the turn-rate hypotheses are tried first, then it is capped.
+  /// Uncapped, or with no hypotheses, one aggressive 5 Hz run lost track.
+  double sweep_max_speed_change = 0.5;
+  double sweep_max_turn_change = 1.0;
   double recovery_yaw_step_deg =
       12.0;  ///< yaw offsets tried when registration against the newest keyframe fails
   int recovery_yaw_steps = 3;  ///< offsets tried on each side (0: no recovery search)
@@ -99,6 +113,20 @@ class MotionModel {
   /// How the sensor moved during `scan`'s sweep: the constant `twist`, with the gyro's yaw
   /// when there is a gyro.
   SweepMotion sweep_motion(const Eigen::Vector3d& twist, const Scan& scan) const;
+  /// Whether registrations of `scan` measure the twist of its sweep (measure_sweep, beam
+  /// times, no gyro yaw over it).
+  bool measures_sweep(const PreparedScan& scan) const;
+  /// Whether a correction of that twist is within sweep_max_speed_change and
+  /// sweep_max_turn_change.
+  bool within_sweep_bounds(const Eigen::Vector3d& correction) const;
+  /// The twist `scan`'s sweep made: the one it was deskewed with moved by `correction`, capped
+  /// at sweep_max_*; nullopt when that bends the sweep by less than redeskew_threshold.
+  std::optional<Eigen::Vector3d> measured_sweep_twist(const PreparedScan& scan,
+                                                      Eigen::Vector3d correction) const;
+  /// Whether a sweep of `sweep` s deskewed at `deskewed` ends at least redeskew_threshold from
+  /// where it ends at `moved` (body twists).
+  bool bends_sweep(const Eigen::Vector3d& deskewed, const Eigen::Vector3d& moved,
+                   double sweep) const;
   /// A gyro sample (s, rad/s); false, and the sample ignored, when it is not finite, not after
   /// the last one, or beyond kMaxYawRate. Samples older than `keep_after` (s, the last pose's
   /// time) that no prediction needs are dropped.

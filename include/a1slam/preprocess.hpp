@@ -53,6 +53,7 @@ struct PreparedScan {
   std::vector<Eigen::Matrix2d> covariances;  ///< regularised, unitless (tangent 1, normal ε)
   std::vector<double>
       times;  ///< s after the sweep start at which each point was seen (mean of merged beams)
+  SweepMotion sweep;  ///< the motion its points were deskewed with (none: as measured)
   std::shared_ptr<const NeighborIndex> index;
   /// Bearing (from the sensor) → index of a point seen near that bearing, in 512 bins over
   /// the circle: where a projective correspondence search starts.
@@ -91,11 +92,11 @@ struct SubmapSweep {
 PreparedScan prepare_submap(const std::vector<SubmapSweep>& sweeps,
                             const PreprocessSettings& settings);
 
-/// The same scan as deskewed with `after` instead of `before` (the motions it was prepared
-/// with): each point moved by after(τ)·before(τ)⁻¹ at its time τ, its covariance turned with
-/// it. Much cheaper than preprocessing again: gating, voxels and neighbourhoods are kept.
-PreparedScan redeskew(const PreparedScan& prepared, const SweepMotion& before,
-                      const SweepMotion& after);
+/// The same scan as deskewed with `after` instead of the motion it was prepared with
+/// (`prepared.sweep`): each point moved by after(τ)·sweep(τ)⁻¹ at its time τ, its covariance
+/// turned with it. Much cheaper than preprocessing again: gating, voxels and neighbourhoods
+/// are kept.
+PreparedScan redeskew(const PreparedScan& prepared, const SweepMotion& after);
 
 /// Points of a scan in the sensor frame at its start, each beam moved by the motion the
 /// sensor made by the beam's time. Invalid beams are left out.
