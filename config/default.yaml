@@ -65,6 +65,7 @@ motion:
   velocity_span: 0.3  # s of past poses the constant-velocity model (and deskewing) averages over
   redeskew_threshold: 0.005  # m and rad: deskew and register again when the registered motion moves the end of the sweep this much from the prediction
   measure_sweep: true  # correct each scan's deskewing by the motion during its sweep that its window registrations measure, and move them with it (not with use_imu)
+  sweep_damping: 0.1  # that correction is damped by this share of its information's mean eigenvalue, so what the registrations barely measure stays as extrapolated
   sweep_max_speed_change: 0.5  # m/s; the most that correction changes the velocity ...
   sweep_max_turn_change: 1  # rad/s; ... and the turn rate (beyond either: the turn-rate hypotheses are tried first)
   recovery_yaw_step_deg: 12  # deg, yaw offsets tried when registration against the newest keyframe fails

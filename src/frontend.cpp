@@ -305,7 +305,7 @@ std::optional<Eigen::Vector3d> FrontEnd::sweep_correction(const FrontEndResult& 
   // measure little but their noise.
   constexpr std::size_t kFewest = 3;
   if (usable.size() < kFewest) return std::nullopt;
-  return sweep_twist_correction(usable);
+  return sweep_twist_correction(usable, motion_.sweep_damping);
 }
 
 void FrontEnd::deskew_as_measured(const Eigen::Vector3d& correction, FrontEndResult* result) const {

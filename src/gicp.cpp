@@ -309,7 +309,7 @@ RegistrationResult register_scans(const PreparedScan& target, const PreparedScan
 }
 
 std::optional<Eigen::Vector3d> sweep_twist_correction(
-    const std::vector<const RegistrationResult*>& results) {
+    const std::vector<const RegistrationResult*>& results, double damping) {
   // The twist shared, each pose eliminated (its Schur complement). At each solution the
   // pose's own gradient is zero, so the twist's reduced gradient is its gradient alone.
   Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
@@ -321,9 +321,11 @@ std::optional<Eigen::Vector3d> sweep_twist_correction(
         r->sweep_information - r->sweep_coupling.transpose() * pose.solve(r->sweep_coupling);
     gradient += r->sweep_gradient;
   }
+  const double mean_eigenvalue = information.trace() / 3.0;
+  if (!(mean_eigenvalue > 0.0)) return std::nullopt;
+  information += damping * mean_eigenvalue * Eigen::Matrix3d::Identity();
   const Eigen::LDLT<Eigen::Matrix3d> twist(information);
-  if (twist.info() != Eigen::Success || !twist.isPositive() || !(information.trace() > 0.0))
-    return std::nullopt;
+  if (twist.info() != Eigen::Success || !twist.isPositive()) return std::nullopt;
   const Eigen::Vector3d correction = -twist.solve(gradient);
   if (!correction.allFinite()) return std::nullopt;
   return correction;

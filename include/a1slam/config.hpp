@@ -147,6 +147,9 @@ void visit_fields(Config& c, Visitor&& v) {
   v("motion.measure_sweep", m.measure_sweep,
     "correct each scan's deskewing by the motion during its sweep that its window "
     "registrations measure, and move them with it (not with use_imu)");
+  v("motion.sweep_damping", m.sweep_damping,
+    "that correction is damped by this share of its information's mean eigenvalue, so what the "
+    "registrations barely measure stays as extrapolated");
   v("motion.sweep_max_speed_change", m.sweep_max_speed_change,
     "m/s; the most that correction changes the velocity ...");
   v("motion.sweep_max_turn_change", m.sweep_max_turn_change,

@@ -78,9 +78,10 @@ RegistrationResult register_scans(const PreparedScan& target, const PreparedScan
 
 /// How far (m/s, m/s, rad/s) the twist a source was deskewed with is off, as its registrations
 /// `results` (of one source onto several targets, each at its solution) agree to first order,
-/// each pose free to follow; nullopt when they cannot tell (no beam times).
+/// each pose free to follow, damped (Levenberg-Marquardt) by `damping` times the mean
+/// eigenvalue of their information on it; nullopt when they cannot tell (no beam times).
 std::optional<Eigen::Vector3d> sweep_twist_correction(
-    const std::vector<const RegistrationResult*>& results);
+    const std::vector<const RegistrationResult*>& results, double damping = 0.0);
 /// The first-order step of a registration's pose (x, y additive in the target frame, θ) when
 /// its source is deskewed with its twist moved by `correction`.
 Eigen::Vector3d pose_step_for_sweep(const RegistrationResult& result,

@@ -59,6 +59,11 @@ struct MotionSettings {
   /// 0.0031-0.0044 m APE, the office loop 0.029 -> 0.007 m, the aggressive 5 Hz runs
   /// 0.018-0.034 -> 0.010-0.017 m. Not with a gyro (its yaw over the sweep is measured).
   bool measure_sweep = true;
+  /// That correction is damped by this share of its information's mean eigenvalue
+  /// (Levenberg-Marquardt), so what the registrations barely measure (a corridor's axis, a
+  /// noisy scan) stays near the extrapolated twist: against none, the hard profile's a1_4 9.8
+  /// -> 10.6 mm APE, the office 5.5 -> 6.6 mm, a1_2 2.6 -> 3.6 mm.
+  double sweep_damping = 0.1;
   /// m/s and rad/s: the most that correction changes the velocity and the turn rate. One
   /// beyond them may be a wrong minimum the window agreed on (a turn burst the prediction
   /// missed bends the sweep): the turn-rate hypotheses are tried first, then it is capped.
