@@ -256,9 +256,9 @@ double resolve(const OfficeRun& run, const sim::SimulatedRun& sim, bool falsify)
 }
 
 TEST(LoopClosure, OfficeAt800MetresThreeTimesBetterAndFalseClosuresDoNotBendIt) {
-  // The hard profile (tilt, floor hits, 360 beams, more noise): with the sweep measured, the
-  // default one barely drifts (0.018 m in 800 m against 0.007 m with closures), leaving
-  // closures nothing to mend.
+  // The hard profile (tilt, floor hits, 360 beams, more noise: 0.38 m without closures, 0.019
+  // m with): with the sweep measured the default one barely drifts (0.022 m in 800 m against
+  // 0.005 m with closures), too little for the ratio to tell closures working from not.
   sim::SimulationSettings s = sim::preset("office_loop", true);
   s.path.duration = 1000.0;  // 800 m, ten laps
   const sim::SimulatedRun sim = sim::simulate(s);
