@@ -2,8 +2,9 @@
 // keyframe (GICP from the prediction; the correlative matcher against the window's submap
 // when GICP fails or moves further than the prediction is trusted), register it against
 // every window keyframe from there, and fall back to other starts when most of the window
-// disagrees. Returns one result by value; reads the graph, window and motion model it was
-// built with and never changes them.
+// disagrees; then deskew it with the twist those registrations measure during its sweep.
+// Returns one result by value; reads the graph, window and motion model it was built with and
+// never changes them.
 #pragma once
 
 #include <cstdint>
