@@ -294,9 +294,7 @@ void FrontEnd::settle(const Scan& raw, const RegistrationResult& registered_resu
 }
 
 std::optional<Eigen::Vector3d> FrontEnd::sweep_correction(const FrontEndResult& result) const {
-  if (!preprocess_.deskew || !motion_model_.measures_sweep(*result.scan) ||
-      !policy_.most_usable(result.registrations))
-    return std::nullopt;
+  if (!preprocess_.deskew || !policy_.most_usable(result.registrations)) return std::nullopt;
   // Only registrations that make factors measure; a wrong one would skew the sweep.
   std::vector<const RegistrationResult*> usable;
   for (const RegistrationResult& r : result.registrations)
@@ -305,7 +303,7 @@ std::optional<Eigen::Vector3d> FrontEnd::sweep_correction(const FrontEndResult& 
   // measure little but their noise.
   constexpr std::size_t kFewest = 3;
   if (usable.size() < kFewest) return std::nullopt;
-  return sweep_twist_correction(usable, motion_.sweep_damping);
+  return motion_model_.sweep_correction(*result.scan, usable);
 }
 
 void FrontEnd::deskew_as_measured(const Eigen::Vector3d& correction, FrontEndResult* result) const {
@@ -316,9 +314,7 @@ void FrontEnd::deskew_as_measured(const Eigen::Vector3d& correction, FrontEndRes
   result->scan = std::make_shared<const PreparedScan>(redeskew(scan, SweepMotion{*twist, {}}));
   for (RegistrationResult& r : result->registrations) {
     if (policy_.judge(r) != RegistrationOutcome::factor) continue;
-    const Eigen::Vector3d step = pose_step_for_sweep(r, moved);
-    const SE2& T = r.T_target_source;
-    r.T_target_source = SE2(T.x() + step.x(), T.y() + step.y(), T.theta() + step.z());
+    r.T_target_source = SE2(r.T_target_source.vector() + pose_step_for_sweep(r, moved));
   }
   result->prediction.twist = *twist;
 }

@@ -150,8 +150,7 @@ Localizer::Localizer(LocalizationMap map, const SlamConfig& config, std::optiona
       gicp_(config.gicp),
       parallel_(config.threads),
       motion_(config.motion, config.prior),
-      max_gap_(config.motion.max_gap),
-      sweep_damping_(config.motion.sweep_damping) {
+      max_gap_(config.motion.max_gap) {
   config.validate();
   if (map_.size() == 0) throw std::invalid_argument("the map to localize in has no keyframes");
   // The whole map as one correlative target, searched around its centre far enough to
@@ -269,8 +268,8 @@ std::optional<SE2> Localizer::search_whole_map(const PreparedScan& scan,
 
 std::optional<RegistrationResult> Localizer::registered_as_measured(const PreparedScan& scan,
                                                                     const RegistrationResult& r) {
-  if (!preprocess_.deskew || !motion_.measures_sweep(scan)) return std::nullopt;
-  const std::optional<Eigen::Vector3d> correction = sweep_twist_correction({&r}, sweep_damping_);
+  if (!preprocess_.deskew) return std::nullopt;
+  const std::optional<Eigen::Vector3d> correction = motion_.sweep_correction(scan, {&r});
   if (!correction) return std::nullopt;
   const std::optional<Eigen::Vector3d> twist = motion_.measured_sweep_twist(scan, *correction);
   if (!twist) return std::nullopt;

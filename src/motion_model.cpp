@@ -111,8 +111,11 @@ SweepMotion MotionModel::sweep_motion(const Eigen::Vector3d& twist, const Scan& 
   return motion;
 }
 
-bool MotionModel::measures_sweep(const PreparedScan& scan) const {
-  return settings_.measure_sweep && scan.sweep.yaw.empty() && !scan.times.empty();
+std::optional<Eigen::Vector3d> MotionModel::sweep_correction(
+    const PreparedScan& scan, const std::vector<const RegistrationResult*>& measured) const {
+  if (!settings_.measure_sweep || !scan.sweep.yaw.empty() || scan.times.empty())
+    return std::nullopt;
+  return sweep_twist_correction(measured, settings_.sweep_damping);
 }
 
 bool MotionModel::within_sweep_bounds(const Eigen::Vector3d& correction) const {

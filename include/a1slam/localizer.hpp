@@ -154,9 +154,8 @@ class Localizer {
   GicpSettings gicp_;
   Parallel parallel_;
   MotionModel motion_;
-  double max_gap_;        // s, motion.max_gap: beyond it a hypothesis's velocity is not carried on
-  double sweep_damping_;  // motion.sweep_damping
-  PoseGraph recent_;      // the last poses, for the motion model's prediction
+  double max_gap_;    // s, motion.max_gap: beyond it a hypothesis's velocity is not carried on
+  PoseGraph recent_;  // the last poses, for the motion model's prediction
   std::unique_ptr<CorrelativeTarget> whole_map_;
   Eigen::Vector2d map_centre_ = Eigen::Vector2d::Zero();
   std::unique_ptr<Submap> submap_;   // the target of the last registration, reused while it fits

@@ -8,7 +8,9 @@
 #include <deque>
 #include <optional>
 #include <utility>
+#include <vector>
 
+#include "a1slam/gicp.hpp"
 #include "a1slam/pose_graph.hpp"
 #include "a1slam/preprocess.hpp"
 #include "a1slam/scan.hpp"
@@ -118,9 +120,11 @@ class MotionModel {
   /// How the sensor moved during `scan`'s sweep: the constant `twist`, with the gyro's yaw
   /// when there is a gyro.
   SweepMotion sweep_motion(const Eigen::Vector3d& twist, const Scan& scan) const;
-  /// Whether registrations of `scan` measure the twist of its sweep (measure_sweep, beam
-  /// times, no gyro yaw over it).
-  bool measures_sweep(const PreparedScan& scan) const;
+  /// How far off the twist `scan` was deskewed with is, as its registrations `measured`
+  /// agree (sweep_twist_correction, damped by sweep_damping); nullopt when they cannot tell,
+  /// or they do not measure it (measure_sweep off, no beam times, a gyro's yaw over it).
+  std::optional<Eigen::Vector3d> sweep_correction(
+      const PreparedScan& scan, const std::vector<const RegistrationResult*>& measured) const;
   /// Whether a correction of that twist is within sweep_max_speed_change and
   /// sweep_max_turn_change.
   bool within_sweep_bounds(const Eigen::Vector3d& correction) const;
