@@ -100,6 +100,13 @@ FrontEndResult FrontEnd::register_scan(const Scan& raw, std::shared_ptr<const Pr
   if (sweep) deskew_as_measured(*sweep, &best);
   if (predicted.measured && settings_.velocity_registrations > 0)
     best.held = hold_free_direction(predicted, &best);
+  if (!best.scan->index) {
+    // Deskewed again (as a registration source only, so without an index) and kept so: it is
+    // a target from now on.
+    auto indexed = std::make_shared<PreparedScan>(*best.scan);
+    index_points(indexed.get());
+    best.scan = std::move(indexed);
+  }
   return best;
 }
 
@@ -311,7 +318,9 @@ void FrontEnd::deskew_as_measured(const Eigen::Vector3d& correction, FrontEndRes
   const std::optional<Eigen::Vector3d> twist = motion_model_.measured_sweep_twist(scan, correction);
   if (!twist) return;
   const Eigen::Vector3d moved = *twist - scan.sweep.twist;  // as capped
-  result->scan = std::make_shared<const PreparedScan>(redeskew(scan, SweepMotion{*twist, {}}));
+  PreparedScan mended = redeskew(scan, SweepMotion{*twist, {}});
+  index_points(&mended);  // the scan as kept: a target from now on
+  result->scan = std::make_shared<const PreparedScan>(std::move(mended));
   for (RegistrationResult& r : result->registrations) {
     if (policy_.judge(r) != RegistrationOutcome::factor) continue;
     r.T_target_source = SE2(r.T_target_source.vector() + pose_step_for_sweep(r, moved));

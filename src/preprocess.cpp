@@ -432,7 +432,6 @@ PreparedScan redeskew(const PreparedScan& prepared, const SweepMotion& after) {
     out.points.push_back(m.apply(prepared.points[i]));
     out.covariances.push_back(rotation * prepared.covariances[i] * rotation.transpose());
   }
-  index_points(&out);
   return out;
 }
 

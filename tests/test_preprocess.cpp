@@ -134,8 +134,11 @@ TEST(Preprocess, RedeskewMovesPointsAsPreprocessingWithTheNewMotionWould) {
   // Lines turned with the points; neighbours seen at other times move a little differently
   // (1 rad/s more turn here: a fraction of a degree for most lines).
   EXPECT_LT(covariance_change, 0.02);
-  EXPECT_TRUE(moved.index);
-  EXPECT_EQ(moved.bearing_index.size(), direct.bearing_index.size());
+  EXPECT_FALSE(moved.index);  // a source; indexed, a target like the direct one
+  PreparedScan target = moved;
+  index_points(&target);
+  EXPECT_TRUE(target.index);
+  EXPECT_EQ(target.bearing_index.size(), direct.bearing_index.size());
 }
 
 }  // namespace

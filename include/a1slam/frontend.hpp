@@ -78,7 +78,7 @@ const char* to_string(CorrelativeOutcome outcome);
 
 struct FrontEndResult {
   Prediction prediction;  ///< the pose (and twist) the window was registered from
-  std::shared_ptr<const PreparedScan> scan;       ///< as finally deskewed
+  std::shared_ptr<const PreparedScan> scan;       ///< as finally deskewed, indexed as a target
   std::vector<RegistrationResult> registrations;  ///< one per window keyframe, oldest first
   Anchor anchor = Anchor::none;
   CorrelativeOutcome correlative = CorrelativeOutcome::not_run;

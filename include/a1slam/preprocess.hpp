@@ -95,7 +95,8 @@ PreparedScan prepare_submap(const std::vector<SubmapSweep>& sweeps,
 /// The same scan as deskewed with `after` instead of the motion it was prepared with
 /// (`prepared.sweep`): each point moved by after(τ)·sweep(τ)⁻¹ at its time τ, its covariance
 /// turned with it. Much cheaper than preprocessing again: gating, voxels and neighbourhoods
-/// are kept.
+/// are kept. The result has no index (it is usually registered as a source, then deskewed
+/// again): index_points() makes it a target.
 PreparedScan redeskew(const PreparedScan& prepared, const SweepMotion& after);
 
 /// Points of a scan in the sensor frame at its start, each beam moved by the motion the
