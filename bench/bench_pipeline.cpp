@@ -1,8 +1,11 @@
 // bench_pipeline — the whole SLAM pipeline on a long simulated run: per-scan cost by stage in
 // blocks of 1000 scans (it must stay flat as the trajectory grows), real-time factor, the
 // final batch solve and peak memory. Prints JSON.
-//   bench_pipeline [--scans 10000] [--beams 720] [--rate 10] [--window 12] [--threads 2]
-//                  [--still 0] [--set section.key=value]...   (any setting, as `a1slam run --set`)
+//   bench_pipeline [--preset office_loop] [--seed S] [--scans 10000] [--beams 720] [--rate 10]
+//                  [--window 12] [--threads 2] [--still 0]
+//                  [--set section.key=value]...   (any setting, as `a1slam run --set`)
+// --preset: the simulated run's world, path and gait (`a1slam simulate --preset`), walked for
+// --scans scans; the A1 presets' world is the 5 m motion-capture room.
 // --still N: then N more scans standing still (the last scan seen again), with the memory and
 // the graph's growth over them.
 #include <unistd.h>
@@ -13,6 +16,7 @@
 #include <cstring>
 #include <iostream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 
 #include "a1slam/eval/metrics.hpp"
@@ -48,11 +52,17 @@ int main(int argc, char** argv) {
   int beams = 720, window = 12, threads = 2;
   double rate = 10.0;
   std::vector<std::string> assignments;
+  std::string preset_name = "office_loop";
+  std::optional<std::uint64_t> seed;
   for (int i = 1; i + 1 < argc; i += 2) {
     const std::string flag = argv[i];
     const double value = std::atof(argv[i + 1]);
     if (flag == "--set")
       assignments.emplace_back(argv[i + 1]);
+    else if (flag == "--preset")
+      preset_name = argv[i + 1];
+    else if (flag == "--seed")
+      seed = static_cast<std::uint64_t>(value);
     else if (flag == "--scans")
       scans = static_cast<std::size_t>(value);
     else if (flag == "--still")
@@ -70,8 +80,15 @@ int main(int argc, char** argv) {
       return 2;
     }
   }
-  // Laps of the office's corridor ring at walking speed, with the legged gait.
-  sim::SimulationSettings s = sim::preset("office_loop");
+  // By default laps of the office's corridor ring at walking speed, with the legged gait.
+  sim::SimulationSettings s;
+  try {
+    s = sim::preset(preset_name);
+  } catch (const std::exception& e) {
+    std::cerr << "bench_pipeline: " << e.what() << "\n";
+    return 2;
+  }
+  if (seed) s.seed = *seed;
   s.lidar.beams = beams;
   s.lidar.rate = rate;
   s.path.duration = static_cast<double>(scans) / rate;
@@ -155,6 +172,7 @@ int main(int argc, char** argv) {
         {"window", window},
         {"threads", threads},
         {"settings", assignments},
+        {"preset", preset_name},
         {"world", s.world.name},
         {"path_m", run.ground_truth.path_length()}}},
       {"simulation_seconds", sim_seconds},
