@@ -2,6 +2,7 @@
 #include <fmt/core.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -25,16 +26,21 @@ namespace a1slam::app {
 
 namespace {
 
-// Checkpoints every `every` seconds of data; but while a checkpoint takes longer than 5 % of
-// the wall time since the last, they wait, so that a long run's growing files never cost
-// more than that.
+// Checkpoints every `every` seconds of data, at most one per second of work: a run faster than
+// real time loses at most that much when killed, and one that ends within a second writes
+// none before its outputs (a checkpoint cost the A1 presets 6 % of their run). While a
+// checkpoint takes longer than 2 % of the wall time since the last, they wait, so that a long
+// run's growing files never cost much (the writes' own time is what is measured: the
+// kernel's writeback comes on top).
 class Checkpoints {
  public:
   explicit Checkpoints(double every) : every_(every) {}
   bool due(double data_time) {
     if (every_ <= 0.0) return false;
     if (std::isnan(last_data_)) last_data_ = data_time;
-    return data_time - last_data_ >= every_ && seconds_since(last_wall_) >= 20.0 * last_cost_;
+    constexpr double kMinWallSeconds = 1.0, kWallShare = 0.02;
+    return data_time - last_data_ >= every_ &&
+           seconds_since(last_wall_) >= std::max(kMinWallSeconds, last_cost_ / kWallShare);
   }
   void write(const std::filesystem::path& dir, const Pipeline& pipeline, const std::string& input) {
     const auto start = std::chrono::steady_clock::now();
@@ -431,7 +437,8 @@ Command add_run_command(CLI::App& parent) {
   sub->add_option("--max-scans", o->max_scans, "Stop after this many scans");
   sub->add_option("--checkpoint-every", o->checkpoint_every,
                   "Seconds of data between checkpoints (online.tum, trajectory.tum, graph.g2o, "
-                  "session.a1s written atomically as the run goes; 0: none)")
+                  "session.a1s written atomically as the run goes, at most once per second of "
+                  "work; 0: none)")
       ->capture_default_str()
       ->check(number_at_least(0));
   sub->add_flag("--resume", o->resume,
