@@ -156,10 +156,10 @@ std::vector<double> LoopCloser::graph_distances(const PoseGraph& graph) const {
   return distance;
 }
 
-std::vector<LoopClosure> LoopCloser::add(const PoseGraph& graph, std::size_t pose,
-                                         const PreparedScan& scan,
-                                         std::shared_ptr<const MapScan> map_scan,
-                                         std::size_t oldest_window_pose, bool first_of_session) {
+std::optional<LoopSearch> LoopCloser::keep(const PoseGraph& graph, std::size_t pose,
+                                           std::shared_ptr<const PreparedScan> scan,
+                                           std::shared_ptr<const MapScan> map_scan,
+                                           std::size_t oldest_window_pose, bool first_of_session) {
   double travel = 0.0;
   if (!kept_.empty()) {
     travel = kept_.back().travel +
@@ -168,52 +168,93 @@ std::vector<LoopClosure> LoopCloser::add(const PoseGraph& graph, std::size_t pos
   }
   kept_.push_back({pose, travel, std::move(map_scan), {}});
   kept_.back().place = describe_newest(graph);
-  std::vector<LoopClosure> accepted;
   if (!settings_.enabled || travel - travel_at_search_ < settings_.attempt_distance)
-    return accepted;
+    return std::nullopt;
   const double every = settings_.place_search_every;
   const bool place_search_due =
       every > 0.0 && std::floor(travel_at_search_ / every) != std::floor(travel / every);
   travel_at_search_ = travel;
   ++stats_.searches;
   const std::vector<double> along = graph_distances(graph);
-  std::vector<Candidate> tried = candidates(graph, along, oldest_window_pose);
-  if (tried.empty() && place_search_due) {
-    tried = place_candidates(along, oldest_window_pose, static_cast<std::size_t>(travel / every));
-    if (!tried.empty()) ++stats_.place_searches;
+  LoopSearch search;
+  search.candidates = candidates(graph, along, oldest_window_pose);
+  if (search.candidates.empty() && place_search_due) {
+    search.candidates =
+        place_candidates(along, oldest_window_pose, static_cast<std::size_t>(travel / every));
+    if (!search.candidates.empty()) ++stats_.place_searches;
   }
-  std::vector<Verdict> verdicts(tried.size());
-  parallel_.for_each(tried.size(),
-                     [&](std::size_t i) { verdicts[i] = verify(graph, tried[i], scan); });
-  for (std::size_t i = 0; i < tried.size(); ++i) {  // counted in order: the same on any threads
+  for (Candidate& candidate : search.candidates) copy_out(graph, &candidate);
+  search.newest_pose = pose;
+  search.scan = std::move(scan);
+  return search;
+}
+
+std::vector<LoopVerdict> LoopCloser::verify(const LoopSearch& search,
+                                            const Parallel& parallel) const {
+  std::vector<LoopVerdict> verdicts(search.candidates.size());
+  parallel.for_each(verdicts.size(), [&](std::size_t i) {
+    verdicts[i] = verify(search.candidates[i], search.newest_pose, *search.scan, parallel);
+  });
+  return verdicts;
+}
+
+std::vector<LoopClosure> LoopCloser::count(const LoopSearch& search,
+                                           const std::vector<LoopVerdict>& verdicts) {
+  std::vector<LoopClosure> accepted;
+  for (std::size_t i = 0; i < verdicts.size(); ++i) {
     ++stats_.candidates;
     if (!verdicts[i].closure) {
       ++stats_.rejected[verdicts[i].rejection];
       continue;
     }
     accepted.push_back(*verdicts[i].closure);
-    if (tried[i].place) ++stats_.place_accepted;
+    if (search.candidates[i].place) ++stats_.place_accepted;
   }
   stats_.accepted += accepted.size();
   return accepted;
 }
 
-bool LoopCloser::confirmed(const PoseGraph& graph, const CorrelativeTarget& place,
+std::vector<LoopClosure> LoopCloser::add(const PoseGraph& graph, std::size_t pose,
+                                         std::shared_ptr<const PreparedScan> scan,
+                                         std::shared_ptr<const MapScan> map_scan,
+                                         std::size_t oldest_window_pose, bool first_of_session) {
+  const std::optional<LoopSearch> search =
+      keep(graph, pose, std::move(scan), std::move(map_scan), oldest_window_pose, first_of_session);
+  if (!search) return {};
+  return count(*search, verify(*search, parallel_));
+}
+
+bool LoopCloser::confirmed(const Candidate& candidate, const CorrelativeTarget& place,
                            const SE2& T_place_newest) const {
-  const StoredKeyframe& newest = kept_.back();
-  // The latest kept keyframe loop.place_confirm_travel or more before the newest.
-  std::size_t earlier = kept_.size() - 1;
-  while (earlier > 0 && newest.travel - kept_[earlier].travel < settings_.place_confirm_travel)
-    --earlier;
-  if (newest.travel - kept_[earlier].travel < settings_.place_confirm_travel) return false;
-  const SE2 expected =
-      T_place_newest * graph.pose(newest.pose).between(graph.pose(kept_[earlier].pose));
+  if (!candidate.earlier) return false;
+  const SE2 expected = T_place_newest * candidate.T_newest_earlier;
   const CorrelativeMatch m =
-      match(place, kept_[earlier].scan->points_in(), expected, {0, 1.0});  // the best alone
+      match(place, candidate.earlier->points_in(), expected, {0, 1.0});  // the best alone
   if (!m.found) return false;
   const SE2 off = expected.between(m.T_target_source);
   return off.translation().norm() <= settings_.place_confirm_distance &&
          std::abs(off.theta()) <= settings_.place_confirm_angle_deg * kRadPerDeg;
+}
+
+void LoopCloser::copy_out(const PoseGraph& graph, Candidate* candidate) const {
+  const std::size_t centre = candidate->kept;
+  candidate->pose = kept_[centre].pose;
+  const SE2& frame = graph.pose(candidate->pose);
+  const std::size_t spacing = static_cast<std::size_t>(settings_.submap_keyframes);
+  const std::size_t first = centre > spacing ? centre - spacing : 0;
+  const std::size_t last = std::min(kept_.size() - 2, centre + spacing);  // not the newest
+  for (std::size_t i = first; i <= last; ++i)
+    candidate->submap.emplace_back(frame.between(graph.pose(kept_[i].pose)), kept_[i].scan);
+  const StoredKeyframe& newest = kept_.back();
+  candidate->estimated = frame.between(graph.pose(newest.pose));
+  if (!candidate->place) return;
+  // The latest kept keyframe loop.place_confirm_travel or more before the newest.
+  std::size_t earlier = kept_.size() - 1;
+  while (earlier > 0 && newest.travel - kept_[earlier].travel < settings_.place_confirm_travel)
+    --earlier;
+  if (newest.travel - kept_[earlier].travel < settings_.place_confirm_travel) return;
+  candidate->earlier = kept_[earlier].scan;
+  candidate->T_newest_earlier = graph.pose(newest.pose).between(graph.pose(kept_[earlier].pose));
 }
 
 bool LoopCloser::may_close(std::size_t i, std::size_t oldest_window_pose) const {
@@ -237,7 +278,7 @@ std::vector<LoopCloser::Candidate> LoopCloser::candidates(const PoseGraph& graph
     const double radius =
         std::min(settings_.max_search_radius, base + settings_.radius_growth * along[i]);
     const double distance = (graph.pose(k.pose).translation() - at).norm();
-    if (distance <= radius) near.push_back({distance, {i, radius, along[i], false, std::nullopt}});
+    if (distance <= radius) near.push_back({distance, Candidate(i, radius, along[i], false)});
   }
   std::sort(near.begin(), near.end(),
             [](const auto& a, const auto& b) { return a.first < b.first; });
@@ -287,8 +328,8 @@ std::vector<LoopCloser::Candidate> LoopCloser::place_candidates(const std::vecto
   std::vector<Candidate> ranked;
   for (const PlaceMatch& m : closest_places(kept_.back().place, descriptors,
                                             alike_count * (2 * settings_.submap_keyframes + 1)))
-    ranked.push_back(
-        {m.index, settings_.place_linear_window, along[m.index], true, m.comparison.yaw});
+    ranked.emplace_back(m.index, settings_.place_linear_window, along[m.index], true,
+                        m.comparison.yaw);
   std::vector<Candidate> chosen =
       apart(ranked, std::min(settings_.alike_places, settings_.max_place_candidates));
   const std::size_t alike = chosen.size();
@@ -307,32 +348,25 @@ std::vector<LoopCloser::Candidate> LoopCloser::place_candidates(const std::vecto
   for (std::size_t j = stride > 0 ? turn % stride : 0; j < places.size(); j += stride) {
     const auto taken = [&](const Candidate& c) { return c.kept == places[j]; };
     if (std::none_of(chosen.begin(), chosen.begin() + static_cast<std::ptrdiff_t>(alike), taken))
-      chosen.push_back(
-          {places[j], settings_.place_linear_window, along[places[j]], true, std::nullopt});
+      chosen.emplace_back(places[j], settings_.place_linear_window, along[places[j]], true);
   }
   return chosen;
 }
 
-LoopCloser::Verdict LoopCloser::verify(const PoseGraph& graph, const Candidate& candidate,
-                                       const PreparedScan& scan) const {
-  const auto reject = [](LoopRejection why) { return Verdict{std::nullopt, why}; };
+LoopVerdict LoopCloser::verify(const Candidate& candidate, std::size_t newest_pose,
+                               const PreparedScan& scan, const Parallel& parallel) const {
+  const auto reject = [](LoopRejection why) { return LoopVerdict{std::nullopt, why}; };
   // The submap: kept keyframes either side of the candidate, in the candidate's frame.
-  const std::size_t centre = candidate.kept;
-  const SE2& frame = graph.pose(kept_[centre].pose);
-  const std::size_t spacing = static_cast<std::size_t>(settings_.submap_keyframes);
-  const std::size_t first = centre > spacing ? centre - spacing : 0;
-  const std::size_t last = std::min(kept_.size() - 2, centre + spacing);  // not the newest
   std::vector<SubmapSweep> sweeps;
   std::vector<Eigen::Vector2d> points;
-  for (std::size_t i = first; i <= last; ++i) {
-    const SE2 T_frame_kept = frame.between(graph.pose(kept_[i].pose));
+  for (const auto& [T_frame_kept, kept_scan] : candidate.submap) {
     const SubmapSweep& sweep = sweeps.emplace_back(
-        SubmapSweep{T_frame_kept.translation(), kept_[i].scan->points_in(T_frame_kept)});
+        SubmapSweep{T_frame_kept.translation(), kept_scan->points_in(T_frame_kept)});
     points.insert(points.end(), sweep.points.begin(), sweep.points.end());
   }
   CorrelativeSettings search = correlative_;
   search.linear_window = candidate.radius;
-  const SE2 estimated = frame.between(graph.pose(kept_.back().pose));  // the newest, as it is
+  const SE2& estimated = candidate.estimated;
   SE2 prior = estimated;
   double max_ambiguity = settings_.max_ambiguity;
   if (candidate.place) {  // on the place itself, in every rotation unless the descriptors tell
@@ -348,7 +382,7 @@ LoopCloser::Verdict LoopCloser::verify(const PoseGraph& graph, const Candidate& 
   if (!m.found) return reject(LoopRejection::weak);
   if (m.distinct_score > max_ambiguity * m.score) return reject(LoopRejection::ambiguous);
   const PreparedScan target = prepare_submap(sweeps, preprocess_);
-  const RegistrationResult r = register_scans(target, scan, m.T_target_source, gicp_, &parallel_);
+  const RegistrationResult r = register_scans(target, scan, m.T_target_source, gicp_, &parallel);
   if (!r.ok()) return reject(LoopRejection::not_refined);
   if (r.inlier_ratio < settings_.min_inlier_ratio) return reject(LoopRejection::few_inliers);
   if (r.fitness > settings_.max_fitness) return reject(LoopRejection::poor_fit);
@@ -360,11 +394,11 @@ LoopCloser::Verdict LoopCloser::verify(const PoseGraph& graph, const Candidate& 
     const double most =
         std::max(settings_.angular_window_deg, settings_.place_max_turn_per_m * candidate.along);
     if (turn > most * kRadPerDeg) return reject(LoopRejection::implausible);
-    if (!confirmed(graph, grid, r.T_target_source)) return reject(LoopRejection::unconfirmed);
+    if (!confirmed(candidate, grid, r.T_target_source)) return reject(LoopRejection::unconfirmed);
   }
   LoopClosure closure;
-  closure.factor = loop_factor(kept_[centre].pose, kept_.back().pose, r.T_target_source, settings_,
-                               kernel_width_);
+  closure.factor =
+      loop_factor(candidate.pose, newest_pose, r.T_target_source, settings_, kernel_width_);
   if (corridor)
     closure.factor.information =
         weakened_along(closure.factor.information, r.least_constrained, 0.0);

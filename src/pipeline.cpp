@@ -89,6 +89,7 @@ void PipelineStats::count(const ScanResult& r) {
 Pipeline::Pipeline(SlamConfig config)
     : config_((config.validate(), std::move(config))),
       parallel_(config_.threads),
+      loop_parallel_(config_.threads),
       window_(config_.window),
       motion_(config_.motion, config_.prior),
       policy_(config_),
@@ -156,6 +157,7 @@ PipelineState Pipeline::state() const {
 }
 
 Pipeline::~Pipeline() {
+  if (loop_verdicts_.valid()) loop_verdicts_.wait();
   if (global_done_.valid()) global_done_.wait();
 }
 
@@ -179,6 +181,7 @@ ScanResult Pipeline::add_scan(const Scan& as_given, const std::optional<SE2>& od
   if (rejected_points(*prepared, scan, &out)) return out;
   const FrontEndResult registered = front_end_.register_scan(scan, std::move(prepared), predicted);
   out.timings.registration = clock.lap_us();
+  collect_loop_search(false, &out);
   const std::size_t first_factor = graph_.factors().size();
   out.pose = add_pose_and_factors(registered, odom, &out);
   if (jumped) {
@@ -317,6 +320,7 @@ std::size_t Pipeline::add_pose_and_factors(const FrontEndResult& registered,
 void Pipeline::begin_session(const SE2& start) {
   if (loops_.keyframes().empty())
     throw std::invalid_argument("Pipeline::begin_session: no kept keyframe to continue from");
+  collect_loop_search(true, nullptr);
   collect_global_solve(true);
   motion_.begin_session(start, graph_.size());
   window_.clear();
@@ -363,27 +367,50 @@ void Pipeline::update_window(std::size_t pose, std::size_t first_factor,
   out->keyframe = true;
   graph_.set_keyframe(pose, true);
   window_.add({pose, scan});
-  keep_and_close_loops(pose, *scan, raw, out);
+  keep_and_close_loops(pose, std::move(scan), raw, out);
 }
 
-void Pipeline::keep_and_close_loops(std::size_t pose, const PreparedScan& scan, const Scan& raw,
-                                    ScanResult* out) {
+void Pipeline::keep_and_close_loops(std::size_t pose, std::shared_ptr<const PreparedScan> scan,
+                                    const Scan& raw, ScanResult* out) {
   const bool first_of_session = starts_continued_session(pose);
   if (!first_of_session && !loops_.wants(graph_.pose(pose), graph_)) return;
   out->kept = true;
-  const std::vector<LoopClosure> closures = loops_.add(
-      graph_, pose, scan, std::make_shared<const MapScan>(make_map_scan(raw, scan.points)),
-      window_.keyframes().front().pose, first_of_session);
+  auto map_scan = std::make_shared<const MapScan>(make_map_scan(raw, scan->points));
+  std::optional<LoopSearch> search =
+      loops_.keep(graph_, pose, std::move(scan), std::move(map_scan),
+                  window_.keyframes().front().pose, first_of_session);
+  if (!search) return;
+  if (!config_.global.background) {
+    add_loop_closures(loops_.count(*search, loops_.verify(*search, parallel_)), out);
+    return;
+  }
+  collect_loop_search(true, out);  // one a metre back still running: rarely
+  loop_search_ = std::make_unique<const LoopSearch>(std::move(*search));
+  const LoopSearch* job = loop_search_.get();
+  loop_verdicts_ =
+      std::async(std::launch::async, [this, job] { return loops_.verify(*job, loop_parallel_); });
+}
+
+void Pipeline::collect_loop_search(bool wait, ScanResult* out) {
+  if (!loop_verdicts_.valid()) return;
+  if (!wait && loop_verdicts_.wait_for(std::chrono::seconds(0)) != std::future_status::ready)
+    return;
+  const std::vector<LoopVerdict> verdicts = loop_verdicts_.get();  // rethrows what it threw
+  const std::unique_ptr<const LoopSearch> done = std::move(loop_search_);
+  add_loop_closures(loops_.count(*done, verdicts), out);
+}
+
+void Pipeline::add_loop_closures(const std::vector<LoopClosure>& closures, ScanResult* out) {
   bool disagrees = false;
   for (const LoopClosure& c : closures) {
     const std::size_t id = graph_.add_factor(c.factor);
     loop_factors_.push_back(id);
     disagrees = disagrees || global_.loop_weight(graph_, id) < 1.0;
   }
-  out->loop_closures = closures.size();
+  if (out) out->loop_closures += closures.size();
   // A closure the estimate already agrees with (within DCS's quadratic zone) would move
   // nothing: the whole graph is solved only for one that does not.
-  if (disagrees) out->corrected = request_global_solve() || out->corrected;
+  if (disagrees && request_global_solve() && out) out->corrected = true;
 }
 
 bool Pipeline::request_global_solve() {
@@ -435,6 +462,7 @@ bool Pipeline::collect_global_solve(bool wait) {
 }
 
 SolveReport Pipeline::optimize_all() {
+  collect_loop_search(true, nullptr);
   global_queued_ = false;  // the solve below takes every closure
   collect_global_solve(true);
   copy_global_problem();

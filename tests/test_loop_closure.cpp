@@ -276,20 +276,24 @@ TEST(LoopClosure, OfficeAt800MetresThreeTimesBetterAndFalseClosuresDoNotBendIt) 
 }
 
 // In the background, a solve never runs within add_scan: it starts after the scan that found
-// the closure and is carried in at the start of a later one, which says so; the run is as
-// accurate as with every solve at once.
-TEST(LoopClosure, BackgroundSolvesAreCarriedInLaterAndKeepTheAccuracy) {
+// the closure and is carried in at the start of a later one, which says so. A loop search is
+// verified while scans go on, and a later scan than the kept one adds its closures; none is
+// lost. The run is as accurate as with every search and solve at once.
+TEST(LoopClosure, BackgroundSearchesAndSolvesAreCarriedInLaterAndKeepTheAccuracy) {
   sim::SimulationSettings s = sim::preset("office_loop", true);  // noisier: it drifts
   s.path.duration = 250.0;                                       // two laps and a half
   const sim::SimulatedRun sim = sim::simulate(s);
   std::map<bool, double> ape;
+  std::map<bool, std::size_t> accepted;
   for (const bool background : {false, true}) {
     SlamConfig config;
     config.global.background = background;
     Pipeline pipeline(config);
-    std::size_t solves = 0, corrected = 0;
+    std::size_t solves = 0, corrected = 0, closures = 0, carried = 0;
     for (const Scan& scan : sim.scans) {
       const ScanResult r = pipeline.add_scan(scan);
+      closures += r.loop_closures;
+      carried += r.kept ? 0 : r.loop_closures;
       const std::size_t now = pipeline.stats().global_solves;
       EXPECT_EQ(now - solves, r.corrected ? 1u : 0u) << "scan " << r.pose;
       if (!background && now > solves) {
@@ -300,11 +304,27 @@ TEST(LoopClosure, BackgroundSolvesAreCarriedInLaterAndKeepTheAccuracy) {
     }
     EXPECT_GT(solves, 0u) << "background " << background;
     EXPECT_EQ(corrected, solves);
+    EXPECT_GT(closures, 0u);
+    if (background) {
+      EXPECT_GT(carried, closures / 2) << closures << " closures: most arrive after their scan";
+    } else {
+      EXPECT_EQ(carried, 0u) << "a synchronous search's closures come with its kept keyframe";
+    }
     pipeline.optimize_all();
+    accepted[background] = pipeline.loop_stats().accepted;
+    // The last search may end in optimize_all, with no scan to say so.
+    EXPECT_LE(closures, accepted[background]);
+    EXPECT_LE(accepted[background],
+              closures + static_cast<std::size_t>(config.loop.max_candidates));
     ape[background] = eval::ape(sim.ground_truth, pipeline.trajectory()).translation.rmse;
   }
   EXPECT_LT(ape[true], 1.5 * ape[false] + 0.005) << ape[false] << " m with every solve at once";
+  EXPECT_NEAR(static_cast<double>(accepted[true]), static_cast<double>(accepted[false]),
+              0.2 * static_cast<double>(accepted[false]))
+      << "the same searches";
   RecordProperty("ape_background_mm", static_cast<int>(1000 * ape[true]));
+  RecordProperty("closures_background", static_cast<int>(accepted[true]));
+  RecordProperty("closures_synchronous", static_cast<int>(accepted[false]));
   RecordProperty("ape_synchronous_mm", static_cast<int>(1000 * ape[false]));
   EXPECT_LT(ape[false], 0.05);
 }
@@ -339,9 +359,9 @@ std::size_t candidates_returning_to_the_start(bool odometry, bool linked_by_clos
     const bool newest = i + 1 == estimates.size();
     if (newest && linked_by_closure) g.add_factor(loop(1, pose, SE2(), RobustKernel::dcs, 3.0));
     const Scan raw = test::static_scan(office, SE2(2.0 + 0.1 * i, 2.0, 0.0));
-    const PreparedScan scan = preprocess(raw, {});
+    const auto scan = std::make_shared<const PreparedScan>(preprocess(raw, {}));
     const std::size_t before = closer.stats().candidates;
-    closer.add(g, pose, scan, std::make_shared<const MapScan>(make_map_scan(raw, scan.points)),
+    closer.add(g, pose, scan, std::make_shared<const MapScan>(make_map_scan(raw, scan->points)),
                pose);
     if (newest) candidates = closer.stats().candidates - before;
   }
@@ -391,9 +411,9 @@ PlaceSearch search_from_far_away(LoopSettings settings, double confirming_error,
       g.add_factor(skip);
     }
     const Scan raw = test::static_scan(office, truth[i]);
-    const PreparedScan scan = preprocess(raw, {});
+    const auto scan = std::make_shared<const PreparedScan>(preprocess(raw, {}));
     out.closures = closer.add(
-        g, pose, scan, std::make_shared<const MapScan>(make_map_scan(raw, scan.points)), pose);
+        g, pose, scan, std::make_shared<const MapScan>(make_map_scan(raw, scan->points)), pose);
   }
   out.stats = closer.stats();
   return out;

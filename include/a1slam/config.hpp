@@ -308,8 +308,9 @@ void visit_fields(Config& c, Visitor&& v) {
     "... and its sigmas are this many times larger: closures bend the path where the front "
     "end was unsure");
   v("global.background", gl.background,
-    "solve after closures on a thread of its own, so the per-scan pose never waits, and move "
-    "the poses when it finishes; false: at once (deterministic)");
+    "verify loop closure candidates and solve after closures on threads of their own, so the "
+    "per-scan pose never waits: closures join the graph, and the poses move, when each "
+    "finishes; false: at once (deterministic)");
   v("solver.window_iterations", s.window_iterations,
     "Gauss-Newton iterations per scan in the fixed-lag window");
   v("solver.batch_iterations", s.batch_iterations,

@@ -38,8 +38,9 @@ struct GlobalSettings {
   double weak_link_scale = 20.0;
   /// Solve after closures on a thread of its own, on a snapshot of the kept keyframes, so the
   /// per-scan pose never waits; when it finishes, every pose, the window and the online pose
-  /// with them, moves by its kept keyframe's correction. false: solve at once on the scan's
-  /// thread (deterministic, for tests and comparisons).
+  /// with them, moves by its kept keyframe's correction. The loop closer's candidates are
+  /// verified on a thread of their own too, their closures added to the graph by a later scan.
+  /// false: both at once on the scan's thread (deterministic, for tests and comparisons).
   bool background = true;
 };
 

@@ -153,9 +153,47 @@ struct LoopCloserState {
   LoopStats stats;
 };
 
+/// One search for closures of the newest kept keyframe: its candidates, each with what
+/// verifying it reads copied out of the graph (the kept keyframes' scans are shared and never
+/// change), so that it can be verified on another thread while the pipeline goes on.
+struct LoopSearch {
+  /// A kept keyframe to verify, and the radius (m) searched around the newest's estimate, or
+  /// around the place itself for a place search (`place`: every rotation, no estimate).
+  struct Candidate {
+    Candidate(std::size_t kept, double radius, double along, bool place,
+              std::optional<double> heading = std::nullopt)
+        : kept(kept), radius(radius), along(along), place(place), heading(heading) {}
+    std::size_t kept = 0;
+    double radius = 0.0;
+    double along = 0.0;  ///< m between it and the newest along the graph (graph_distances)
+    bool place = false;
+    /// rad, a place alike: the newest's heading there as the descriptors tell it, searched
+    /// loop.angular_window_deg either side (none: every rotation)
+    std::optional<double> heading;
+    // Copied out when the search is made:
+    std::size_t pose = 0;  ///< its graph pose
+    /// the kept keyframes of its submap, each with its pose in the candidate's frame
+    std::vector<std::pair<SE2, std::shared_ptr<const MapScan>>> submap;
+    SE2 estimated;  ///< the newest keyframe's pose in the candidate's frame, as estimated
+    /// A place candidate's confirmation (loop.place_confirm_*): the kept keyframe before the
+    /// newest and its pose in the newest's frame; none when the run is not that long yet.
+    std::shared_ptr<const MapScan> earlier;
+    SE2 T_newest_earlier;
+  };
+  std::vector<Candidate> candidates;
+  std::size_t newest_pose = 0;
+  std::shared_ptr<const PreparedScan> scan;  ///< the newest kept keyframe's
+};
+
+/// A candidate's closure, or why it is none.
+struct LoopVerdict {
+  std::optional<LoopClosure> closure;
+  LoopRejection rejection = LoopRejection::weak;
+};
+
 class LoopCloser {
  public:
-  /// Keeps a reference to `parallel`: it must outlive the closer.
+  /// Keeps a reference to `parallel` (add() verifies on it): it must outlive the closer.
   LoopCloser(const LoopSettings& loop, const PreprocessSettings& preprocess,
              const GicpSettings& gicp, const CorrelativeSettings& correlative,
              double loop_kernel_width, const Parallel& parallel);
@@ -163,11 +201,24 @@ class LoopCloser {
   /// Whether a keyframe estimated at `pose` should be kept.
   bool wants(const SE2& pose, const PoseGraph& graph) const;
   /// Keeps the keyframe at graph pose `pose` (its prepared scan `scan`, its map scan), then,
-  /// when a search is due, looks for closures among kept keyframes older than
-  /// `oldest_window_pose`. Returns those accepted. `first_of_session`: the first keyframe of a
-  /// continued session, which every kept keyframe may close with at once (it is loop.min_travel
-  /// further on than the last before it).
-  std::vector<LoopClosure> add(const PoseGraph& graph, std::size_t pose, const PreparedScan& scan,
+  /// when a search is due, returns it: candidates among kept keyframes older than
+  /// `oldest_window_pose`. `first_of_session`: the first keyframe of a continued session,
+  /// which every kept keyframe may close with at once (it is loop.min_travel further on than
+  /// the last before it).
+  std::optional<LoopSearch> keep(const PoseGraph& graph, std::size_t pose,
+                                 std::shared_ptr<const PreparedScan> scan,
+                                 std::shared_ptr<const MapScan> map_scan,
+                                 std::size_t oldest_window_pose, bool first_of_session = false);
+  /// Verifies a search's candidates on `parallel`'s threads. Reads nothing keep() and count()
+  /// change: it may run on another thread while they are called.
+  std::vector<LoopVerdict> verify(const LoopSearch& search, const Parallel& parallel) const;
+  /// Counts a verified search's verdicts (in order: the same on any threads); returns the
+  /// closures accepted.
+  std::vector<LoopClosure> count(const LoopSearch& search,
+                                 const std::vector<LoopVerdict>& verdicts);
+  /// keep(), verify() and count() at once.
+  std::vector<LoopClosure> add(const PoseGraph& graph, std::size_t pose,
+                               std::shared_ptr<const PreparedScan> scan,
                                std::shared_ptr<const MapScan> map_scan,
                                std::size_t oldest_window_pose, bool first_of_session = false);
   /// Counts afresh: the statistics of a continued session are its own.
@@ -179,17 +230,7 @@ class LoopCloser {
   void restore(LoopCloserState state);
 
  private:
-  /// A kept keyframe to verify, and the radius (m) searched around the newest's estimate, or
-  /// around the place itself for a place search (`place`: every rotation, no estimate).
-  struct Candidate {
-    std::size_t kept = 0;
-    double radius = 0.0;
-    double along = 0.0;  ///< m between it and the newest along the graph (graph_distances)
-    bool place = false;
-    /// rad, a place alike: the newest's heading there as the descriptors tell it, searched
-    /// loop.angular_window_deg either side (none: every rotation)
-    std::optional<double> heading;
-  };
+  using Candidate = LoopSearch::Candidate;
   /// Kept keyframes within their search radius of the newest, nearest first, at most
   /// loop.max_candidates, no two within one submap of each other.
   std::vector<Candidate> candidates(const PoseGraph& graph, const std::vector<double>& along,
@@ -202,28 +243,26 @@ class LoopCloser {
   /// are more).
   std::vector<Candidate> place_candidates(const std::vector<double>& along,
                                           std::size_t oldest_window_pose, std::size_t turn) const;
+  /// Copies into `candidate` what verifying it reads: its submap, the newest's estimate in its
+  /// frame, a place's confirming keyframe.
+  void copy_out(const PoseGraph& graph, Candidate* candidate) const;
   /// The newest kept keyframe's place, with the loop.place_keyframes kept before it.
   PlaceDescriptor describe_newest(const PoseGraph& graph) const;
   /// Whether kept keyframe `i` may close a loop with the newest (older than the window and
   /// loop.min_travel behind it). Kept keyframes are in order: once one may not, none after may.
   bool may_close(std::size_t i, std::size_t oldest_window_pose) const;
-  /// Whether the kept keyframe loop.place_confirm_travel before the newest matches `place`
-  /// where the newest's pose there (`T_place_newest`) and the path between them put it.
-  bool confirmed(const PoseGraph& graph, const CorrelativeTarget& place,
+  /// Whether the candidate's confirming keyframe matches `place` where the newest's pose there
+  /// (`T_place_newest`) and the path between them put it.
+  bool confirmed(const Candidate& candidate, const CorrelativeTarget& place,
                  const SE2& T_place_newest) const;
   /// For each kept keyframe, the metres between it and the newest along the shortest path
   /// through kept keyframes in order (the distance travelled between them) and loop factors
   /// (none): how far the two estimates may have drifted apart.
   std::vector<double> graph_distances(const PoseGraph& graph) const;
-  /// A candidate's closure, or why it is none.
-  struct Verdict {
-    std::optional<LoopClosure> closure;
-    LoopRejection rejection = LoopRejection::weak;
-  };
-  /// Verifies the newest keyframe against the submap around `candidate` (changes nothing:
-  /// candidates are verified in parallel).
-  Verdict verify(const PoseGraph& graph, const Candidate& candidate,
-                 const PreparedScan& scan) const;
+  /// Verifies the newest keyframe (graph pose `newest_pose`, its scan `scan`) against the
+  /// submap around `candidate`.
+  LoopVerdict verify(const Candidate& candidate, std::size_t newest_pose, const PreparedScan& scan,
+                     const Parallel& parallel) const;
 
   LoopSettings settings_;
   PreprocessSettings preprocess_;

@@ -84,8 +84,10 @@ struct ScanResult {
   bool standing_still = false;
   /// s; the sweep time given to a 360° scan without beam timing (0: none was needed)
   double inferred_sweep_time = 0.0;
-  bool kept = false;              ///< kept beyond the window (for loop closures and the map)
-  std::size_t loop_closures = 0;  ///< accepted for this scan (see Pipeline::loop_stats())
+  bool kept = false;  ///< kept beyond the window (for loop closures and the map)
+  /// Loop closures added to the graph with this scan: found for it, or for a kept keyframe
+  /// before it by a search in the background (global.background; see Pipeline::loop_stats())
+  std::size_t loop_closures = 0;
   /// A global solve was carried into the graph with this scan: every pose moved (a user of the
   /// whole trajectory or the map redraws it).
   bool corrected = false;
@@ -164,7 +166,7 @@ class Pipeline {
   /// std::invalid_argument when the parts of the state do not fit together (a pose id beyond
   /// the graph, a loop factor that is none, a window larger than window.size).
   Pipeline(SlamConfig config, PipelineState state);
-  ~Pipeline();                         ///< waits for a background solve
+  ~Pipeline();                         ///< waits for a background search and solve
   Pipeline(const Pipeline&) = delete;  // its parts refer to each other
   Pipeline& operator=(const Pipeline&) = delete;
 
@@ -185,8 +187,8 @@ class Pipeline {
   std::size_t session_start() const { return motion_.session_start(); }
   /// Re-solves the whole graph: the kept keyframes with every loop closure (robustly), then the
   /// scans between them against those; call at the end, or when the full trajectory is wanted.
-  /// Waits for a background solve first. Returns the second solve's report (the first is
-  /// stats().last_global).
+  /// Waits for a background loop search and solve first. Returns the second solve's report (the
+  /// first is stats().last_global).
   SolveReport optimize_all();
 
   const SlamConfig& config() const { return config_; }
@@ -202,7 +204,8 @@ class Pipeline {
   /// Every kept keyframe's scan with its current pose estimate, for MapBuilder / build_grid.
   std::vector<MapKeyframe> map_keyframes() const;
   /// The state to go on from. A background solve still running is not in it: it is asked for
-  /// again when the state is restored (global_solve_due).
+  /// again when the state is restored (global_solve_due). Nor are the closures of a background
+  /// loop search still running (the next search, loop.attempt_distance on, looks again).
   PipelineState state() const;
 
  private:
@@ -231,10 +234,16 @@ class Pipeline {
   /// it stands still.
   void update_window(std::size_t pose, std::size_t first_factor,
                      std::shared_ptr<const PreparedScan> scan, const Scan& raw, ScanResult* out);
-  /// Keeps the keyframe beyond the window when it is due; adds the loop closures found for it
-  /// and solves the whole graph when there are any.
-  void keep_and_close_loops(std::size_t pose, const PreparedScan& scan, const Scan& raw,
-                            ScanResult* out);
+  /// Keeps the keyframe beyond the window when it is due, and searches for its loop closures
+  /// when a search is due: on a thread of its own (global.background), or at once.
+  void keep_and_close_loops(std::size_t pose, std::shared_ptr<const PreparedScan> scan,
+                            const Scan& raw, ScanResult* out);
+  /// Adds what a finished background loop search accepted (noted in `out`, when given); with
+  /// `wait`, waits for one still running.
+  void collect_loop_search(bool wait, ScanResult* out);
+  /// Adds loop closures to the graph, and solves the whole graph when one disagrees with the
+  /// estimate.
+  void add_loop_closures(const std::vector<LoopClosure>& closures, ScanResult* out);
   /// A solve of the kept keyframes with every loop closure: started on its own thread (or
   /// queued behind the one running), or run at once when global.background is off. Returns
   /// whether the poses moved now.
@@ -253,6 +262,9 @@ class Pipeline {
 
   SlamConfig config_;
   Parallel parallel_;
+  // The background loop searches' own threads: in the scan's, a thread waiting for its
+  // registrations could take up a search's task (milliseconds) and hold the scan that long.
+  Parallel loop_parallel_;
   DenseSolver window_solver_;
   PoseGraph graph_;
   SlidingWindow window_;
@@ -277,6 +289,9 @@ class Pipeline {
   std::unique_ptr<GlobalSolve> global_solve_;
   std::future<void> global_done_;
   bool global_queued_ = false;  // closures arrived while a solve ran
+  // A loop search verified on its own thread: read by it alone until collected.
+  std::unique_ptr<const LoopSearch> loop_search_;
+  std::future<std::vector<LoopVerdict>> loop_verdicts_;
 };
 
 }  // namespace a1slam

@@ -33,7 +33,7 @@ std::vector<Place> describe_places(const std::vector<TimedPoints>& scans,
     const std::size_t pose = graph.add_pose(scan.time, reference[*at].pose, true);
     auto map_scan = std::make_shared<MapScan>();
     for (const Eigen::Vector2d& p : scan.points) map_scan->points.push_back(p.cast<float>());
-    closer.add(graph, pose, PreparedScan{}, std::move(map_scan), pose);
+    closer.add(graph, pose, std::make_shared<const PreparedScan>(), std::move(map_scan), pose);
   }
   std::vector<Place> places;
   for (const StoredKeyframe& k : closer.keyframes())
