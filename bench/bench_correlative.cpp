@@ -2,7 +2,8 @@
 // 5 cm) for 180- and 720-beam scans, and building a keyframe's grid stack. The source is 1.2 m
 // and 40° from where the prior puts it, in the office world (middle room) with 1 cm range noise;
 // counters err_mm and err_deg hold the match's error against the true motion, `evaluated` the
-// candidates scored. Single-threaded. Run with --benchmark_format=json.
+// candidates scored; and building a loop closure's submap of 11 keyframes. Single-threaded. Run
+// with --benchmark_format=json.
 #include <benchmark/benchmark.h>
 
 #include <numbers>
@@ -56,6 +57,24 @@ void BM_target(benchmark::State& state) {
   state.counters["cells_per_level"] = static_cast<double>(target.width() * target.height());
 }
 BENCHMARK(BM_target)->Name("correlative_target")->Arg(180)->Arg(720)->Unit(benchmark::kMillisecond);
+
+// A loop closure's submap: the given number of 720-beam keyframes 0.3 m and 3° apart, merged.
+void BM_submap_target(benchmark::State& state) {
+  std::vector<Eigen::Vector2d> merged;
+  for (int k = 0; k < state.range(0); ++k) {
+    const SE2 pose(-0.5 + 0.3 * k, -1.5, 0.1 + 3 * k * kDeg);
+    for (const auto& p : points(pose, 720, static_cast<unsigned>(k))) merged.push_back(pose * p);
+  }
+  for (auto _ : state) {
+    const CorrelativeTarget target(merged, CorrelativeSettings{});
+    benchmark::DoNotOptimize(target.width());
+  }
+  state.counters["points"] = static_cast<double>(merged.size());
+}
+BENCHMARK(BM_submap_target)
+    ->Name("correlative_submap_target")
+    ->Arg(11)
+    ->Unit(benchmark::kMillisecond);
 
 }  // namespace
 

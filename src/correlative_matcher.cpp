@@ -395,10 +395,15 @@ CorrelativeTarget::CorrelativeTarget(const std::vector<Eigen::Vector2d>& points,
                                 std::to_string(height_) + " cells (crop the points)");
   }
   // The finest grid: each cell the likelihood of its centre under the nearest point, from a
-  // table over the squared distance (no exp per cell).
+  // table over the squared distance (no exp per cell). The table falls as its index grows (to 0
+  // at its end: the kernel reaches 3σ), so each cell first keeps the least index of any point's
+  // kernel over it, distances beyond the kernel clamped to its end (a branch-free min of small
+  // integers, which vectorises), and reads the table once: the same grid as the largest table
+  // value per point, but a loop closure's 11-keyframe submap built in 0.87 ms instead of 1.47
+  // (bench_correlative).
   constexpr int kTable = 1024;
   const double max_d2 = (reach + 0.5) * (reach + 0.5) * res * res * 2.0;
-  std::vector<std::uint8_t> table(kTable + 1);
+  std::array<std::uint8_t, kTable + 1> table{};
   for (int i = 0; i <= kTable; ++i) {
     const double d2 = max_d2 * i / kTable;
     table[static_cast<std::size_t>(i)] = static_cast<std::uint8_t>(
@@ -406,12 +411,12 @@ CorrelativeTarget::CorrelativeTarget(const std::vector<Eigen::Vector2d>& points,
   }
   const std::size_t cells = width_ * height_;
   cells_.reset(new std::uint8_t[cells * levels_]);  // every level is written in full below
-  std::uint8_t* fine = cells_.get();
-  std::fill(fine, fine + cells, std::uint8_t{0});
+  std::vector<std::int16_t> nearest(cells + 1, kTable);
   // Each point's kernel row by row, its columns' squared offsets computed once, the table
-  // index by one multiplication: building a target 0.29 -> 0.17 ms (720 beams), the six CARMEN
-  // runs' trajectories unchanged to the last digit.
-  std::vector<double> dx2(static_cast<std::size_t>(2 * reach + 1));
+  // index by one multiplication. One column more, beyond the kernel, makes the rows' length
+  // even for the vector loop; it writes the table's end (no change) up to one cell past the
+  // grid's last.
+  std::vector<double> dx2(static_cast<std::size_t>(2 * reach + 2), 2.0 * max_d2);
   const double to_table = kTable / max_d2;
   for (const auto& p : points) {
     if (!p.allFinite()) continue;
@@ -423,15 +428,16 @@ CorrelativeTarget::CorrelativeTarget(const std::vector<Eigen::Vector2d>& points,
     for (int y = c.y() - reach; y <= c.y() + reach; ++y) {
       const double dy = (origin_.y() + (y + 0.5) * res) - p.y();
       const double dy2 = dy * dy;
-      std::uint8_t* row =
-          fine + static_cast<std::size_t>(y) * width_ + static_cast<std::size_t>(c.x() - reach);
+      std::int16_t* row = nearest.data() + static_cast<std::size_t>(y) * width_ +
+                          static_cast<std::size_t>(c.x() - reach);
       for (std::size_t k = 0; k < dx2.size(); ++k) {
         const double d2 = dx2[k] + dy2;
-        if (d2 >= max_d2) continue;
-        row[k] = std::max(row[k], table[static_cast<std::size_t>(d2 * to_table)]);
+        row[k] = std::min(row[k], static_cast<std::int16_t>(std::min(d2, max_d2) * to_table));
       }
     }
   }
+  std::uint8_t* fine = cells_.get();
+  for (std::size_t i = 0; i < cells; ++i) fine[i] = table[static_cast<std::size_t>(nearest[i])];
   // Level h holds the maximum of level h−1 over 2×2 of its own cells 2^(h−1) apart, so over
   // 2^h × 2^h finest cells: along rows into level h, then along its columns in place (row y
   // takes row y + s, which is not yet changed). The sizes are local: a byte store may alias a
