@@ -146,7 +146,8 @@ global:
   chain_sigma_theta_per_rad: 0.01  # ... plus this per rad turned
   weak_link_registrations: 2  # a link over a keyframe registered against at most this many window keyframes, with no odometry, is weak ...
   weak_link_scale: 20  # ... and its sigmas are this many times larger: closures bend the path where the front end was unsure
-  background: true  # verify loop closure candidates and solve after closures on threads of their own, so the per-scan pose never waits: closures join the graph, and the poses move, when each finishes; false: at once (deterministic)
+  background: true  # verify loop closure candidates and solve after closures on threads of their own, so the per-scan pose does not wait for them: closures join the graph, and the poses move, global.background_lag later; false: at once
+  background_lag: 2  # s of the scans' time: a background search or solve is taken in by the first scan this long after the one that started it, waited for there if still running, never before: the same result on any machine; 0: as soon as it ends, never waited for
 
 solver:
   window_iterations: 5  # Gauss-Newton iterations per scan in the fixed-lag window

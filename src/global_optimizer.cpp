@@ -44,6 +44,7 @@ void validate(const GlobalSettings& s) {
   require(s.weak_link_registrations >= 0, "global.weak_link_registrations", "must be >= 0");
   require(s.weak_link_scale >= 1.0 && std::isfinite(s.weak_link_scale), "global.weak_link_scale",
           "must be >= 1");
+  require(non_negative(s.background_lag), "global.background_lag", "must be >= 0");
 }
 
 GlobalOptimizer::GlobalOptimizer(const GlobalSettings& settings, const SolverSettings& solver)

@@ -165,7 +165,9 @@ ScanResult Pipeline::add_scan(const Scan& as_given, const std::optional<SE2>& od
   Stopwatch clock;
   ScanResult out;
   out.timestamp = as_given.timestamp;
-  out.corrected = collect_global_solve(false);
+  scan_time_ = as_given.timestamp;
+  if (const Due d = due(global_started_); d != Due::not_yet)
+    out.corrected = collect_global_solve(d == Due::wait);
   if (rejected_timestamp(as_given, &out)) return out;
   const std::optional<Scan> timed = with_inferred_sweep(as_given, &out);
   const Scan& scan = timed ? *timed : as_given;
@@ -181,7 +183,8 @@ ScanResult Pipeline::add_scan(const Scan& as_given, const std::optional<SE2>& od
   if (rejected_points(*prepared, scan, &out)) return out;
   const FrontEndResult registered = front_end_.register_scan(scan, std::move(prepared), predicted);
   out.timings.registration = clock.lap_us();
-  collect_loop_search(false, &out);
+  if (const Due d = due(loop_search_started_); d != Due::not_yet)
+    collect_loop_search(d == Due::wait, &out);
   const std::size_t first_factor = graph_.factors().size();
   out.pose = add_pose_and_factors(registered, odom, &out);
   if (jumped) {
@@ -386,9 +389,16 @@ void Pipeline::keep_and_close_loops(std::size_t pose, std::shared_ptr<const Prep
   }
   collect_loop_search(true, out);  // one a metre back still running: rarely
   loop_search_ = std::make_unique<const LoopSearch>(std::move(*search));
+  loop_search_started_ = scan_time_;
   const LoopSearch* job = loop_search_.get();
   loop_verdicts_ =
       std::async(std::launch::async, [this, job] { return loops_.verify(*job, loop_parallel_); });
+}
+
+Pipeline::Due Pipeline::due(double started) const {
+  const double lag = config_.global.background_lag;
+  if (lag == 0.0) return Due::if_done;
+  return scan_time_ - started >= lag ? Due::wait : Due::not_yet;
 }
 
 void Pipeline::collect_loop_search(bool wait, ScanResult* out) {
@@ -421,6 +431,7 @@ bool Pipeline::request_global_solve() {
   copy_global_problem();
   if (!config_.global.background) return collect_global_solve(true);
   GlobalSolve* job = global_solve_.get();
+  global_started_ = scan_time_;
   global_done_ = std::async(std::launch::async, [this, job] { solve_global_problem(job); });
   return false;
 }

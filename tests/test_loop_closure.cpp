@@ -4,8 +4,10 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <map>
+#include <thread>
 
 #include "a1slam/eval/metrics.hpp"
 #include "a1slam/global_optimizer.hpp"
@@ -288,6 +290,8 @@ TEST(LoopClosure, BackgroundSearchesAndSolvesAreCarriedInLaterAndKeepTheAccuracy
   for (const bool background : {false, true}) {
     SlamConfig config;
     config.global.background = background;
+    // Taken in well before the next search starts (a metre on), which would wait for it.
+    config.global.background_lag = 0.5;
     Pipeline pipeline(config);
     std::size_t solves = 0, corrected = 0, closures = 0, carried = 0;
     for (const Scan& scan : sim.scans) {
@@ -327,6 +331,50 @@ TEST(LoopClosure, BackgroundSearchesAndSolvesAreCarriedInLaterAndKeepTheAccuracy
   RecordProperty("closures_synchronous", static_cast<int>(accepted[false]));
   RecordProperty("ape_synchronous_mm", static_cast<int>(1000 * ape[false]));
   EXPECT_LT(ape[false], 0.05);
+}
+
+// With global.background_lag, a background search or solve joins the graph at a scan set by
+// the scans' time alone, waited for if still running: a run slowed to a crawl on one worker
+// thread gives the same poses, bit for bit, as one fed as fast as two threads go. (With a lag
+// of 0, results are taken by the first scan after they end, which depends on the machine.)
+TEST(BackgroundLag, TheSameRunWhateverTheMachinesSpeed) {
+  sim::SimulationSettings s = sim::preset("office_loop", true);  // noisier: it drifts
+  s.path.duration = 150.0;                                       // a lap and a half
+  const sim::SimulatedRun sim = sim::simulate(s);
+  struct Run {
+    Trajectory trajectory;
+    std::size_t closures = 0, corrected = 0;
+  };
+  const auto run = [&](int threads, std::chrono::microseconds pause) {
+    SlamConfig config;
+    config.threads = threads;
+    EXPECT_TRUE(config.global.background);  // the default
+    Pipeline pipeline(config);
+    Run r;
+    for (const Scan& scan : sim.scans) {
+      const ScanResult result = pipeline.add_scan(scan);
+      r.closures += result.loop_closures;
+      r.corrected += result.corrected ? 1 : 0;
+      std::this_thread::sleep_for(pause);
+    }
+    pipeline.optimize_all();
+    r.trajectory = pipeline.trajectory();
+    return r;
+  };
+  const Run fast = run(2, std::chrono::microseconds(0));
+  const Run slow = run(1, std::chrono::microseconds(1500));
+  EXPECT_GT(fast.closures, 10u);
+  EXPECT_GT(fast.corrected, 1u) << "solves carried in by scans";
+  EXPECT_EQ(fast.closures, slow.closures);
+  EXPECT_EQ(fast.corrected, slow.corrected);
+  ASSERT_EQ(fast.trajectory.size(), slow.trajectory.size());
+  for (std::size_t i = 0; i < fast.trajectory.size(); ++i) {
+    ASSERT_EQ(fast.trajectory.poses()[i].pose.x(), slow.trajectory.poses()[i].pose.x()) << i;
+    ASSERT_EQ(fast.trajectory.poses()[i].pose.y(), slow.trajectory.poses()[i].pose.y()) << i;
+    ASSERT_EQ(fast.trajectory.poses()[i].pose.theta(), slow.trajectory.poses()[i].pose.theta())
+        << i;
+  }
+  EXPECT_LT(eval::ape(sim.ground_truth, fast.trajectory).translation.rmse, 0.05);
 }
 
 // The loop closer's search radius. Kept keyframes 0.5 m apart along a 12 m line, then the

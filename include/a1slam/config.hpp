@@ -309,8 +309,12 @@ void visit_fields(Config& c, Visitor&& v) {
     "end was unsure");
   v("global.background", gl.background,
     "verify loop closure candidates and solve after closures on threads of their own, so the "
-    "per-scan pose never waits: closures join the graph, and the poses move, when each "
-    "finishes; false: at once (deterministic)");
+    "per-scan pose does not wait for them: closures join the graph, and the poses move, "
+    "global.background_lag later; false: at once");
+  v("global.background_lag", gl.background_lag,
+    "s of the scans' time: a background search or solve is taken in by the first scan this "
+    "long after the one that started it, waited for there if still running, never before: the "
+    "same result on any machine; 0: as soon as it ends, never waited for");
   v("solver.window_iterations", s.window_iterations,
     "Gauss-Newton iterations per scan in the fixed-lag window");
   v("solver.batch_iterations", s.batch_iterations,

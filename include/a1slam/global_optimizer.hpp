@@ -37,11 +37,19 @@ struct GlobalSettings {
   int weak_link_registrations = 2;
   double weak_link_scale = 20.0;
   /// Solve after closures on a thread of its own, on a snapshot of the kept keyframes, so the
-  /// per-scan pose never waits; when it finishes, every pose, the window and the online pose
-  /// with them, moves by its kept keyframe's correction. The loop closer's candidates are
+  /// per-scan pose does not wait for it; when it is taken in, every pose, the window and the online
+  /// pose with them, moves by its kept keyframe's correction. The loop closer's candidates are
   /// verified on a thread of their own too, their closures added to the graph by a later scan.
-  /// false: both at once on the scan's thread (deterministic, for tests and comparisons).
+  /// false: both at once on the scan's thread.
   bool background = true;
+  /// s of the scans' time: a background search or solve is taken into the graph by the first
+  /// scan at least this long after the one that started it, waited for there if it still
+  /// runs and never taken before, so that a run gives the same result on any machine at any
+  /// speed (live, only a search or solve that takes longer than this delays a scan). 0: by the
+  /// first scan after it ends, never waited for (the result then depends on the machine). 2 s
+  /// is 20 scans of a 10 Hz scanner (time for a search's milliseconds beside the front end
+  /// at 200x real time) and the next scan of a log of keyframes seconds apart.
+  double background_lag = 2.0;
 };
 
 struct GlobalReport {

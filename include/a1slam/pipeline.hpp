@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <future>
+#include <limits>
 #include <map>
 #include <memory>
 #include <optional>
@@ -238,6 +239,10 @@ class Pipeline {
   /// when a search is due: on a thread of its own (global.background), or at once.
   void keep_and_close_loops(std::size_t pose, std::shared_ptr<const PreparedScan> scan,
                             const Scan& raw, ScanResult* out);
+  /// How the scan being added takes in a background search or solve started by the scan taken
+  /// at `started` (global.background_lag): not yet, waiting for it, or only if it has ended.
+  enum class Due { not_yet, wait, if_done };
+  Due due(double started) const;
   /// Adds what a finished background loop search accepted (noted in `out`, when given); with
   /// `wait`, waits for one still running.
   void collect_loop_search(bool wait, ScanResult* out);
@@ -289,6 +294,11 @@ class Pipeline {
   std::unique_ptr<GlobalSolve> global_solve_;
   std::future<void> global_done_;
   bool global_queued_ = false;  // closures arrived while a solve ran
+  // The time of the scan being added, and of those that started the background solve and
+  // search (before any scan: due at the first).
+  double scan_time_ = -std::numeric_limits<double>::infinity();
+  double global_started_ = scan_time_;
+  double loop_search_started_ = scan_time_;
   // A loop search verified on its own thread: read by it alone until collected.
   std::unique_ptr<const LoopSearch> loop_search_;
   std::future<std::vector<LoopVerdict>> loop_verdicts_;
