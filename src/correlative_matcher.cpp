@@ -18,13 +18,21 @@ namespace {
 
 // Grids above this many cells per level are refused: a caller must crop far points first.
 constexpr std::size_t kMaxCells = std::size_t{1} << 26;
+// The most cells of zeros around a level: a window's shift up to this needs no bounds test
+// (the largest loop search, 3.5 m at 5 cm, is 71 cells).
+constexpr int kMaxMargin = 128;
 
 // The source scan rotated by one candidate angle and placed at the prior's translation, as
-// finest-grid cells; a translation candidate (dx, dy) shifts every cell by that much.
+// finest-grid cells; a translation candidate (dx, dy) shifts every cell by that much. The
+// cells that stay within the grid's margin of zeros at every translation of the window are
+// kept as offsets into a level, read without a bounds test (a third of the instructions per
+// point), the others (far outside, or a window wider than the margin) as cells, tested at
+// every read.
 struct RotatedScan {
   double angle = 0.0;         // rad, relative to the prior's
   std::uint32_t penalty = 0;  // taken off every score at this angle (turn_cost)
-  std::vector<Eigen::Vector2i> cells;
+  std::vector<std::int32_t> inside;
+  std::vector<Eigen::Vector2i> edge;
 };
 
 struct Candidate {
@@ -39,7 +47,7 @@ class Search {
  public:
   Search(const CorrelativeTarget& target, const std::vector<Eigen::Vector2d>& source,
          const SE2& prior)
-      : target_(target), settings_(target.settings()), prior_(prior) {
+      : target_(target), settings_(target.settings()), prior_(prior), points_(source.size()) {
     const double res = settings_.resolution;
     window_ = static_cast<int>(std::ceil(settings_.linear_window / res));
     translation_unit_ =
@@ -70,6 +78,11 @@ class Search {
       first = -n, last = n;
     }
     const Eigen::Vector2d t = prior.translation();
+    const auto width = static_cast<int>(target.width()), height = static_cast<int>(target.height());
+    const auto stride = static_cast<int>(target.stride());
+    // Cells read safely at every shift of the window: within the margin of zeros.
+    const int low = window_ - target.margin(), high_x = width + target.margin() - window_,
+              high_y = height + target.margin() - window_;
     for (int k = first; k <= last; ++k) {
       RotatedScan scan;
       scan.angle = k * step_;
@@ -77,15 +90,22 @@ class Search {
           static_cast<std::uint32_t>(std::lround(settings_.turn_cost * scan.angle * scan.angle *
                                                  255.0 * static_cast<double>(source.size())));
       const Eigen::Matrix2d r = SE2(0.0, 0.0, prior.theta() + scan.angle).rotation();
-      scan.cells.reserve(source.size());
-      for (const auto& p : source) scan.cells.push_back(target.cell(r * p + t));
+      scan.inside.reserve(source.size());
+      scan.edge.reserve(source.size());
+      for (const auto& p : source) {
+        const Eigen::Vector2i c = target.cell(r * p + t);
+        if (c.x() >= low && c.y() >= low && c.x() < high_x && c.y() < high_y)
+          scan.inside.push_back(c.y() * stride + c.x());
+        else
+          scan.edge.push_back(c);
+      }
       scans_.push_back(std::move(scan));
     }
   }
 
   std::size_t angles() const { return scans_.size(); }
   std::size_t evaluated() const { return evaluated_; }
-  std::size_t points() const { return scans_.empty() ? 0 : scans_.front().cells.size(); }
+  std::size_t points() const { return points_; }
 
   std::uint32_t score(int level, int angle, int x, int y) {
     ++evaluated_;
@@ -94,9 +114,12 @@ class Search {
     const auto height = static_cast<unsigned>(target_.height());
     const RotatedScan& scan = scans_[static_cast<std::size_t>(angle)];
     std::uint32_t sum = 0;
-    for (const auto& c : scan.cells) {
+    const auto stride = static_cast<std::int32_t>(target_.stride());
+    const std::int32_t shift = y * stride + x;
+    for (const std::int32_t cell : scan.inside) sum += grid[cell + shift];
+    for (const auto& c : scan.edge) {
       const auto cx = static_cast<unsigned>(c.x() + x), cy = static_cast<unsigned>(c.y() + y);
-      if (cx < width && cy < height) sum += grid[cy * width + cx];  // negative wraps: outside
+      if (cx < width && cy < height) sum += grid[cy * stride + cx];  // negative wraps: outside
     }
     // The same turn penalty at every level of one angle, and the translation penalty of the
     // node's pose nearest the prior: a node's bound stays a bound.
@@ -241,6 +264,7 @@ class Search {
   int window_ = 0;
   double step_ = 0.0;
   std::vector<RotatedScan> scans_;
+  std::size_t points_ = 0;
   std::size_t evaluated_ = 0;
 };
 
@@ -410,7 +434,11 @@ CorrelativeTarget::CorrelativeTarget(const std::vector<Eigen::Vector2d>& points,
         std::lround(255.0 * std::exp(-d2 / (2.0 * settings.sigma * settings.sigma))));
   }
   const std::size_t cells = width_ * height_;
-  cells_.reset(new std::uint8_t[cells * levels_]);  // every level is written in full below
+  margin_ = static_cast<int>(std::min(std::ceil(settings.linear_window / res), double{kMaxMargin}));
+  const auto margin = static_cast<std::size_t>(margin_);
+  stride_ = width_ + margin;
+  level_size_ = (height_ + 2 * margin) * stride_ + margin;
+  cells_.reset(new std::uint8_t[level_size_ * levels_]());  // the margins stay 0
   std::vector<std::int16_t> nearest(cells + 1, kTable);
   // Each point's kernel row by row, its columns' squared offsets computed once, the table
   // index by one multiplication. One column more, beyond the kernel, makes the rows' length
@@ -436,42 +464,49 @@ CorrelativeTarget::CorrelativeTarget(const std::vector<Eigen::Vector2d>& points,
       }
     }
   }
-  std::uint8_t* fine = cells_.get();
-  for (std::size_t i = 0; i < cells; ++i) fine[i] = table[static_cast<std::size_t>(nearest[i])];
+  const std::size_t width = width_, height = height_, stride = stride_;
+  for (std::size_t y = 0; y < height; ++y) {
+    std::uint8_t* row = cells_.get() + origin_index(0) + y * stride;
+    const std::int16_t* from = nearest.data() + y * width;
+    for (std::size_t x = 0; x < width; ++x) row[x] = table[static_cast<std::size_t>(from[x])];
+  }
   // Level h holds the maximum of level h−1 over 2×2 of its own cells 2^(h−1) apart, so over
   // 2^h × 2^h finest cells: along rows into level h, then along its columns in place (row y
   // takes row y + s, which is not yet changed). The sizes are local: a byte store may alias a
   // member, which would reload it per cell and keep the loops from vectorising (they were
   // half of building a place's grid).
-  const std::size_t width = width_, height = height_;
-  for (std::size_t h = 1; h < static_cast<std::size_t>(levels_); ++h) {
+  for (int h = 1; h < levels_; ++h) {
     const std::size_t s = std::size_t{1} << (h - 1);
-    const std::uint8_t* prev = cells_.get() + (h - 1) * cells;
-    std::uint8_t* level = cells_.get() + h * cells;
+    const std::uint8_t* prev = cells_.get() + origin_index(h - 1);
+    std::uint8_t* level = cells_.get() + origin_index(h);
     for (std::size_t y = 0; y < height; ++y) {
-      const std::uint8_t* in = prev + y * width;
-      std::uint8_t* out = level + y * width;
+      const std::uint8_t* in = prev + y * stride;
+      std::uint8_t* out = level + y * stride;
       for (std::size_t x = 0; x + s < width; ++x) out[x] = std::max(in[x], in[x + s]);
       for (std::size_t x = width > s ? width - s : 0; x < width; ++x) out[x] = in[x];
     }
     for (std::size_t y = 0; y + s < height; ++y) {
-      std::uint8_t* out = level + y * width;
-      const std::uint8_t* below = level + (y + s) * width;
+      std::uint8_t* out = level + y * stride;
+      const std::uint8_t* below = level + (y + s) * stride;
       for (std::size_t x = 0; x < width; ++x) out[x] = std::max(out[x], below[x]);
     }
   }
 }
 
+std::size_t CorrelativeTarget::origin_index(int level) const {
+  return static_cast<std::size_t>(level) * level_size_ +
+         static_cast<std::size_t>(margin_) * (stride_ + 1);
+}
+
 const std::uint8_t* CorrelativeTarget::level(int level) const {
-  return cells_.get() + static_cast<std::size_t>(level) * width_ * height_;
+  return cells_ ? cells_.get() + origin_index(level) : nullptr;
 }
 
 std::uint8_t CorrelativeTarget::value(int level, int x, int y) const {
   if (x < 0 || y < 0 || static_cast<std::size_t>(x) >= width_ ||
       static_cast<std::size_t>(y) >= height_)
     return 0;
-  return cells_[static_cast<std::size_t>(level) * width_ * height_ +
-                static_cast<std::size_t>(y) * width_ + static_cast<std::size_t>(x)];
+  return this->level(level)[static_cast<std::size_t>(y) * stride_ + static_cast<std::size_t>(x)];
 }
 
 CorrelativeMatch match(const CorrelativeTarget& target, const std::vector<Eigen::Vector2d>& source,

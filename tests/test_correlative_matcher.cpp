@@ -2,6 +2,9 @@
 
 #include <Eigen/LU>
 #include <numbers>
+#include <random>
+#include <set>
+#include <utility>
 
 #include "a1slam/correlative_matcher.hpp"
 #include "a1slam/io/carmen.hpp"
@@ -117,6 +120,52 @@ TEST(CorrelativeMatcher, BranchAndBoundEqualsExhaustiveSearch) {
         EXPECT_LT(fast.evaluated, full.evaluated / 4) << "depth " << depth;
       }
     }
+  }
+}
+
+// A search reads most cells through the grid's margin of zeros without a bounds test, and
+// tests the rest (points beyond the margin, a window wider than it): every score is still
+// the sum of the cells under the points, as value() reads them. The target fills a 3 m
+// square, so that a read past a row's end would find another row's cells; the source has
+// points in it and up to 5 m beyond it on every side, one per 0.2 m square (so the matcher
+// keeps them all); the window of 7 m (140 cells) is wider than any margin.
+TEST(CorrelativeMatcher, ScoresAreTheCellsUnderThePointsInsideAndBeyondTheMargin) {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> in_square(0.0, 3.0), around(-5.0, 8.0);
+  std::vector<Eigen::Vector2d> target_points, source;
+  for (int i = 0; i < 3000; ++i) target_points.emplace_back(in_square(rng), in_square(rng));
+  std::set<std::pair<int, int>> squares;
+  for (int i = 0; i < 600; ++i) {
+    const Eigen::Vector2d p = i % 2 ? target_points[i] : Eigen::Vector2d(around(rng), around(rng));
+    const Eigen::Vector2i square = (p / 0.2).array().floor().cast<int>();
+    if (squares.insert({square.x(), square.y()}).second) source.push_back(p);
+  }
+  const SE2 prior(0.02, -0.03, 0.01);
+  CorrelativeSettings settings;
+  settings.angular_window_deg = 2.0;
+  settings.depth = 5;
+  settings.min_score = 0.0;
+  for (const double window : {0.5, 7.0}) {
+    settings.linear_window = window;
+    const CorrelativeTarget target(target_points, settings);
+    const CorrelativeMatch m = match(target, source, prior, {1, 0.0});
+    ASSERT_TRUE(m.found);
+    // The cells as the search finds them: the rotated scan's at the prior, shifted.
+    const Eigen::Vector2i shift(
+        static_cast<int>(std::lround((m.T_target_source.x() - prior.x()) / settings.resolution)),
+        static_cast<int>(std::lround((m.T_target_source.y() - prior.y()) / settings.resolution)));
+    const Eigen::Matrix2d r = SE2(0.0, 0.0, m.T_target_source.theta()).rotation();
+    double sum = 0.0;
+    std::size_t outside = 0;
+    for (const auto& p : source) {
+      const Eigen::Vector2i c = target.cell(r * p + prior.translation()) + shift;
+      sum += target.value(0, c.x(), c.y());
+      outside += c.x() < 0 || c.y() < 0 || c.x() >= static_cast<int>(target.width()) ||
+                 c.y() >= static_cast<int>(target.height());
+    }
+    EXPECT_NEAR(m.score, sum / (255.0 * static_cast<double>(source.size())), 1e-12)
+        << "window " << window;
+    EXPECT_GT(outside, source.size() / 4) << "the source reaches beyond the target";
   }
 }
 

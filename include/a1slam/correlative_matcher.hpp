@@ -62,15 +62,24 @@ class CorrelativeTarget {
   /// Value at a cell of a level (0 = finest): the maximum of the finest grid over the
   /// 2^level × 2^level cells starting there; 0 outside the grid.
   std::uint8_t value(int level, int x, int y) const;
-  /// The cells of a level, row by row (width() per row); null for an empty target.
+  /// The cells of a level, row by row, stride() apart; null for an empty target. Around
+  /// each level lie margin() cells of zeros on every side, readable through the same
+  /// pointer (x and y from −margin() to width() or height() + margin()): a search reads a
+  /// point's cell at every shift of its window without testing where it lies.
   const std::uint8_t* level(int level) const;
+  std::size_t stride() const { return stride_; }
+  int margin() const { return margin_; }
 
  private:
   CorrelativeSettings settings_;
   Eigen::Vector2d origin_ = Eigen::Vector2d::Zero();  // target-frame position of cell (0, 0)
   std::size_t width_ = 0, height_ = 0;
   int levels_ = 0;
-  std::unique_ptr<std::uint8_t[]> cells_;  // the levels one after another, row by row
+  // A row's right margin is the next row's left one; margin_ rows above and below.
+  int margin_ = 0;
+  std::size_t stride_ = 0, level_size_ = 0;
+  std::unique_ptr<std::uint8_t[]> cells_;     // the levels one after another, row by row
+  std::size_t origin_index(int level) const;  // of cell (0, 0) of a level in cells_
 };
 
 /// A clearly different pose that also matched, and its score.
