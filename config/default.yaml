@@ -108,6 +108,9 @@ loop:
   max_search_radius: 5  # m, the most the radius grows to
   angular_window_deg: 30  # deg searched either side of the estimated relative rotation
   attempt_distance: 1  # m travelled between two searches for closures (bounds the work)
+  settled_attempt_distance: 3  # m to the next search after one whose every closure the estimate already agreed with (within the two below: a place mapped consistently); at most attempt_distance: off
+  settled_translation: 0.01  # m, a closure this close to the estimate agrees with it ...
+  settled_rotation_deg: 0.25  # ... deg, and this close in rotation
   max_candidates: 2  # candidates verified per search, nearest first
   submap_keyframes: 5  # kept keyframes either side of a candidate rasterised into its submap
   min_score: 0.5  # 0..1, correlative score a closure needs

@@ -53,6 +53,9 @@ void validate(const LoopSettings& s) {
   require(s.angular_window_deg >= 0.0 && s.angular_window_deg <= 180.0, "angular_window_deg",
           "must be in 0..180");
   require(non_negative(s.attempt_distance), "attempt_distance", "must be >= 0");
+  require(non_negative(s.settled_attempt_distance), "settled_attempt_distance", "must be >= 0");
+  require(non_negative(s.settled_translation), "settled_translation", "must be >= 0");
+  require(non_negative(s.settled_rotation_deg), "settled_rotation_deg", "must be >= 0");
   require(s.max_candidates >= 1, "max_candidates", "must be >= 1");
   require(s.submap_keyframes >= 0, "submap_keyframes", "must be >= 0");
   require(share(s.min_score), "min_score", "must be in 0..1");
@@ -198,7 +201,7 @@ std::vector<LoopVerdict> LoopCloser::verify(const LoopSearch& search,
   return verdicts;
 }
 
-std::vector<LoopClosure> LoopCloser::count(const LoopSearch& search,
+std::vector<LoopClosure> LoopCloser::count(const PoseGraph& graph, const LoopSearch& search,
                                            const std::vector<LoopVerdict>& verdicts) {
   std::vector<LoopClosure> accepted;
   for (std::size_t i = 0; i < verdicts.size(); ++i) {
@@ -211,6 +214,15 @@ std::vector<LoopClosure> LoopCloser::count(const LoopSearch& search,
     if (search.candidates[i].place) ++stats_.place_accepted;
   }
   stats_.accepted += accepted.size();
+  const auto agreed = [&](const LoopClosure& c) {
+    const SE2 off =
+        c.factor.measurement.between(graph.pose(c.factor.from).between(graph.pose(c.factor.to)));
+    return off.translation().norm() <= settings_.settled_translation &&
+           std::abs(off.theta()) <= settings_.settled_rotation_deg * kRadPerDeg;
+  };
+  if (!accepted.empty() && std::all_of(accepted.begin(), accepted.end(), agreed))
+    travel_at_search_ +=
+        std::max(0.0, settings_.settled_attempt_distance - settings_.attempt_distance);
   return accepted;
 }
 
@@ -221,7 +233,7 @@ std::vector<LoopClosure> LoopCloser::add(const PoseGraph& graph, std::size_t pos
   const std::optional<LoopSearch> search =
       keep(graph, pose, std::move(scan), std::move(map_scan), oldest_window_pose, first_of_session);
   if (!search) return {};
-  return count(*search, verify(*search, parallel_));
+  return count(graph, *search, verify(*search, parallel_));
 }
 
 bool LoopCloser::confirmed(const Candidate& candidate, const CorrelativeTarget& place,

@@ -384,7 +384,7 @@ void Pipeline::keep_and_close_loops(std::size_t pose, std::shared_ptr<const Prep
                   window_.keyframes().front().pose, first_of_session);
   if (!search) return;
   if (!config_.global.background) {
-    add_loop_closures(loops_.count(*search, loops_.verify(*search, parallel_)), out);
+    add_loop_closures(loops_.count(graph_, *search, loops_.verify(*search, parallel_)), out);
     return;
   }
   collect_loop_search(true, out);  // one a metre back still running: rarely
@@ -407,7 +407,7 @@ void Pipeline::collect_loop_search(bool wait, ScanResult* out) {
     return;
   const std::vector<LoopVerdict> verdicts = loop_verdicts_.get();  // rethrows what it threw
   const std::unique_ptr<const LoopSearch> done = std::move(loop_search_);
-  add_loop_closures(loops_.count(*done, verdicts), out);
+  add_loop_closures(loops_.count(graph_, *done, verdicts), out);
 }
 
 void Pipeline::add_loop_closures(const std::vector<LoopClosure>& closures, ScanResult* out) {

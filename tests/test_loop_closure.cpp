@@ -377,6 +377,33 @@ TEST(BackgroundLag, TheSameRunWhateverTheMachinesSpeed) {
   EXPECT_LT(eval::ape(sim.ground_truth, fast.trajectory).translation.rmse, 0.05);
 }
 
+// Walking a small room again and again (the a1_2 preset), the closures agree with the
+// estimate to millimetres: after such a search the next is loop.settled_attempt_distance on,
+// not a metre, and the map is as good.
+TEST(LoopCloser, SearchesLessOftenWhereTheMapIsSettled) {
+  sim::SimulationSettings s = sim::preset("a1_2");
+  s.path.duration = 90.0;
+  const sim::SimulatedRun sim = sim::simulate(s);
+  std::map<bool, LoopStats> stats;
+  std::map<bool, double> ape;
+  for (const bool settled : {false, true}) {
+    SlamConfig config;
+    config.global.background = false;
+    if (!settled) config.loop.settled_attempt_distance = config.loop.attempt_distance;
+    Pipeline pipeline(config);
+    for (const Scan& scan : sim.scans) pipeline.add_scan(scan);
+    pipeline.optimize_all();
+    stats[settled] = pipeline.loop_stats();
+    ape[settled] = eval::ape(sim.ground_truth, pipeline.trajectory()).translation.rmse;
+  }
+  EXPECT_GT(stats[false].searches, 10u);
+  EXPECT_GT(stats[false].accepted, stats[false].searches);  // two candidates, both close
+  EXPECT_LT(4 * stats[true].searches, 3 * stats[false].searches);
+  EXPECT_GT(stats[true].accepted, 0u);
+  EXPECT_LT(ape[true], 1.2 * ape[false] + 0.001) << ape[false] << " m searching every metre";
+  EXPECT_LT(ape[true], 0.01);
+}
+
 // The loop closer's search radius. Kept keyframes 0.5 m apart along a 12 m line, then the
 // newest, back at the start but estimated 3.2 m to its side (drift): whether the closer
 // verifies any candidate says whether the start lay within its radius. The radius is

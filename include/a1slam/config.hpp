@@ -232,6 +232,12 @@ void visit_fields(Config& c, Visitor&& v) {
     "deg searched either side of the estimated relative rotation");
   v("loop.attempt_distance", l.attempt_distance,
     "m travelled between two searches for closures (bounds the work)");
+  v("loop.settled_attempt_distance", l.settled_attempt_distance,
+    "m to the next search after one whose every closure the estimate already agreed with "
+    "(within the two below: a place mapped consistently); at most attempt_distance: off");
+  v("loop.settled_translation", l.settled_translation,
+    "m, a closure this close to the estimate agrees with it ...");
+  v("loop.settled_rotation_deg", l.settled_rotation_deg, "... deg, and this close in rotation");
   v("loop.max_candidates", l.max_candidates, "candidates verified per search, nearest first");
   v("loop.submap_keyframes", l.submap_keyframes,
     "kept keyframes either side of a candidate rasterised into its submap");

@@ -41,9 +41,17 @@ struct LoopSettings {
   double max_search_radius = 5.0;    ///< m
   double angular_window_deg = 30.0;  ///< deg searched either side of the estimated rotation
   double attempt_distance = 1.0;     ///< m travelled between searches (bounds the work)
-  int max_candidates = 2;            ///< verified per search, nearest first
-  int submap_keyframes = 5;          ///< kept keyframes either side of a candidate in its submap
-  double min_score = 0.5;            ///< 0..1, correlative score a closure needs
+  /// After a search whose every closure the estimate already agreed with within
+  /// settled_translation and settled_rotation_deg (a place mapped consistently, e.g. a room
+  /// walked again and again), the next is this far on instead (no more than attempt_distance:
+  /// every search alike). Sparse scans' closures rarely agree that closely, so their searches
+  /// stay a metre apart.
+  double settled_attempt_distance = 3.0;
+  double settled_translation = 0.01;   ///< m
+  double settled_rotation_deg = 0.25;  ///< deg
+  int max_candidates = 2;              ///< verified per search, nearest first
+  int submap_keyframes = 5;            ///< kept keyframes either side of a candidate in its submap
+  double min_score = 0.5;              ///< 0..1, correlative score a closure needs
   double max_ambiguity = 0.9;     ///< a rival pose scoring above this share of the best: rejected
   double min_inlier_ratio = 0.5;  ///< GICP inliers a closure needs (share of the scan's points)
   double max_fitness = 0.04;      ///< m, GICP mean point-to-line distance a closure may have
@@ -213,8 +221,9 @@ class LoopCloser {
   /// change: it may run on another thread while they are called.
   std::vector<LoopVerdict> verify(const LoopSearch& search, const Parallel& parallel) const;
   /// Counts a verified search's verdicts (in order: the same on any threads); returns the
-  /// closures accepted.
-  std::vector<LoopClosure> count(const LoopSearch& search,
+  /// closures accepted. Where `graph`'s estimate already agreed with every one of them, the
+  /// next search is loop.settled_attempt_distance on.
+  std::vector<LoopClosure> count(const PoseGraph& graph, const LoopSearch& search,
                                  const std::vector<LoopVerdict>& verdicts);
   /// keep(), verify() and count() at once.
   std::vector<LoopClosure> add(const PoseGraph& graph, std::size_t pose,
