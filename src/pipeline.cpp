@@ -387,7 +387,9 @@ void Pipeline::keep_and_close_loops(std::size_t pose, std::shared_ptr<const Prep
     add_loop_closures(loops_.count(graph_, *search, loops_.verify(*search, parallel_)), out);
     return;
   }
-  collect_loop_search(true, out);  // one a metre back still running: rarely
+  // The last search, a metre back, not yet taken in (the lag is longer than the robot takes
+  // to go a metre): taken in first, waited for if still running.
+  collect_loop_search(true, out);
   loop_search_ = std::make_unique<const LoopSearch>(std::move(*search));
   loop_search_started_ = scan_time_;
   const LoopSearch* job = loop_search_.get();

@@ -204,9 +204,10 @@ class Pipeline {
   const LoopStats& loop_stats() const { return loops_.stats(); }
   /// Every kept keyframe's scan with its current pose estimate, for MapBuilder / build_grid.
   std::vector<MapKeyframe> map_keyframes() const;
-  /// The state to go on from. A background solve still running is not in it: it is asked for
-  /// again when the state is restored (global_solve_due). Nor are the closures of a background
-  /// loop search still running (the next search, loop.attempt_distance on, looks again).
+  /// The state to go on from. A background solve not yet taken in (running, or within
+  /// global.background_lag) is not in it: it is asked for again when the state is restored
+  /// (global_solve_due). Nor are the closures of a background loop search not yet taken in
+  /// (the next search, loop.attempt_distance on, looks again).
   PipelineState state() const;
 
  private:
