@@ -130,6 +130,8 @@ int run_info(const InfoOptions& options) {
   std::string sweep = "not recorded (beams taken as simultaneous)";
   if (reader.sweep_time() > 0.0) {
     sweep = fmt::format("{:.4f} s", reader.sweep_time());
+  } else if (reader.stated_sweep_time()) {
+    sweep = "0 s: the log says its beams are simultaneous (PARAM laser_sweep_time 0)";
   } else if (untimed_full_turns > 0) {
     sweep = fmt::format(
         "not recorded; {} scans cover 360 degrees (a rotating scanner): run deskews them over "

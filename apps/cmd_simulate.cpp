@@ -29,6 +29,7 @@ struct SimulateOptions {
   double duration = 0.0, speed = 0.0, width = 0.0, height = 0.0;
   bool hard = false, aggressive = false, no_gait = false, no_distortion = false;
   int beams = 0;
+  double fov = 0.0;
   double rate = 0.0, range_max = 0.0, noise = -1.0, dropout = -1.0;
   std::uint64_t seed = 0;
 };
@@ -47,6 +48,7 @@ sim::SimulationSettings settings_from(const SimulateOptions& o) {
   if (o.no_gait) s.gait.enabled = false;
   if (o.no_distortion) s.lidar.motion_distortion = false;
   if (o.beams > 0) s.lidar.beams = o.beams;
+  if (o.fov > 0.0) s.lidar.field_of_view_deg = o.fov;
   if (o.rate > 0.0) s.lidar.rate = o.rate;
   if (o.range_max > 0.0) s.lidar.range_max = o.range_max;
   if (o.noise >= 0.0) s.lidar.noise_abs = o.noise, s.lidar.noise_rel = 0.0;
@@ -59,7 +61,7 @@ int run_simulate(const SimulateOptions& options) {
   const sim::SimulationSettings settings = settings_from(options);
   const sim::SimulatedRun run = sim::simulate(settings);
   const std::filesystem::path dir(options.output);
-  io::CarmenWriter log(1.0 / settings.lidar.rate);
+  io::CarmenWriter log(settings.lidar.motion_distortion ? 1.0 / settings.lidar.rate : 0.0);
   for (std::size_t k = 0; k < run.scans.size(); ++k) {
     const SE2& odom = run.odometry[k].pose;
     log.add_odometry(run.scans[k].timestamp, odom, 0.0, 0.0);
@@ -79,6 +81,8 @@ int run_simulate(const SimulateOptions& options) {
       {"hard", options.hard},
       {"aggressive", settings.path.aggressive},
       {"beams", settings.lidar.beams},
+      {"field_of_view_deg", settings.lidar.field_of_view_deg},
+      {"beams_simultaneous", !settings.lidar.motion_distortion},
       {"rate_hz", settings.lidar.rate},
       {"range_max_m", settings.lidar.range_max},
       {"seed", settings.seed},
@@ -122,8 +126,14 @@ Command add_simulate_command(CLI::App& parent) {
   sub->add_flag("--aggressive", o->aggressive,
                 "Teleoperated motion: stop-and-go, sidesteps, 2 rad/s turn bursts");
   sub->add_flag("--no-gait", o->no_gait, "No legged sway, wobble or tilt");
-  sub->add_flag("--no-distortion", o->no_distortion, "All beams of a sweep from one pose");
+  sub->add_flag("--no-distortion", o->no_distortion,
+                "All beams of a sweep from one pose; scans.log says so (PARAM laser_sweep_time 0). "
+                "A bag's LaserScan cannot: run a 360-degree one with --set "
+                "preprocess.infer_sweep_time=false");
   sub->add_option("--beams", o->beams, "Beams per 360° sweep (default 720)");
+  sub->add_option("--fov", o->fov,
+                  "Degrees of the turn scanned, centred ahead (default 360; 180: a SICK LMS)")
+      ->check(CLI::Range(1.0, 360.0));
   sub->add_option("--rate", o->rate, "Sweeps per second (default 10)");
   sub->add_option("--range-max", o->range_max, "Maximum range, m (default 12)");
   sub->add_option("--noise", o->noise, "Range noise standard deviation, m (replaces the preset's)");

@@ -44,7 +44,7 @@ double Scan::field_of_view() const {
 
 bool Scan::needs_sweep_time() const {
   constexpr double kFullTurn = 350.0 * kRadPerDeg;
-  return sweep_duration() == 0.0 && field_of_view() >= kFullTurn;
+  return !metadata.timing_stated && sweep_duration() == 0.0 && field_of_view() >= kFullTurn;
 }
 
 Scan Scan::with_sweep_time(double duration) const {

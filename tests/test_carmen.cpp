@@ -120,6 +120,26 @@ TEST(Carmen, PlainFileWithAllMessageKinds) {
   EXPECT_NEAR(lasers[2].scan.timestamp, 3.0, 1e-12);
 }
 
+// A 360° scanner's log that says nothing of its sweep is a rotating one (the pipeline infers
+// the sweep); one that states a sweep time of 0 takes its beams at once, as it says.
+TEST(Carmen, AStatedSweepTimeOfZeroIsNotInferred) {
+  test::TempDir dir;
+  const std::string turn =
+      "RAWLASER1 0 -3.14159 6.28318 1.5708 30 0.01 0 4 1 2 3 4 0 2.5 host 2.5\n";
+  for (const auto& [header, stated] :
+       {std::pair<std::string, bool>{"", false}, {"PARAM laser_sweep_time 0 host 0\n", true}}) {
+    io::CarmenReader reader(write(dir, "turn.log", header + turn));
+    std::optional<io::CarmenLaser> laser;
+    while (auto m = reader.next())
+      if (auto* l = std::get_if<io::CarmenLaser>(&*m)) laser = *l;
+    ASSERT_TRUE(laser) << header;
+    EXPECT_EQ(laser->scan.sweep_duration(), 0.0);
+    EXPECT_EQ(laser->scan.metadata.timing_stated, stated) << header;
+    EXPECT_EQ(laser->scan.needs_sweep_time(), !stated) << header;
+    EXPECT_EQ(reader.stated_sweep_time().has_value(), stated) << header;
+  }
+}
+
 TEST(Carmen, GzipFileReadsLikePlain) {
   test::TempDir dir;
   const std::string text = flaser(181, 1.0, 1.0) + flaser(181, 1.0, 2.0);

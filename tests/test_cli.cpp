@@ -108,6 +108,32 @@ TEST(Cli, TrackingAndSweepInferenceAreReported) {
             49);
 }
 
+// A keyframe log as the public CARMEN ones are (a scan a second, 180° ahead, beams at once,
+// 30 m): simulated without distortion, its log says the beams are simultaneous and the run
+// takes them so (before, the log said they spread over a second and every sweep was bent).
+TEST(Cli, ASimultaneousSparseLogIsTrackedAsItSays) {
+  test::TempDir dir;
+  const std::string sim = (dir / "sim").string(), out = (dir / "out").string();
+  ASSERT_EQ(cli("simulate --preset office_loop --rate 1 --fov 180 --beams 360 --range-max 30 "
+                "--no-distortion --duration 80 -o " +
+                sim)
+                .code,
+            0);
+  EXPECT_NE(io::read_file(sim + "/scans.log").find("PARAM laser_sweep_time 0.000000"),
+            std::string::npos);
+  const Result info = cli("info " + sim + "/scans.log");
+  EXPECT_NE(info.output.find("181 per scan"), std::string::npos) << info.output;
+  EXPECT_NE(info.output.find("the log says its beams are simultaneous"), std::string::npos)
+      << info.output;
+  const Result run = cli("run " + sim + "/scans.log -o " + out);
+  ASSERT_EQ(run.code, 0) << run.output;
+  const auto stats = nlohmann::json::parse(io::read_file(out + "/stats.json"));
+  EXPECT_EQ(stats["sweep"]["inferred_scans"].get<int>(), 0);
+  const auto ape = nlohmann::json::parse(
+      cli("eval ape " + sim + "/ground_truth.tum " + out + "/trajectory.tum --json").output);
+  EXPECT_LT(ape["translation_m"]["rmse"].get<double>(), 0.05);
+}
+
 // The room is seen again and again: the points of scans 30 s apart lie on each other, as
 // closely with the estimate as with the ground truth.
 TEST(Cli, MapConsistencyOfARunAndOfTheGroundTruth) {

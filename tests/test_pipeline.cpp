@@ -120,6 +120,7 @@ TEST(Pipeline, SweepTimeOfUntimedFullTurnsIsInferred) {
     for (Scan& scan : untimed.scans) {
       std::fill(scan.relative_times.begin(), scan.relative_times.end(), 0.0);
       scan.metadata.time_increment = 0.0;
+      scan.metadata.timing_stated = false;  // as a source that does not say
       ASSERT_TRUE(scan.needs_sweep_time());
     }
     const double given = run(timed, SlamConfig{}).final_ape;

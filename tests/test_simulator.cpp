@@ -62,6 +62,36 @@ TEST(Simulator, NoiselessScanPointsLieOnTheWorld) {
   }
 }
 
+// A SICK-like scanner: 181 beams over the 180° ahead, taken at once without motion distortion
+// (and the scan says so: no beam timing, not a rotating scanner's to infer).
+TEST(Simulator, AFieldOfViewKeepsTheBeamsAheadOnTheWorld) {
+  SimulationSettings s = preset("office_loop");
+  s.gait.enabled = false;
+  s.lidar.noise_abs = s.lidar.noise_rel = 0.0;
+  s.lidar.dropout = 0.0;
+  s.lidar.beams = 360;
+  s.lidar.field_of_view_deg = 180.0;
+  s.lidar.motion_distortion = false;
+  s.path.duration = 3.0;
+  const SimulatedRun run = simulate(s);
+  const Scan& scan = run.scans.front();
+  ASSERT_EQ(scan.size(), 181u);
+  EXPECT_NEAR(scan.angles.front(), -0.5 * std::numbers::pi, 1e-12);
+  EXPECT_NEAR(scan.angles.back(), 0.5 * std::numbers::pi, 1e-9);
+  EXPECT_EQ(scan.sweep_duration(), 0.0);
+  EXPECT_FALSE(scan.needs_sweep_time());
+  for (std::size_t k = 0; k < run.scans.size(); k += 10) {
+    const ScanPoints pts = run.scans[k].to_points();
+    EXPECT_GT(pts.valid_count(), 150u);
+    for (std::size_t i = 0; i < pts.points.size(); ++i) {
+      if (pts.valid[i])
+        EXPECT_LT(s.world.clearance(run.ground_truth[k].pose * pts.points[i]), 1e-6);
+    }
+  }
+  s.lidar.field_of_view_deg = 0.0;
+  EXPECT_THROW(simulate(s), std::invalid_argument);
+}
+
 TEST(Simulator, MotionDistortionMovesBeamsWithTheBody) {
   SimulationSettings s = preset("a1_2");
   s.gait.enabled = false;

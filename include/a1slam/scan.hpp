@@ -20,6 +20,9 @@ struct ScanMetadata {
   double range_max = 0.0;        ///< ranges at or above this are "no return" (m)
   double scan_time = 0.0;        ///< time between scans (s); 0 if unknown
   double time_increment = 0.0;   ///< time between beams (s); 0 if the beams are simultaneous
+  /// The source said what the beam timing is, 0 too (a CARMEN log's PARAM laser_sweep_time):
+  /// a 360° scan with no beam timing is then taken at once, not inferred a rotating one.
+  bool timing_stated = false;
 };
 
 /// A 2D point cloud with a validity flag per beam (same length as the scan).
@@ -47,8 +50,8 @@ struct Scan {
   /// Angle the beams cover (rad): from the first to the last, plus one beam's spacing.
   double field_of_view() const;
   /// Whether the beams are stamped all at once although the scanner must have rotated through
-  /// them: a 360° scan (field of view at least 350°) with no beam timing. Scanners of 270° or
-  /// less may take their beams at once.
+  /// them: a 360° scan (field of view at least 350°) with no beam timing, where the source did
+  /// not state it. Scanners of 270° or less may take their beams at once.
   bool needs_sweep_time() const;
   /// The same scan with its beams spread evenly over `duration` (s) from `timestamp`, as a
   /// rotating scanner takes them.

@@ -62,14 +62,15 @@ void check_geometry(double start, double fov, double resolution, double max_rang
 }
 
 ScanMetadata spread_beams(double start_angle, double resolution, double max_range,
-                          double sweep_time, std::size_t beams) {
+                          std::optional<double> sweep_time, std::size_t beams) {
   ScanMetadata m;
   m.angle_min = start_angle;
   m.angle_increment = resolution;
   m.range_min = 0.0;
   m.range_max = max_range;
-  m.scan_time = sweep_time;
-  m.time_increment = beams > 1 ? sweep_time / static_cast<double>(beams) : 0.0;
+  m.scan_time = sweep_time.value_or(0.0);
+  m.time_increment = beams > 1 ? m.scan_time / static_cast<double>(beams) : 0.0;
+  m.timing_stated = sweep_time.has_value();
   return m;
 }
 
@@ -87,8 +88,11 @@ CarmenReader::~CarmenReader() {
   if (file_ != nullptr) gzclose(file_);
 }
 
-double CarmenReader::sweep_time() const {
-  return options_.sweep_time > 0.0 ? options_.sweep_time : logged_sweep_time_;
+double CarmenReader::sweep_time() const { return stated_sweep_time().value_or(0.0); }
+
+std::optional<double> CarmenReader::stated_sweep_time() const {
+  return options_.sweep_time > 0.0 ? std::optional<double>(options_.sweep_time)
+                                   : logged_sweep_time_;
 }
 
 bool CarmenReader::read_line(std::string* line) {
@@ -194,7 +198,7 @@ std::optional<CarmenMessage> CarmenReader::parse(const std::string& line) {
     const double resolution = std::numbers::pi / static_cast<double>(beams - beams % 2);
     const double start = type == "FLASER" ? -0.5 * std::numbers::pi : 0.5 * std::numbers::pi;
     laser.scan = Scan::uniform(
-        timestamp, spread_beams(start, resolution, options_.max_range, sweep_time(), beams),
+        timestamp, spread_beams(start, resolution, options_.max_range, stated_sweep_time(), beams),
         std::move(ranges));
   } else if (type == "ROBOTLASER1" || type.starts_with("RAWLASER")) {
     f.number();  // laser type
@@ -217,9 +221,9 @@ std::optional<CarmenMessage> CarmenReader::parse(const std::string& line) {
       for (int i = 0; i < 5; ++i) f.number();  // tv, rv, safety distances, turn axis
     }
     const double timestamp = read_timestamp(f);
-    laser.scan =
-        Scan::uniform(timestamp, spread_beams(start, resolution, max_range, sweep_time(), beams),
-                      std::move(ranges));
+    laser.scan = Scan::uniform(
+        timestamp, spread_beams(start, resolution, max_range, stated_sweep_time(), beams),
+        std::move(ranges));
     if (remissions == beams) laser.scan.intensities = std::move(intensities);
   } else {
     ++counts_.skipped[type];

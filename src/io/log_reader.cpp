@@ -102,6 +102,7 @@ Scan in_single_precision(const Scan& scan) {
   m.range_max = single(scan.metadata.range_max);
   m.scan_time = single(scan.metadata.scan_time);
   m.time_increment = single(scan.metadata.time_increment);
+  m.timing_stated = scan.metadata.timing_stated;
   std::vector<double> ranges(scan.ranges.size());
   std::transform(scan.ranges.begin(), scan.ranges.end(), ranges.begin(), single);
   Scan out = Scan::uniform(scan.timestamp, m, std::move(ranges));

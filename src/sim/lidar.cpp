@@ -9,14 +9,19 @@ namespace a1slam::sim {
 Scan simulate_sweep(const World& world, const BodyMotion& motion, const LidarSettings& lidar,
                     double start_time, std::mt19937_64& rng) {
   ScanMetadata m;
-  m.angle_min = -std::numbers::pi;
+  const bool full_turn = lidar.field_of_view_deg >= 360.0;
+  const double fov = lidar.field_of_view_deg * std::numbers::pi / 180.0;
+  m.angle_min = full_turn ? -std::numbers::pi : -0.5 * fov;
   m.angle_increment = 2.0 * std::numbers::pi / lidar.beams;
   m.range_min = lidar.range_min;
   m.range_max = lidar.range_max;
   m.scan_time = 1.0 / lidar.rate;
-  m.time_increment = m.scan_time / lidar.beams;
-  Scan scan =
-      Scan::uniform(start_time, m, std::vector<double>(static_cast<std::size_t>(lidar.beams)));
+  m.time_increment = lidar.motion_distortion ? m.scan_time / lidar.beams : 0.0;
+  m.timing_stated = true;
+  // Less than a turn: both edges' beams, as a SICK LMS's 181 over 180°.
+  const auto beams =
+      static_cast<std::size_t>(full_turn ? lidar.beams : std::lround(fov / m.angle_increment) + 1);
+  Scan scan = Scan::uniform(start_time, m, std::vector<double>(beams));
   std::normal_distribution<double> unit(0.0, 1.0);
   std::uniform_real_distribution<double> u(0.0, 1.0);
   for (std::size_t i = 0; i < scan.size(); ++i) {

@@ -38,9 +38,11 @@ class OdometryModel {
 SimulatedRun simulate(const SimulationSettings& settings) {
   settings.world.validate();
   if (settings.lidar.beams < 8 || !(settings.lidar.rate > 0.0) ||
-      !(settings.lidar.range_max > settings.lidar.range_min)) {
+      !(settings.lidar.range_max > settings.lidar.range_min) ||
+      !(settings.lidar.field_of_view_deg > 0.0 && settings.lidar.field_of_view_deg <= 360.0)) {
     throw std::invalid_argument(
-        "simulate: lidar needs >= 8 beams, rate > 0, range_max > range_min");
+        "simulate: lidar needs >= 8 beams, rate > 0, range_max > range_min, a field of view in "
+        "(0, 360] degrees");
   }
   const BodyMotion motion(settings.world, settings.path, settings.gait, settings.seed);
   std::mt19937_64 rng(settings.seed * 7919 + 17);

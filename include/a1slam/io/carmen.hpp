@@ -74,6 +74,9 @@ class CarmenReader {
   const std::filesystem::path& path() const { return path_; }
   /// The sweep time in force (s): the option, else the log's PARAM, else 0.
   double sweep_time() const;
+  /// The sweep time given (CarmenOptions::sweep_time) or logged (0 too: beams at once); none
+  /// when neither says.
+  std::optional<double> stated_sweep_time() const;
 
  private:
   bool read_line(std::string* line);
@@ -84,7 +87,7 @@ class CarmenReader {
   CarmenOptions options_;
   gzFile file_ = nullptr;
   CarmenCounts counts_;
-  double logged_sweep_time_ = 0.0;
+  std::optional<double> logged_sweep_time_;
   std::string buffer_;  // decompressed bytes not yet split into lines
   std::size_t buffer_pos_ = 0;
 };
