@@ -170,7 +170,7 @@ map:
 
 localization:
   submap_radius: 8  # m; saved keyframes within this of a scan's predicted pose ...
-  submap_keyframes: 6  # ... the nearest this many of them are its registration target
+  submap_keyframes: 20  # ... the nearest this many of them are its registration target
   max_fitness: 0.05  # m, GICP mean point-to-line distance beyond which a scan is not localized (a miss)
   min_inlier_ratio: 0.5  # share of the scan's points the registration must match (0..1)
   lost_after: 3  # misses in a row after which tracking is lost and the whole map is searched

@@ -9,6 +9,8 @@
 #include "a1slam/eval/metrics.hpp"
 #include "a1slam/io/atomic_file.hpp"
 #include "a1slam/io/g2o.hpp"
+#include "a1slam/io/log_reader.hpp"
+#include "a1slam/io/sim_files.hpp"
 #include "a1slam/io/tum.hpp"
 #include "a1slam/localizer.hpp"
 #include "a1slam/pipeline.hpp"
@@ -198,6 +200,50 @@ TEST(Localization, ScansOfAnotherWorldAreNeverFound) {
 
 // Continuing a saved session: the room mapped from one run, a second run (its times starting
 // over) begun where the ground truth puts it in the map, mapped on into the same graph.
+// Intel's log with its noisy odometry split at its middle scan: the first half mapped, the
+// second localized in it, odometry predicting both. Of the second half's scans within 1 m of
+// the first half's reference path, at least 70 % are localized within 0.1 m of the
+// reference, placed through the first half's alignment: 80 % (176 of 220). With a submap of
+// the 6 keyframes nearest the prediction 52 %: these scans, a metre or more apart, see
+// further than those.
+TEST(LocalizationShared, ARealLogsSecondHalfIsLocalizedInItsFirst) {
+  A1SLAM_REQUIRE_SHARED(path, "carmen/intel-noisyodom.log.gz");
+  A1SLAM_REQUIRE_SHARED(reference_path, "carmen/intel-corrected.log.gz");
+  std::vector<io::LogScan> scans;
+  io::LogReader reader(path, io::LogOptions{});
+  while (auto record = reader.next_scan()) scans.push_back(std::move(*record));
+  const std::size_t half = scans.size() / 2;
+  SlamConfig config;
+  config.motion.use_odometry = true;
+  config.global.background = false;
+  Pipeline pipeline(config);
+  for (std::size_t i = 0; i < half; ++i) pipeline.add_scan(scans[i].scan, scans[i].odometry);
+  pipeline.optimize_all();
+  const Trajectory reference = io::read_trajectory(reference_path);
+  const SE2 T_reference_map = eval::ape(reference, pipeline.trajectory()).alignment;
+  std::vector<Eigen::Vector2d> first_path;
+  for (const StampedPose& p : reference.poses())
+    if (p.time <= scans[half - 1].scan.timestamp) first_path.push_back(p.pose.translation());
+  Localizer localizer(LocalizationMap::from_keyframes(pipeline.map_keyframes()), config);
+  std::size_t near = 0, within = 0;
+  for (std::size_t i = half; i < scans.size(); ++i) {
+    const LocalizationResult r = localizer.add_scan(scans[i].scan, scans[i].odometry);
+    const std::optional<SE2> truth = reference.interpolate(r.time);
+    if (!truth || std::none_of(first_path.begin(), first_path.end(), [&](const auto& p) {
+          return (p - truth->translation()).norm() <= 1.0;
+        }))
+      continue;
+    ++near;
+    if (r.status == LocalizationStatus::lost || r.status == LocalizationStatus::skipped) continue;
+    if (((T_reference_map * r.pose).translation() - truth->translation()).norm() <= 0.1) ++within;
+  }
+  EXPECT_GT(near, 150u);
+  EXPECT_GE(static_cast<double>(within), 0.7 * static_cast<double>(near))
+      << within << " of " << near << " scans near the first half's path within 0.1 m";
+  RecordProperty("share_within_0_1_m",
+                 std::to_string(static_cast<double>(within) / static_cast<double>(near)));
+}
+
 TEST(ContinuedSession, TheSecondRunIsMappedIntoTheFirstAndClosesLoopsWithIt) {
   SlamConfig config;
   config.global.background = false;

@@ -35,7 +35,7 @@ struct OccupancyImage {
 /// How scans are localized (the other settings used: preprocess, gicp, motion, correlative).
 struct LocalizationSettings {
   double submap_radius = 8.0;     ///< m; saved keyframes within this of the prediction ...
-  int submap_keyframes = 6;       ///< ... the nearest this many of them are the scan's target
+  int submap_keyframes = 20;      ///< ... the nearest this many of them are the scan's target
   double max_fitness = 0.05;      ///< m; a registration further off is a miss
   double min_inlier_ratio = 0.5;  ///< share of the scan's points a registration must match
   int lost_after = 3;  ///< misses in a row after which tracking is lost: the whole map is searched
