@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <numbers>
+#include <string>
 
 #include "a1slam/sim/simulator.hpp"
 
@@ -43,32 +44,42 @@ TEST(World, ValidatesGeometry) {
   EXPECT_THROW(builtin_world("nowhere"), std::invalid_argument);
 }
 
-TEST(Simulator, NoiselessScanPointsLieOnTheWorld) {
-  SimulationSettings s = preset("a1_2");
+// A preset's settings with no gait, range noise or dropouts: every return lies on the world.
+SimulationSettings noiseless(const std::string& name) {
+  SimulationSettings s = preset(name);
   s.gait.enabled = false;
   s.lidar.noise_abs = s.lidar.noise_rel = 0.0;
   s.lidar.dropout = 0.0;
+  return s;
+}
+
+// Every `step`th scan of a run without motion distortion: more than `valid` returns, each on
+// the world where the ground truth puts it.
+void expect_returns_on_the_world(const SimulationSettings& s, const SimulatedRun& run,
+                                 std::size_t step, std::size_t valid) {
+  for (std::size_t k = 0; k < run.scans.size(); k += step) {
+    const ScanPoints pts = run.scans[k].to_points();
+    EXPECT_GT(pts.valid_count(), valid);
+    for (std::size_t i = 0; i < pts.points.size(); ++i) {
+      if (pts.valid[i])
+        EXPECT_LT(s.world.clearance(run.ground_truth[k].pose * pts.points[i]), 1e-6);
+    }
+  }
+}
+
+TEST(Simulator, NoiselessScanPointsLieOnTheWorld) {
+  SimulationSettings s = noiseless("a1_2");
   s.lidar.motion_distortion = false;
   s.path.duration = 2.0;
   const SimulatedRun run = simulate(s);
   ASSERT_EQ(run.scans.size(), 20u);
-  for (std::size_t k = 0; k < run.scans.size(); k += 5) {
-    const ScanPoints pts = run.scans[k].to_points();
-    EXPECT_GT(pts.valid_count(), 700u);
-    for (std::size_t i = 0; i < pts.points.size(); ++i) {
-      if (!pts.valid[i]) continue;
-      EXPECT_LT(s.world.clearance(run.ground_truth[k].pose * pts.points[i]), 1e-6);
-    }
-  }
+  expect_returns_on_the_world(s, run, 5, 700);
 }
 
 // A SICK-like scanner: 181 beams over the 180° ahead, taken at once without motion distortion
 // (and the scan says so: no beam timing, not a rotating scanner's to infer).
 TEST(Simulator, AFieldOfViewKeepsTheBeamsAheadOnTheWorld) {
-  SimulationSettings s = preset("office_loop");
-  s.gait.enabled = false;
-  s.lidar.noise_abs = s.lidar.noise_rel = 0.0;
-  s.lidar.dropout = 0.0;
+  SimulationSettings s = noiseless("office_loop");
   s.lidar.beams = 360;
   s.lidar.field_of_view_deg = 180.0;
   s.lidar.motion_distortion = false;
@@ -80,23 +91,13 @@ TEST(Simulator, AFieldOfViewKeepsTheBeamsAheadOnTheWorld) {
   EXPECT_NEAR(scan.angles.back(), 0.5 * std::numbers::pi, 1e-9);
   EXPECT_EQ(scan.sweep_duration(), 0.0);
   EXPECT_FALSE(scan.needs_sweep_time());
-  for (std::size_t k = 0; k < run.scans.size(); k += 10) {
-    const ScanPoints pts = run.scans[k].to_points();
-    EXPECT_GT(pts.valid_count(), 150u);
-    for (std::size_t i = 0; i < pts.points.size(); ++i) {
-      if (pts.valid[i])
-        EXPECT_LT(s.world.clearance(run.ground_truth[k].pose * pts.points[i]), 1e-6);
-    }
-  }
+  expect_returns_on_the_world(s, run, 10, 150);
   s.lidar.field_of_view_deg = 0.0;
   EXPECT_THROW(simulate(s), std::invalid_argument);
 }
 
 TEST(Simulator, MotionDistortionMovesBeamsWithTheBody) {
-  SimulationSettings s = preset("a1_2");
-  s.gait.enabled = false;
-  s.lidar.noise_abs = s.lidar.noise_rel = 0.0;
-  s.lidar.dropout = 0.0;
+  SimulationSettings s = noiseless("a1_2");
   s.path.duration = 3.0;
   const SimulatedRun run = simulate(s);
   const Scan& scan = run.scans.back();
