@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <set>
 #include <vector>
 
@@ -128,9 +129,10 @@ int run_info(const InfoOptions& options) {
   fmt::print("odometry:      {} ODOM lines, odometry pose on {} of {} scans\n", counts.odometry,
              scans_with_odometry, scans);
   std::string sweep = "not recorded (beams taken as simultaneous)";
-  if (reader.sweep_time() > 0.0) {
-    sweep = fmt::format("{:.4f} s", reader.sweep_time());
-  } else if (reader.stated_sweep_time()) {
+  const std::optional<double> stated = reader.stated_sweep_time();
+  if (stated && *stated > 0.0) {
+    sweep = fmt::format("{:.4f} s", *stated);
+  } else if (stated) {
     sweep = "0 s: the log says its beams are simultaneous (PARAM laser_sweep_time 0)";
   } else if (untimed_full_turns > 0) {
     sweep = fmt::format(

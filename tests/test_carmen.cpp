@@ -110,7 +110,8 @@ TEST(Carmen, PlainFileWithAllMessageKinds) {
   EXPECT_EQ(reader.counts().odometry, 1u);
   EXPECT_EQ(reader.counts().skipped.at("TRUEPOS"), 1u);
   EXPECT_EQ(reader.counts().skipped.at("SYNC"), 1u);
-  EXPECT_NEAR(reader.sweep_time(), 0.1, 1e-12);
+  ASSERT_TRUE(reader.stated_sweep_time());
+  EXPECT_NEAR(*reader.stated_sweep_time(), 0.1, 1e-12);
   EXPECT_NEAR(lasers[0].scan.relative_times.back(), 0.1 * 179 / 180, 1e-12);
   EXPECT_NEAR(lasers[1].scan.angles[1], -3.14159 + 0.0174533, 1e-9);
   EXPECT_FALSE(lasers[1].scan.beam_valid(3));  // nan is an invalid beam, not a bad line

@@ -88,8 +88,6 @@ CarmenReader::~CarmenReader() {
   if (file_ != nullptr) gzclose(file_);
 }
 
-double CarmenReader::sweep_time() const { return stated_sweep_time().value_or(0.0); }
-
 std::optional<double> CarmenReader::stated_sweep_time() const {
   return options_.sweep_time > 0.0 ? std::optional<double>(options_.sweep_time)
                                    : logged_sweep_time_;

@@ -72,10 +72,8 @@ class CarmenReader {
   std::optional<CarmenMessage> next();
   const CarmenCounts& counts() const { return counts_; }
   const std::filesystem::path& path() const { return path_; }
-  /// The sweep time in force (s): the option, else the log's PARAM, else 0.
-  double sweep_time() const;
-  /// The sweep time given (CarmenOptions::sweep_time) or logged (0 too: beams at once); none
-  /// when neither says.
+  /// The sweep time in force (s): the one given (CarmenOptions::sweep_time), else the log's
+  /// PARAM (0 too: beams at once); none when neither says.
   std::optional<double> stated_sweep_time() const;
 
  private:
