@@ -13,6 +13,7 @@
 #include <stdexcept>
 #include <string>
 #include <string_view>
+#include <system_error>
 
 #include "a1slam/config.hpp"
 #include "a1slam/io/atomic_file.hpp"
@@ -34,6 +35,13 @@ namespace a1slam::fuzz {
 inline std::filesystem::path input_file() {
   return std::filesystem::temp_directory_path() /
          ("a1slam-fuzz-" + std::to_string(::getpid()) + ".input");
+}
+
+// The input file and the rosbag2 folder made beside it, removed when the process is done.
+inline void remove_input_files() {
+  std::error_code ignored;
+  std::filesystem::remove(input_file(), ignored);
+  std::filesystem::remove_all(input_file().string() + ".bag", ignored);
 }
 
 // A session with its size and checksum made to match its contents, so that the fuzzer's

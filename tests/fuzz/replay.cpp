@@ -27,8 +27,7 @@ int main(int argc, char** argv) {
       }
     }
   }
-  std::filesystem::remove(a1slam::fuzz::input_file());
-  std::filesystem::remove_all(a1slam::fuzz::input_file().string() + ".bag");
+  a1slam::fuzz::remove_input_files();
   fmt::print("{} {} inputs: {} read, {} refused with a clear error\n", files, argv[1],
              files - refused, refused);
   return files > 0 ? 0 : 1;
