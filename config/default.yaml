@@ -89,7 +89,7 @@ correlative:
   resolution: 0.05  # m, finest cell of the correlative matcher's likelihood grid
   sigma: 0.1  # m, spread of the likelihood around each target point
   linear_window: 2  # m, searched +-this in x and y around the prediction
-  angular_window_deg: 90  # deg, searched +-this around the prediction (180: every turn)
+  angular_window_deg: 90  # deg, searched +-this around the prediction (180: every turn); a registration turning the prediction further is refused as implausible
   min_angular_step_deg: 0.2  # deg; the angular step moves the scan's far points (90th percentile range) by one cell, within these bounds
   max_angular_step_deg: 1  # deg
   depth: 7  # max-pooled grids for branch and bound: the coarsest cell is 2^(depth-1) fine cells

@@ -230,11 +230,15 @@ CorrelativeSettings FrontEnd::search_window(const Prediction& predicted) const {
 
 bool FrontEnd::plausible(const RegistrationResult& registered, const SE2& keyframe_pose,
                          const Prediction& predicted) const {
-  if (!predicted.odometry_step || !registered.ok()) return true;
+  if (!registered.ok()) return true;
   const CorrelativeSettings window = search_window(predicted);
   const SE2 correction = predicted.pose.between(keyframe_pose * registered.T_target_source);
-  return correction.translation().cwiseAbs().maxCoeff() <= window.linear_window &&
-         std::abs(correction.theta()) <= window.angular_window_deg * kRadPerDeg;
+  // However far the robot went, GICP turning the prediction further than the wide search
+  // looks found another minimum (its basin is tens of degrees): on acapulco such a
+  // registration, the one factor of its scan, turned a straight walk a quarter turn (10 m APE).
+  if (std::abs(correction.theta()) > window.angular_window_deg * kRadPerDeg) return false;
+  return !predicted.odometry_step ||
+         correction.translation().cwiseAbs().maxCoeff() <= window.linear_window;
 }
 
 std::pair<std::optional<SE2>, CorrelativeOutcome> FrontEnd::correlative_pose(

@@ -373,5 +373,30 @@ TEST(PipelineShared, ThinnedRealLogTracksFromScansAlone) {
   RecordProperty("bad_share", std::to_string(r.bad_share));
 }
 
+// GICP turning a scan further from the prediction than the wide search looks found another
+// minimum: on acapulco from the scans alone (with 0.036 m voxels) the one registration of scan
+// 154 that made a factor turned a straight walk 93° until such registrations were refused.
+TEST(PipelineShared, NoRegistrationTurnsAScanBeyondTheWideSearch) {
+  A1SLAM_REQUIRE_SHARED(path, "carmen/acapulco-corrected.log.gz");
+  SlamConfig config;
+  config.preprocess.voxel_size = 0.036;
+  config.loop.enabled = false;  // the front end's poses, not the closures' mending
+  Pipeline pipeline(config);
+  io::LogReader reader(path, io::LogOptions{});
+  for (int scans = 0; scans < 200; ++scans) {
+    auto record = reader.next_scan();
+    ASSERT_TRUE(record);
+    pipeline.add_scan(record->scan);
+  }
+  pipeline.optimize_all();
+  const auto r = eval::tracking(io::read_trajectory(path), pipeline.trajectory());
+  EXPECT_EQ(r.pairs, 199u);
+  const auto most_turned = std::max_element(
+      r.list.begin(), r.list.end(),
+      [](const auto& a, const auto& b) { return a.rotation_error < b.rotation_error; });
+  EXPECT_LE(most_turned->rotation_error, 10.0) << "deg, at " << most_turned->t1 << " s";
+  RecordProperty("largest_rotation_error_deg", std::to_string(most_turned->rotation_error));
+}
+
 }  // namespace
 }  // namespace a1slam

@@ -197,7 +197,8 @@ void visit_fields(Config& c, Visitor&& v) {
   v("correlative.linear_window", cm.linear_window,
     "m, searched +-this in x and y around the prediction");
   v("correlative.angular_window_deg", cm.angular_window_deg,
-    "deg, searched +-this around the prediction (180: every turn)");
+    "deg, searched +-this around the prediction (180: every turn); a registration turning the "
+    "prediction further is refused as implausible");
   v("correlative.min_angular_step_deg", cm.min_angular_step_deg,
     "deg; the angular step moves the scan's far points (90th percentile range) by one cell, within "
     "these bounds");

@@ -126,7 +126,8 @@ class FrontEnd {
   /// when the prediction is odometry's.
   CorrelativeSettings search_window(const Prediction& predicted) const;
   /// Whether a registration onto the keyframe at `keyframe_pose` lands where the prediction
-  /// allows: within odometry's error bound of an odometry step, anywhere otherwise.
+  /// allows: turned from it no further than the wide search looks (search_window()), and
+  /// within odometry's error bound of an odometry step.
   bool plausible(const RegistrationResult& registered, const SE2& keyframe_pose,
                  const Prediction& predicted) const;
   /// Marks the registrations of `registered` that plausible() refuses as implausible.
