@@ -84,6 +84,7 @@ frontend:
   turn_cost: 0.05  # correlative score (0..1) taken off per squared radian turned from the prediction: of near-equal matches the least turned wins
   translation_cost: 0.02  # the same per squared metre moved from the predicted position
   velocity_registrations: 3  # a scan making at least this many skip factors measures the velocity: where every registration of a later one is degenerate (a corridor), its pose follows that velocity along the direction they leave free (0: never)
+  max_registration_turn_deg: 45  # deg; a registration turning further from its initial guess slid into another minimum and is not used (180: no bound)
 
 correlative:
   resolution: 0.05  # m, finest cell of the correlative matcher's likelihood grid

@@ -88,6 +88,8 @@ void SlamConfig::validate() const {
           "must be in (0, 1]");
   require(frontend.submap_keyframes >= 1, "frontend.submap_keyframes", "must be >= 1");
   require(frontend.velocity_registrations >= 0, "frontend.velocity_registrations", "must be >= 0");
+  require(positive(frontend.max_registration_turn_deg), "frontend.max_registration_turn_deg",
+          "must be > 0");
   // The front end's searches: the correlative settings with its costs (checked there).
   a1slam::validate(frontend.search_settings(correlative));
   a1slam::validate(loop);

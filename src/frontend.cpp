@@ -188,7 +188,13 @@ RegistrationResult FrontEnd::register_newest(const PreparedScan& scan, const SE2
   // 0.087 -> 0.040 m APE); the coarse stage is the fallback.
   RegistrationResult r = register_scans(*newest.scan, scan, guess, fine_only_, &parallel_);
   if (!r.ok()) r = register_scans(*newest.scan, scan, guess, gicp_, &parallel_);
+  if (slid(r, guess)) r.status = RegistrationStatus::implausible;
   return r;
+}
+
+bool FrontEnd::slid(const RegistrationResult& registered, const SE2& guess) const {
+  return registered.ok() && std::abs(guess.between(registered.T_target_source).theta()) >
+                                settings_.max_registration_turn_deg * kRadPerDeg;
 }
 
 std::optional<RegistrationResult> FrontEnd::yaw_search(const PreparedScan& scan,
@@ -204,9 +210,11 @@ std::optional<RegistrationResult> FrontEnd::yaw_search(const PreparedScan& scan,
     if (offset_deg > widest) break;
     for (const int sign : {1, -1}) {
       const SE2 turned = predicted.pose * SE2(0, 0, sign * offset_deg * kRadPerDeg);
+      const SE2 guess = keyframe_pose.between(turned);
       const RegistrationResult candidate =
-          register_scans(*newest.scan, scan, keyframe_pose.between(turned), gicp_, &parallel_);
-      if (candidate.ok() && plausible(candidate, keyframe_pose, predicted) &&
+          register_scans(*newest.scan, scan, guess, gicp_, &parallel_);
+      if (candidate.ok() && !slid(candidate, guess) &&
+          plausible(candidate, keyframe_pose, predicted) &&
           (!best || candidate.inlier_ratio > best->inlier_ratio))
         best = candidate;
     }
@@ -341,7 +349,11 @@ std::vector<RegistrationResult> FrontEnd::register_window(const PreparedScan& sc
     guesses.push_back(graph_.pose(k.pose).between(from));
   }
   // After an anchor the guesses are already in the fine stage's basin.
-  return register_many(targets, scan, guesses, anchored ? fine_only_ : gicp_, parallel_);
+  std::vector<RegistrationResult> registered =
+      register_many(targets, scan, guesses, anchored ? fine_only_ : gicp_, parallel_);
+  for (std::size_t i = 0; i < registered.size(); ++i)
+    if (slid(registered[i], guesses[i])) registered[i].status = RegistrationStatus::implausible;
+  return registered;
 }
 
 void FrontEnd::refuse_implausible(const Prediction& predicted,

@@ -373,29 +373,52 @@ TEST(PipelineShared, ThinnedRealLogTracksFromScansAlone) {
   RecordProperty("bad_share", std::to_string(r.bad_share));
 }
 
-// GICP turning a scan further from the prediction than the wide search looks found another
-// minimum: on acapulco from the scans alone (with 0.036 m voxels) the one registration of scan
-// 154 that made a factor turned a straight walk 93° until such registrations were refused.
-TEST(PipelineShared, NoRegistrationTurnsAScanBeyondTheWideSearch) {
-  A1SLAM_REQUIRE_SHARED(path, "carmen/acapulco-corrected.log.gz");
+// The front end alone (no closures to mend it) on the first `scans` scans of a real log,
+// with `voxel_size`: its consecutive pairs against the log's reference poses.
+eval::TrackingResult front_end_tracking(const std::filesystem::path& log, double voxel_size,
+                                        int scans) {
   SlamConfig config;
-  config.preprocess.voxel_size = 0.036;
-  config.loop.enabled = false;  // the front end's poses, not the closures' mending
+  config.preprocess.voxel_size = voxel_size;
+  config.loop.enabled = false;
   Pipeline pipeline(config);
-  io::LogReader reader(path, io::LogOptions{});
-  for (int scans = 0; scans < 200; ++scans) {
+  io::LogReader reader(log, io::LogOptions{});
+  for (int n = 0; n < scans; ++n) {
     auto record = reader.next_scan();
-    ASSERT_TRUE(record);
+    if (!record) break;
     pipeline.add_scan(record->scan);
   }
   pipeline.optimize_all();
-  const auto r = eval::tracking(io::read_trajectory(path), pipeline.trajectory());
+  return eval::tracking(io::read_trajectory(log), pipeline.trajectory());
+}
+
+const eval::TrackingPair& most_turned(const eval::TrackingResult& r) {
+  return *std::max_element(r.list.begin(), r.list.end(), [](const auto& a, const auto& b) {
+    return a.rotation_error < b.rotation_error;
+  });
+}
+
+// GICP turning a scan further from the prediction than the wide search looks found another
+// minimum: on acapulco (0.036 m voxels) the one registration of scan 154 that made a factor
+// turned a straight walk 93° until such registrations were refused.
+TEST(PipelineShared, NoRegistrationTurnsAScanBeyondTheWideSearch) {
+  A1SLAM_REQUIRE_SHARED(path, "carmen/acapulco-corrected.log.gz");
+  const auto r = front_end_tracking(path, 0.036, 200);
   EXPECT_EQ(r.pairs, 199u);
-  const auto most_turned = std::max_element(
-      r.list.begin(), r.list.end(),
-      [](const auto& a, const auto& b) { return a.rotation_error < b.rotation_error; });
-  EXPECT_LE(most_turned->rotation_error, 10.0) << "deg, at " << most_turned->t1 << " s";
-  RecordProperty("largest_rotation_error_deg", std::to_string(most_turned->rotation_error));
+  const auto& worst = most_turned(r);
+  EXPECT_LE(worst.rotation_error, 10.0) << "deg, at " << worst.t1 << " s";
+  RecordProperty("largest_rotation_error_deg", std::to_string(worst.rotation_error));
+}
+
+// Nor one that turned further from its own initial guess than GICP's basin reaches: on intel
+// (0.038 m voxels), turning on the spot at 1596 s, the window's registrations from the
+// prediction slid 89° into a look-alike of the room, and four of them made the scan's factors.
+TEST(PipelineShared, NoRegistrationSlidesBeyondGicpsBasin) {
+  A1SLAM_REQUIRE_SHARED(path, "carmen/intel-corrected.log.gz");
+  const auto r = front_end_tracking(path, 0.038, 545);
+  EXPECT_GE(r.pairs, 540u);
+  const auto& worst = most_turned(r);
+  EXPECT_LE(worst.rotation_error, 10.0) << "deg, at " << worst.t1 << " s";
+  RecordProperty("largest_rotation_error_deg", std::to_string(worst.rotation_error));
 }
 
 }  // namespace

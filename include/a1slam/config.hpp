@@ -190,6 +190,9 @@ void visit_fields(Config& c, Visitor&& v) {
     "a scan making at least this many skip factors measures the velocity: where every "
     "registration of a later one is degenerate (a corridor), its pose follows that velocity along "
     "the direction they leave free (0: never)");
+  v("frontend.max_registration_turn_deg", fe.max_registration_turn_deg,
+    "deg; a registration turning further from its initial guess slid into another minimum and is "
+    "not used (180: no bound)");
   auto& cm = c.correlative;
   v("correlative.resolution", cm.resolution,
     "m, finest cell of the correlative matcher's likelihood grid");

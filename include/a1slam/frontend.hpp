@@ -52,6 +52,11 @@ struct FrontEndSettings {
   /// carries on. 0: never. Intel from scans alone 13.8 -> 11.2 % bad pairs (0.96 -> 0.49 m
   /// APE), acapulco 18.8 -> 17.6 %; at 4 intel's gain is gone.
   int velocity_registrations = 3;
+  /// deg: a registration turning further than this from its initial guess slid into another
+  /// minimum (GICP's basin is narrower) and is not used. On the six CARMEN logs from the
+  /// scans alone, every one of the 22 window registrations that turned more than 45° was
+  /// wrong against the reference (and 2 of 3 of those between 36° and 45°); 180: no bound.
+  double max_registration_turn_deg = 45.0;
 
   /// The correlative matcher's settings for the front end's searches: `base` with these costs.
   CorrelativeSettings search_settings(const CorrelativeSettings& base) const;
@@ -130,6 +135,9 @@ class FrontEnd {
   /// within odometry's error bound of an odometry step.
   bool plausible(const RegistrationResult& registered, const SE2& keyframe_pose,
                  const Prediction& predicted) const;
+  /// Whether GICP turned `registered` further from its initial guess `guess` (both
+  /// T_target_source) than its basin reaches (FrontEndSettings::max_registration_turn_deg).
+  bool slid(const RegistrationResult& registered, const SE2& guess) const;
   /// Marks the registrations of `registered` that plausible() refuses as implausible.
   void refuse_implausible(const Prediction& predicted,
                           std::vector<RegistrationResult>* registered) const;

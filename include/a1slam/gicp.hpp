@@ -33,8 +33,10 @@ enum class RegistrationStatus {
   too_few_correspondences,
   not_converged,
   non_finite,
-  /// Registered, but further from an odometry prediction than odometry errs (the front end's
-  /// verdict, motion.odometry_search_*): not used.
+  /// Registered, but further from the prediction than odometry errs or the wide search looks,
+  /// or turned further from its guess than GICP's basin reaches (the front end's verdicts:
+  /// motion.odometry_search_*, correlative.angular_window_deg,
+  /// frontend.max_registration_turn_deg): not used.
   implausible
 };
 std::string to_string(RegistrationStatus status);
