@@ -55,7 +55,7 @@ struct FrontEndSettings {
   /// deg: a registration turning further than this from its initial guess slid into another
   /// minimum (GICP's basin is narrower) and is not used. On the six CARMEN logs from the
   /// scans alone, every one of the 22 window registrations that turned more than 45° was
-  /// wrong against the reference (and 2 of 3 of those between 36° and 45°); 180: no bound.
+  /// wrong against the reference (and 3 of 4 of those between 36° and 45°); 180: no bound.
   double max_registration_turn_deg = 45.0;
 
   /// The correlative matcher's settings for the front end's searches: `base` with these costs.
