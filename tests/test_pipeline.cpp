@@ -391,10 +391,15 @@ eval::TrackingResult front_end_tracking(const std::filesystem::path& log, double
   return eval::tracking(io::read_trajectory(log), pipeline.trajectory());
 }
 
-const eval::TrackingPair& most_turned(const eval::TrackingResult& r) {
-  return *std::max_element(r.list.begin(), r.list.end(), [](const auto& a, const auto& b) {
-    return a.rotation_error < b.rotation_error;
-  });
+// No pair's turn more than `max_deg` off the reference's; the largest recorded.
+void expect_every_turn_within(const eval::TrackingResult& r, double max_deg) {
+  ASSERT_FALSE(r.list.empty());
+  const auto worst = std::max_element(
+      r.list.begin(), r.list.end(),
+      [](const auto& a, const auto& b) { return a.rotation_error < b.rotation_error; });
+  EXPECT_LE(worst->rotation_error, max_deg) << "deg, at " << worst->t1 << " s";
+  ::testing::Test::RecordProperty("largest_rotation_error_deg",
+                                  std::to_string(worst->rotation_error));
 }
 
 // GICP turning a scan further from the prediction than the wide search looks found another
@@ -404,9 +409,7 @@ TEST(PipelineShared, NoRegistrationTurnsAScanBeyondTheWideSearch) {
   A1SLAM_REQUIRE_SHARED(path, "carmen/acapulco-corrected.log.gz");
   const auto r = front_end_tracking(path, 0.036, 200);
   EXPECT_EQ(r.pairs, 199u);
-  const auto& worst = most_turned(r);
-  EXPECT_LE(worst.rotation_error, 10.0) << "deg, at " << worst.t1 << " s";
-  RecordProperty("largest_rotation_error_deg", std::to_string(worst.rotation_error));
+  expect_every_turn_within(r, 10.0);
 }
 
 // Nor one that turned further from its own initial guess than GICP's basin reaches: on intel
@@ -416,9 +419,7 @@ TEST(PipelineShared, NoRegistrationSlidesBeyondGicpsBasin) {
   A1SLAM_REQUIRE_SHARED(path, "carmen/intel-corrected.log.gz");
   const auto r = front_end_tracking(path, 0.038, 545);
   EXPECT_GE(r.pairs, 540u);
-  const auto& worst = most_turned(r);
-  EXPECT_LE(worst.rotation_error, 10.0) << "deg, at " << worst.t1 << " s";
-  RecordProperty("largest_rotation_error_deg", std::to_string(worst.rotation_error));
+  expect_every_turn_within(r, 10.0);
 }
 
 }  // namespace
