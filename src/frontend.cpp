@@ -188,13 +188,14 @@ RegistrationResult FrontEnd::register_newest(const PreparedScan& scan, const SE2
   // 0.087 -> 0.040 m APE); the coarse stage is the fallback.
   RegistrationResult r = register_scans(*newest.scan, scan, guess, fine_only_, &parallel_);
   if (!r.ok()) r = register_scans(*newest.scan, scan, guess, gicp_, &parallel_);
-  if (slid(r, guess)) r.status = RegistrationStatus::implausible;
+  refuse_slid(guess, &r);
   return r;
 }
 
-bool FrontEnd::slid(const RegistrationResult& registered, const SE2& guess) const {
-  return registered.ok() && std::abs(guess.between(registered.T_target_source).theta()) >
-                                settings_.max_registration_turn_deg * kRadPerDeg;
+void FrontEnd::refuse_slid(const SE2& guess, RegistrationResult* registered) const {
+  if (registered->ok() && std::abs(guess.between(registered->T_target_source).theta()) >
+                              settings_.max_registration_turn_deg * kRadPerDeg)
+    registered->status = RegistrationStatus::implausible;
 }
 
 std::optional<RegistrationResult> FrontEnd::yaw_search(const PreparedScan& scan,
@@ -211,10 +212,9 @@ std::optional<RegistrationResult> FrontEnd::yaw_search(const PreparedScan& scan,
     for (const int sign : {1, -1}) {
       const SE2 turned = predicted.pose * SE2(0, 0, sign * offset_deg * kRadPerDeg);
       const SE2 guess = keyframe_pose.between(turned);
-      const RegistrationResult candidate =
-          register_scans(*newest.scan, scan, guess, gicp_, &parallel_);
-      if (candidate.ok() && !slid(candidate, guess) &&
-          plausible(candidate, keyframe_pose, predicted) &&
+      RegistrationResult candidate = register_scans(*newest.scan, scan, guess, gicp_, &parallel_);
+      refuse_slid(guess, &candidate);
+      if (candidate.ok() && plausible(candidate, keyframe_pose, predicted) &&
           (!best || candidate.inlier_ratio > best->inlier_ratio))
         best = candidate;
     }
@@ -351,8 +351,7 @@ std::vector<RegistrationResult> FrontEnd::register_window(const PreparedScan& sc
   // After an anchor the guesses are already in the fine stage's basin.
   std::vector<RegistrationResult> registered =
       register_many(targets, scan, guesses, anchored ? fine_only_ : gicp_, parallel_);
-  for (std::size_t i = 0; i < registered.size(); ++i)
-    if (slid(registered[i], guesses[i])) registered[i].status = RegistrationStatus::implausible;
+  for (std::size_t i = 0; i < registered.size(); ++i) refuse_slid(guesses[i], &registered[i]);
   return registered;
 }
 

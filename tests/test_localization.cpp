@@ -198,8 +198,6 @@ TEST(Localization, ScansOfAnotherWorldAreNeverFound) {
   EXPECT_GT(searches, 100u);
 }
 
-// Continuing a saved session: the room mapped from one run, a second run (its times starting
-// over) begun where the ground truth puts it in the map, mapped on into the same graph.
 // Intel's log with its noisy odometry split at its middle scan: the first half mapped, the
 // second localized in it, odometry predicting both. Of the second half's scans within 1 m of
 // the first half's reference path, at least 70 % are localized within 0.1 m of the
@@ -244,6 +242,8 @@ TEST(LocalizationShared, ARealLogsSecondHalfIsLocalizedInItsFirst) {
                  std::to_string(static_cast<double>(within) / static_cast<double>(near)));
 }
 
+// Continuing a saved session: the room mapped from one run, a second run (its times starting
+// over) begun where the ground truth puts it in the map, mapped on into the same graph.
 TEST(ContinuedSession, TheSecondRunIsMappedIntoTheFirstAndClosesLoopsWithIt) {
   SlamConfig config;
   config.global.background = false;

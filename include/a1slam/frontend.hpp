@@ -55,7 +55,7 @@ struct FrontEndSettings {
   /// deg: a registration turning further than this from its initial guess slid into another
   /// minimum (GICP's basin is narrower) and is not used. On the six CARMEN logs from the
   /// scans alone, every one of the 22 window registrations that turned more than 45° was
-  /// wrong against the reference (and 3 of 4 of those between 36° and 45°); 180: no bound.
+  /// wrong against the reference, as were 3 of the 4 that turned 36–45°; 180: no bound.
   double max_registration_turn_deg = 45.0;
 
   /// The correlative matcher's settings for the front end's searches: `base` with these costs.
@@ -135,9 +135,10 @@ class FrontEnd {
   /// within odometry's error bound of an odometry step.
   bool plausible(const RegistrationResult& registered, const SE2& keyframe_pose,
                  const Prediction& predicted) const;
-  /// Whether GICP turned `registered` further from its initial guess `guess` (both
-  /// T_target_source) than its basin reaches (FrontEndSettings::max_registration_turn_deg).
-  bool slid(const RegistrationResult& registered, const SE2& guess) const;
+  /// Marks `registered` implausible when GICP turned it further from its initial guess
+  /// `guess` (both T_target_source) than its basin reaches
+  /// (FrontEndSettings::max_registration_turn_deg): it slid into another minimum.
+  void refuse_slid(const SE2& guess, RegistrationResult* registered) const;
   /// Marks the registrations of `registered` that plausible() refuses as implausible.
   void refuse_implausible(const Prediction& predicted,
                           std::vector<RegistrationResult>* registered) const;
