@@ -87,6 +87,8 @@ void SlamConfig::validate() const {
   require(frontend.max_ambiguity > 0.0 && frontend.max_ambiguity <= 1.0, "frontend.max_ambiguity",
           "must be in (0, 1]");
   require(frontend.submap_keyframes >= 1, "frontend.submap_keyframes", "must be >= 1");
+  require(frontend.target_gap_fill >= 0.0 && frontend.target_gap_fill <= 10.0,
+          "frontend.target_gap_fill", "must be between 0 and 10");
   require(frontend.velocity_registrations >= 0, "frontend.velocity_registrations", "must be >= 0");
   require(positive(frontend.max_registration_turn_deg), "frontend.max_registration_turn_deg",
           "must be > 0");

@@ -257,20 +257,22 @@ std::pair<std::optional<SE2>, CorrelativeOutcome> FrontEnd::correlative_pose(
   const SE2& frame = graph_.pose(keyframes.back().pose);
   const SE2 prior = frame.between(predicted.pose);
   const CorrelativeSettings window = search_window(predicted);
+  const std::vector<Eigen::Vector2d> source = matching_points(scan);
   double reach = 0.0;
-  for (const auto& p : scan.points) reach = std::max(reach, p.norm());
+  for (const auto& p : source) reach = std::max(reach, p.norm());
   reach += std::sqrt(2.0) * window.linear_window + window.sigma * 3.0;
   std::vector<Eigen::Vector2d> points;
   const std::size_t count =
       std::min(keyframes.size(), static_cast<std::size_t>(settings_.submap_keyframes));
   for (std::size_t i = keyframes.size() - count; i < keyframes.size(); ++i) {
     const SE2 T_frame_keyframe = frame.between(graph_.pose(keyframes[i].pose));
-    for (const auto& p : keyframes[i].scan->points) {
+    for (const auto& p :
+         target_points(*keyframes[i].scan, window.resolution, settings_.target_gap_fill)) {
       const Eigen::Vector2d q = T_frame_keyframe * p;
       if ((q - prior.translation()).norm() <= reach) points.push_back(q);
     }
   }
-  const CorrelativeMatch m = match(CorrelativeTarget(points, window), scan.points, prior);
+  const CorrelativeMatch m = match(CorrelativeTarget(points, window), source, prior);
   if (!m.found) return {std::nullopt, CorrelativeOutcome::weak};
   if (m.distinct_score > settings_.max_ambiguity * m.score)
     return {std::nullopt, CorrelativeOutcome::ambiguous};

@@ -1,11 +1,13 @@
 #include "a1slam/preprocess.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
 #include <mutex>
 #include <nanoflann.hpp>
+#include <numeric>
 #include <optional>
 
 #include "a1slam/se2.hpp"
@@ -403,6 +405,45 @@ TimedPoints timed_points(const Scan& scan, const SweepMotion& motion, double ran
 
 }  // namespace
 
+std::vector<Eigen::Vector2d> matching_points(const PreparedScan& scan) {
+  std::vector<Eigen::Vector2d> points = scan.points;
+  points.insert(points.end(), scan.isolated.begin(), scan.isolated.end());
+  return points;
+}
+
+std::vector<Eigen::Vector2d> target_points(const PreparedScan& scan, double spacing,
+                                           double max_gap) {
+  std::vector<Eigen::Vector2d> points = matching_points(scan);
+  if (!(spacing > 0.0) || !(max_gap > spacing)) return points;
+  const std::size_t n = scan.size();
+  std::vector<double> bearing(n);
+  for (std::size_t i = 0; i < n; ++i)
+    bearing[i] = std::atan2(scan.points[i].y(), scan.points[i].x());
+  std::vector<std::size_t> order(n);
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::sort(order.begin(), order.end(),
+            [&bearing](std::size_t a, std::size_t b) { return bearing[a] < bearing[b]; });
+  const auto normal = [&scan](std::size_t i) -> Eigen::Vector2d {
+    // The eigenvector of the regularised covariance's least eigenvalue (ε: the normal).
+    return Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(scan.covariances[i])
+        .eigenvectors()
+        .col(0);
+  };
+  const double across = std::sin(30.0 * kRadPerDeg);  // the most a surface turns from the gap
+  for (std::size_t k = 1; k < n; ++k) {
+    const std::size_t a = order[k - 1], b = order[k];
+    const Eigen::Vector2d gap = scan.points[b] - scan.points[a];
+    const double length = gap.norm();
+    if (length <= spacing || length > max_gap) continue;
+    const Eigen::Vector2d along = gap / length;
+    if (std::abs(normal(a).dot(along)) > across || std::abs(normal(b).dot(along)) > across)
+      continue;
+    const int steps = static_cast<int>(std::ceil(length / spacing));
+    for (int s = 1; s < steps; ++s) points.push_back(scan.points[a] + gap * (double(s) / steps));
+  }
+  return points;
+}
+
 void index_points(PreparedScan* scan) {
   scan->index = scan->points.empty() ? nullptr : std::make_shared<NeighborIndex>(scan->points);
   scan->bearing_index = build_bearing_index(scan->points);
@@ -422,7 +463,9 @@ PreparedScan redeskew(const PreparedScan& prepared, const SweepMotion& after) {
   out.sweep = after;
   out.points.reserve(prepared.size());
   out.covariances.reserve(prepared.size());
-  const auto [begin, end] = time_span(prepared.times);
+  std::vector<double> all_times = prepared.times;
+  all_times.insert(all_times.end(), prepared.isolated_times.begin(), prepared.isolated_times.end());
+  const auto [begin, end] = time_span(all_times);
   const SweepMotion& before = prepared.sweep;
   const SampledSweep move(begin, end,
                           [&](double tau) { return after.at(tau) * before.at(tau).inverse(); });
@@ -432,6 +475,9 @@ PreparedScan redeskew(const PreparedScan& prepared, const SweepMotion& after) {
     out.points.push_back(m.apply(prepared.points[i]));
     out.covariances.push_back(rotation * prepared.covariances[i] * rotation.transpose());
   }
+  out.isolated_times = prepared.isolated_times;
+  for (std::size_t i = 0; i < prepared.isolated.size(); ++i)
+    out.isolated.push_back(move.at(prepared.isolated_times[i]).apply(prepared.isolated[i]));
   return out;
 }
 
@@ -492,7 +538,11 @@ void add_with_covariances(const TimedPoints& timed, const Eigen::Vector2d& origi
         sum_sq += d * d.transpose();
         ++count;
       }
-      if (count < 3) continue;  // isolated point: no local line to speak of
+      if (count < 3) {  // isolated point: no local line to speak of
+        out->isolated.push_back(points[i]);
+        out->isolated_times.push_back(timed.times[i]);
+        continue;
+      }
       mean = sum / count;
       cov = sum_sq / count - mean * mean.transpose();
     }

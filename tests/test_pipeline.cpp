@@ -422,5 +422,20 @@ TEST(PipelineShared, NoRegistrationSlidesBeyondGicpsBasin) {
   expect_every_turn_within(r, 10.0);
 }
 
+// Down aces' corridor (148-185 s, a metre a scan) every registration is degenerate and the
+// correlative match places each scan: its walls tell nothing along the corridor, a few door
+// frames and posts far ahead (points too isolated for a covariance) tell how far it went, and
+// without them each scan was laid about a metre short.
+TEST(PipelineShared, ACorridorsLengthComesFromItsIsolatedPoints) {
+  A1SLAM_REQUIRE_SHARED(path, "carmen/aces-corrected.log.gz");
+  const auto r = front_end_tracking(path, 0.04, 62);
+  EXPECT_EQ(r.pairs, 61u);
+  const auto worst = std::max_element(
+      r.list.begin(), r.list.end(),
+      [](const auto& a, const auto& b) { return a.translation_error < b.translation_error; });
+  EXPECT_LE(worst->translation_error, 0.3) << "m, at " << worst->t1 << " s";
+  RecordProperty("largest_translation_error_m", std::to_string(worst->translation_error));
+}
+
 }  // namespace
 }  // namespace a1slam

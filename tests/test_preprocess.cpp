@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <optional>
 
 #include "a1slam/preprocess.hpp"
@@ -139,6 +140,69 @@ TEST(Preprocess, RedeskewMovesPointsAsPreprocessingWithTheNewMotionWould) {
   index_points(&target);
   EXPECT_TRUE(target.index);
   EXPECT_EQ(target.bearing_index.size(), direct.bearing_index.size());
+}
+
+// A thin post in the middle of a room, hit by one beam of a 2° scanner: no line to give it a
+// covariance, so GICP cannot use it, but it is kept apart (down a corridor such points are what
+// tells how far the robot went), moved by a new deskew like the rest.
+TEST(Preprocess, IsolatedPointsAreKeptApartAndMoveWithTheDeskew) {
+  sim::World room;
+  room.add_box({-10, -10}, {10, 10});
+  room.circles = {{{5.0, 0.5}, 0.03}};
+  Scan scan = test::static_scan(room, SE2(), 180);
+  for (std::size_t i = 0; i < scan.size(); ++i) scan.relative_times[i] = 0.1 * i / 180.0;
+  const auto near_post = [](const std::vector<Eigen::Vector2d>& points, const Eigen::Vector2d& at) {
+    return std::count_if(points.begin(), points.end(),
+                         [&at](const Eigen::Vector2d& p) { return (p - at).norm() < 0.1; });
+  };
+  const PreparedScan p = preprocess(scan, {});
+  const Eigen::Vector2d post(4.97, 0.5);
+  EXPECT_EQ(near_post(p.points, post), 0);
+  ASSERT_EQ(near_post(p.isolated, post), 1);
+  ASSERT_EQ(p.isolated_times.size(), p.isolated.size());
+  const std::vector<Eigen::Vector2d> all = matching_points(p);
+  EXPECT_EQ(all.size(), p.size() + p.isolated.size());
+  EXPECT_EQ(near_post(all, post), 1);
+
+  const SweepMotion after{Eigen::Vector3d(1.0, 0.0, 2.0), {}};
+  const PreparedScan moved = redeskew(p, after);
+  const PreparedScan direct = preprocess(scan, {}, after);
+  ASSERT_EQ(moved.isolated.size(), direct.isolated.size());
+  const auto i = static_cast<std::size_t>(
+      std::find_if(p.isolated.begin(), p.isolated.end(),
+                   [&post](const Eigen::Vector2d& q) { return (q - post).norm() < 0.1; }) -
+      p.isolated.begin());
+  EXPECT_GT((moved.isolated[i] - p.isolated[i]).norm(), 0.05);       // the post's beam moved ...
+  EXPECT_LT((moved.isolated[i] - direct.isolated[i]).norm(), 1e-6);  // ... where it belongs
+}
+
+// A wall seen along its length: half-degree beams land up to 0.3 m apart on it 6 m ahead, and
+// the likelihood grid spreads each by centimetres. The target's points fill those gaps; a
+// depth jump (a door jamb a metre deep) stays open, its sides facing along the gap.
+TEST(Preprocess, TargetPointsFillAWallSeenAtAGrazingAngleButNoDepthJump) {
+  sim::World corridor;
+  corridor.add_box({-3.0, -1.0}, {30.0, 1.0});
+  const PreparedScan p = preprocess(test::static_scan(corridor, SE2(), 720, 0.0, 40.0), {});
+  const auto farthest_gap = [](const std::vector<Eigen::Vector2d>& points) {
+    double worst = 0.0;
+    for (double x = 3.0; x <= 6.0; x += 0.01) {
+      double nearest = 1e9;
+      for (const auto& q : points)
+        nearest = std::min(nearest, (q - Eigen::Vector2d(x, 1.0)).norm());
+      worst = std::max(worst, nearest);
+    }
+    return worst;
+  };
+  EXPECT_GT(farthest_gap(matching_points(p)), 0.1) << "m";
+  EXPECT_LT(farthest_gap(target_points(p, 0.05, 1.5)), 0.04) << "m";
+  EXPECT_EQ(target_points(p, 0.05, 0.0).size(), matching_points(p).size());  // 0: no fill
+
+  sim::World jamb;
+  jamb.segments = {{{5.0, -3.0}, {5.0, 0.0}}, {{6.0, 0.0}, {6.0, 3.0}}};
+  const PreparedScan q = preprocess(test::static_scan(jamb, SE2(), 720, 0.0, 40.0), {});
+  for (const auto& point : target_points(q, 0.05, 1.5)) {
+    EXPECT_FALSE(point.x() > 5.1 && point.x() < 5.9) << point.transpose();
+  }
 }
 
 }  // namespace

@@ -181,6 +181,9 @@ void visit_fields(Config& c, Visitor&& v) {
     "used (0..1)");
   v("frontend.submap_keyframes", fe.submap_keyframes,
     "newest window keyframes rasterised into the correlative matcher's target");
+  v("frontend.target_gap_fill", fe.target_gap_fill,
+    "m; gaps up to this long along a wall between a keyframe's points are filled in that target (a "
+    "wall seen at a grazing angle; 0: off)");
   v("frontend.turn_cost", fe.turn_cost,
     "correlative score (0..1) taken off per squared radian turned from the prediction: of "
     "near-equal matches the least turned wins");

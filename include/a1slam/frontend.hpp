@@ -35,6 +35,11 @@ struct FrontEndSettings {
   /// score is ambiguous (a corridor) and not used.
   double max_ambiguity = 1.0;
   int submap_keyframes = 12;  ///< newest window keyframes rasterised into the matcher's target
+  /// m: gaps up to this long along a wall between a keyframe's points are filled in the
+  /// matcher's target (target_points); 0: off. Across the CARMEN logs at five voxel sizes
+  /// (tools/carmen_perturbed.sh), with the isolated points: median APE aces 3.55 -> 0.30 m,
+  /// intel 0.32 -> 0.26, acapulco 0.42 -> 0.31, fhw 0.31 -> 0.61 (docs/results.md).
+  double target_gap_fill = 1.5;
   /// Score the correlative matcher takes off per squared radian turned from the prediction:
   /// of near-equal matches (look-alike rooms a quarter turn apart) the least turned wins,
   /// while small turns cost next to nothing (15°: 0.003, 90°: 0.12). Intel from scans alone

@@ -53,6 +53,10 @@ struct PreparedScan {
   std::vector<Eigen::Matrix2d> covariances;  ///< regularised, unitless (tangent 1, normal ε)
   std::vector<double>
       times;  ///< s after the sweep start at which each point was seen (mean of merged beams)
+  /// Points with too few neighbours for a covariance (a door frame down a corridor, a far
+  /// pillar): not for GICP, but what fixes a corridor's length for the correlative matcher.
+  std::vector<Eigen::Vector2d> isolated;
+  std::vector<double> isolated_times;  ///< s after the sweep start, as `times`
   SweepMotion sweep;  ///< the motion its points were deskewed with (none: as measured)
   std::shared_ptr<const NeighborIndex> index;
   /// Bearing (from the sensor) → index of a point seen near that bearing, in 512 bins over
@@ -74,8 +78,8 @@ struct PreparedScan {
 void index_points(PreparedScan* scan);
 
 /// Prepares a scan, deskewed with `motion` (none: the beams as measured). Points without
-/// enough neighbours for a covariance are dropped. Never throws on bad ranges: an empty
-/// result is an empty scan.
+/// enough neighbours for a covariance are kept apart (PreparedScan::isolated). Never throws on
+/// bad ranges: an empty result is an empty scan.
 PreparedScan preprocess(const Scan& scan, const PreprocessSettings& settings,
                         const SweepMotion& motion = {});
 
@@ -98,6 +102,20 @@ PreparedScan prepare_submap(const std::vector<SubmapSweep>& sweeps,
 /// are kept. The result has no index (it is usually registered as a source, then deskewed
 /// again): index_points() makes it a target.
 PreparedScan redeskew(const PreparedScan& prepared, const SweepMotion& after);
+
+/// Every point of a prepared scan that a correlative match scores: those with a covariance, then
+/// the isolated ones.
+std::vector<Eigen::Vector2d> matching_points(const PreparedScan& scan);
+
+/// The points a correlative target is rasterised from: matching_points, and points every
+/// `spacing` along each gap of up to `max_gap` between two points neighbouring in bearing
+/// (from the sensor) whose surfaces (covariances) both run within 30° of the line between
+/// them. A wall seen at a grazing angle has its beams metres apart while the likelihood grid
+/// spreads each point by centimetres: unfilled, a scan laid back onto where the keyframes saw
+/// that wall closely scores higher than at its true pose (a corridor's length lost). A depth
+/// jump (a door jamb) is not bridged: its points' surfaces face along the gap.
+std::vector<Eigen::Vector2d> target_points(const PreparedScan& scan, double spacing,
+                                           double max_gap);
 
 /// Points of a scan in the sensor frame at its start, each beam moved by the motion the
 /// sensor made by the beam's time. Invalid beams are left out.

@@ -225,6 +225,12 @@ void write_prepared(const PreparedScan& s, Writer* w) {
     for (int k = 0; k < 4; ++k) w->f64(s.covariances[i](k / 2, k % 2));
     w->f64(s.times[i]);
   }
+  w->u64(s.isolated.size());
+  for (std::size_t i = 0; i < s.isolated.size(); ++i) {
+    w->f64(s.isolated[i].x());
+    w->f64(s.isolated[i].y());
+    w->f64(s.isolated_times[i]);
+  }
   w->u64(s.beams);
   w->u64(s.valid_beams);
 }
@@ -239,6 +245,11 @@ std::shared_ptr<const PreparedScan> read_prepared(Reader& r) {
     for (int k = 0; k < 4; ++k) c(k / 2, k % 2) = r.finite();
     s->covariances.push_back(c);
     s->times.push_back(r.finite());
+  }
+  for (std::size_t n = r.count(24); n > 0; --n) {
+    const double x = r.finite(), y = r.finite();
+    s->isolated.emplace_back(x, y);
+    s->isolated_times.push_back(r.finite());
   }
   s->beams = r.u64();
   s->valid_beams = r.u64();

@@ -16,7 +16,7 @@
 namespace a1slam::io {
 
 /// The format version this build writes and the newest it reads.
-inline constexpr std::uint32_t kSessionVersion = 7;
+inline constexpr std::uint32_t kSessionVersion = 8;
 
 struct Session {
   SlamConfig config;
