@@ -238,14 +238,16 @@ std::vector<LoopClosure> LoopCloser::add(const PoseGraph& graph, std::size_t pos
 
 bool LoopCloser::confirmed(const Candidate& candidate, const CorrelativeTarget& place,
                            const SE2& T_place_newest) const {
-  if (!candidate.earlier) return false;
-  const SE2 expected = T_place_newest * candidate.T_newest_earlier;
-  const CorrelativeMatch m =
-      match(place, candidate.earlier->points_in(), expected, {0, 1.0});  // the best alone
-  if (!m.found) return false;
-  const SE2 off = expected.between(m.T_target_source);
-  return off.translation().norm() <= settings_.place_confirm_distance &&
-         std::abs(off.theta()) <= settings_.place_confirm_angle_deg * kRadPerDeg;
+  for (const auto& [earlier, T_newest_earlier] : candidate.earlier) {
+    const SE2 expected = T_place_newest * T_newest_earlier;
+    const CorrelativeMatch m =
+        match(place, earlier->points_in(), expected, {0, 1.0});  // the best alone
+    if (!m.found) continue;  // it saw nothing of the place: the next one back decides
+    const SE2 off = expected.between(m.T_target_source);
+    return off.translation().norm() <= settings_.place_confirm_distance &&
+           std::abs(off.theta()) <= settings_.place_confirm_angle_deg * kRadPerDeg;
+  }
+  return false;
 }
 
 void LoopCloser::copy_out(const PoseGraph& graph, Candidate* candidate) const {
@@ -260,13 +262,14 @@ void LoopCloser::copy_out(const PoseGraph& graph, Candidate* candidate) const {
   const StoredKeyframe& newest = kept_.back();
   candidate->estimated = frame.between(graph.pose(newest.pose));
   if (!candidate->place) return;
-  // The latest kept keyframe loop.place_confirm_travel or more before the newest.
-  std::size_t earlier = kept_.size() - 1;
-  while (earlier > 0 && newest.travel - kept_[earlier].travel < settings_.place_confirm_travel)
-    --earlier;
-  if (newest.travel - kept_[earlier].travel < settings_.place_confirm_travel) return;
-  candidate->earlier = kept_[earlier].scan;
-  candidate->T_newest_earlier = graph.pose(newest.pose).between(graph.pose(kept_[earlier].pose));
+  // The kept keyframes loop.place_confirm_travel to twice that before the newest, latest first.
+  for (std::size_t i = kept_.size() - 1; i-- > 0;) {
+    const double back = newest.travel - kept_[i].travel;
+    if (back > 2.0 * settings_.place_confirm_travel) break;
+    if (back >= settings_.place_confirm_travel)
+      candidate->earlier.emplace_back(kept_[i].scan,
+                                      graph.pose(newest.pose).between(graph.pose(kept_[i].pose)));
+  }
 }
 
 bool LoopCloser::may_close(std::size_t i, std::size_t oldest_window_pose) const {

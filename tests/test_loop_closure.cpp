@@ -453,7 +453,8 @@ TEST(LoopCloser, SearchesFurtherFromScansAloneAndNearerAlongClosures) {
 // A place search. Kept keyframes 0.5 m apart along the office's top corridor (16 m, from its
 // corner), then the robot, come back, 3.5 m before the newest and at the newest, truly near
 // the corner again, but estimated 10 m away in the bottom corridor, beyond every radius, and
-// turned by `heading_drift` (rad). A place search at every search.
+// turned by `heading_drift` (rad). A place search at every search. With `blind_between`, a
+// keyframe 3.2 m before the newest saw nothing of the place (it faced a cupboard's inside).
 struct PlaceSearch {
   std::vector<LoopClosure> closures;  ///< accepted for the newest
   LoopStats stats;
@@ -461,23 +462,31 @@ struct PlaceSearch {
 const SE2 kCornerPlace(-9.0, 5.0, 0.0);       // the first kept keyframe
 const SE2 kBackAtTheCorner(-8.6, 4.7, 3.05);  // where the newest truly is
 PlaceSearch search_from_far_away(LoopSettings settings, double confirming_error,
-                                 double heading_drift = 0.25) {
+                                 double heading_drift = 0.25, bool blind_between = false) {
   if (settings.place_search_every > 0.0) settings.place_search_every = 1.0;  // at every search
   const Parallel parallel;
   LoopCloser closer(settings, {}, {}, {}, 3.0, parallel);
   const sim::World office = sim::office();
+  sim::World cupboard;
+  cupboard.add_box({-0.5, -0.4}, {0.5, 0.4});
   std::vector<SE2> truth;
   for (int i = 0; i <= 32; ++i) truth.push_back(kCornerPlace * SE2(0.5 * i, 0.0, 0.0));
   const SE2 confirming = kBackAtTheCorner * SE2(-3.5, 0.0, 0.0);  // came from there
   truth.push_back(confirming);
+  const std::size_t blind = truth.size();
+  if (blind_between) truth.push_back(kBackAtTheCorner * SE2(-3.2, 0.0, 0.0));
   truth.push_back(kBackAtTheCorner);
   const SE2 drifted(-6.0, -5.0, kBackAtTheCorner.theta() + heading_drift);  // the estimate
   const SE2 step = confirming.between(kBackAtTheCorner) * SE2(confirming_error, 0.0, 0.0);
   PoseGraph g;
   PlaceSearch out;
   for (std::size_t i = 0; i < truth.size(); ++i) {
-    const bool newest = i + 1 == truth.size(), before = i + 2 == truth.size();
-    const SE2 estimate = newest ? drifted : before ? drifted * step.inverse() : truth[i];
+    const bool newest = i + 1 == truth.size(), came_from = i + 1 == blind;
+    const SE2 estimate = newest      ? drifted
+                         : came_from ? drifted * step.inverse()
+                         : i == blind && blind_between
+                             ? drifted * truth[i].between(kBackAtTheCorner).inverse()
+                             : truth[i];
     const std::size_t pose = g.add_pose(static_cast<double>(i), estimate, true);
     if (i > 0) {
       Factor skip;
@@ -485,7 +494,8 @@ PlaceSearch search_from_far_away(LoopSettings settings, double confirming_error,
       skip.measurement = g.pose(pose - 1).between(estimate);
       g.add_factor(skip);
     }
-    const Scan raw = test::static_scan(office, truth[i]);
+    const Scan raw = i == blind && blind_between ? test::static_scan(cupboard, SE2())
+                                                 : test::static_scan(office, truth[i]);
     const auto scan = std::make_shared<const PreparedScan>(preprocess(raw, {}));
     out.closures = closer.add(
         g, pose, scan, std::make_shared<const MapScan>(make_map_scan(raw, scan->points)), pose);
@@ -520,6 +530,12 @@ TEST(LoopCloser, APlaceSearchFindsWhereTheRobotIsBeyondEveryRadius) {
   const PlaceSearch unconfirmed = search_from_far_away({}, 0.6);  // the path between is wrong
   EXPECT_TRUE(unconfirmed.closures.empty());
   EXPECT_GE(unconfirmed.stats.rejected.at(LoopRejection::unconfirmed), 1u);
+
+  // The keyframe 3 m back saw nothing of the place: the one before it decides (with the
+  // latest alone deciding, the closure was unconfirmed), and it still refuses a wrong path.
+  const PlaceSearch past_blind = search_from_far_away({}, 0.0, 0.25, true);
+  EXPECT_FALSE(past_blind.closures.empty());
+  EXPECT_TRUE(search_from_far_away({}, 0.6, 0.25, true).closures.empty());
 
   // Turned 146° after 33 m along the graph: faster than drift (2°/m), a look-alike.
   const PlaceSearch spun = search_from_far_away({}, 0.0, -2.55);

@@ -288,7 +288,8 @@ void visit_fields(Config& c, Visitor&& v) {
     "the same as loop.max_ambiguity, for a place closure");
   v("loop.place_confirm_travel", l.place_confirm_travel,
     "m travelled before the newest to the kept keyframe whose own search at the place must "
-    "confirm a place closure ...");
+    "confirm a place closure (one that matches the place nowhere: the next kept one back, up to "
+    "twice this travel) ...");
   v("loop.place_confirm_distance", l.place_confirm_distance,
     "... m from where the closure and the path put it ...");
   v("loop.place_confirm_angle_deg", l.place_confirm_angle_deg, "... and deg");

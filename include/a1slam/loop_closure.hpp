@@ -92,7 +92,10 @@ struct LoopSettings {
   /// its own search at the place, in every rotation, must put it within place_confirm_distance
   /// and place_confirm_angle_deg of where the newest's match and the path between them do. A
   /// look-alike corridor or room matches one scan, rarely two from different spots (in the
-  /// symmetric office all nine accepted unconfirmed were false).
+  /// symmetric office all nine accepted unconfirmed were false). A keyframe that matches the
+  /// place nowhere (it looked elsewhere: on fhw, 3 m back, turned 109° away) can neither
+  /// confirm nor deny: the next kept one back decides, up to twice this travel. Without that,
+  /// the closure that mends fhw's spin was found or lost by chance.
   double place_confirm_travel = 3.0;
   double place_confirm_distance = 0.3;  ///< m
   double place_confirm_angle_deg = 3.0;
@@ -183,10 +186,10 @@ struct LoopSearch {
     /// the kept keyframes of its submap, each with its pose in the candidate's frame
     std::vector<std::pair<SE2, std::shared_ptr<const MapScan>>> submap;
     SE2 estimated;  ///< the newest keyframe's pose in the candidate's frame, as estimated
-    /// A place candidate's confirmation (loop.place_confirm_*): the kept keyframe before the
-    /// newest and its pose in the newest's frame; none when the run is not that long yet.
-    std::shared_ptr<const MapScan> earlier;
-    SE2 T_newest_earlier;
+    /// A place candidate's confirmation (loop.place_confirm_*): the kept keyframes that may
+    /// confirm it, latest first, each with its pose in the newest's frame; none when the run is
+    /// not that long yet.
+    std::vector<std::pair<std::shared_ptr<const MapScan>, SE2>> earlier;
   };
   std::vector<Candidate> candidates;
   std::size_t newest_pose = 0;
