@@ -31,11 +31,11 @@ window:
   still_angle_deg: 0.2  # deg, the same for rotation
 
 factors:
-  information: fixed  # fixed (the sigmas below) or gicp (registration information x gicp_scale)
+  information: gicp  # fixed (the sigmas below) or gicp (registration information x gicp_scale)
   sigma_x: 0.01  # m, fixed sigma along x
   sigma_y: 0.01  # m, fixed sigma along y
   sigma_theta_deg: 1  # deg, fixed sigma of the rotation
-  gicp_scale: 0.0001  # scale from GICP information to 1/m^2
+  gicp_scale: 1  # scale from GICP information (its cost's Hessian) to 1/m^2 (information: gicp)
   min_degeneracy: 0.01  # registrations less constrained than this add no factor (0..1)
   weak_degeneracy: 0.2  # with odometry, a registration less constrained than this (0..1) weighs along its least constrained direction only degeneracy/this of its information, so odometry holds what the scans barely do (0: off)
   max_fitness: 0.05  # m, mean distance of the source points to their target lines above which a registration adds no factor

@@ -21,7 +21,7 @@ TEST(ConfigYaml, OverridesOnlyWhatItNames) {
 TEST(ConfigYaml, DumpReadsBackToTheSameValues) {
   SlamConfig changed;
   changed.window.size = 5;
-  changed.factors.information = SkipInformation::gicp;
+  changed.factors.information = SkipInformation::fixed;
   changed.preprocess.voxel_size = 0.037;
   changed.gicp.min_points = 42;
   SlamConfig back;

@@ -16,6 +16,7 @@ RegistrationResult along_x_registration(double degeneracy) {
   r.fitness = 0.02;
   r.degeneracy = degeneracy;
   r.least_constrained = Eigen::Vector3d::UnitX();  // a corridor along the keyframe's x
+  r.information = information_from_sigmas(0.01, 0.01, kRadPerDeg);
   return r;
 }
 
@@ -94,6 +95,19 @@ TEST(FactorPolicy, TheWindowOutvotesAWrongRegistrationAndASlippedOdometry) {
   EXPECT_LT(turned_by_outliers(config), 0.5);
   config.factors.kernel = RobustKernel::none;
   EXPECT_GT(turned_by_outliers(config), 5.0);  // bent by them
+}
+
+TEST(FactorPolicy, SkipFactorsCarryWhatTheRegistrationMeasured) {
+  SlamConfig config;
+  RegistrationResult r = registration(SE2());
+  r.information = Eigen::Vector3d(5e4, 0.0, 2e5).asDiagonal();  // nothing along y
+  const Eigen::Matrix3d measured = FactorPolicy(config).skip(0, 1, r).information;
+  EXPECT_TRUE(measured.isApprox(r.information * config.factors.gicp_scale));
+  // Fixed: the same sigmas whatever the registration measured.
+  config.factors.information = SkipInformation::fixed;
+  const Eigen::Matrix3d fixed = FactorPolicy(config).skip(0, 1, r).information;
+  EXPECT_TRUE(fixed.isApprox(information_from_sigmas(config.factors.sigma_x, config.factors.sigma_y,
+                                                     config.factors.sigma_theta_deg * kRadPerDeg)));
 }
 
 }  // namespace

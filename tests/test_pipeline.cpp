@@ -437,5 +437,20 @@ TEST(PipelineShared, ACorridorsLengthComesFromItsIsolatedPoints) {
   RecordProperty("largest_translation_error_m", std::to_string(worst->translation_error));
 }
 
+// Edmonton's convention centre, from the scans alone: open halls whose far walls hold each
+// registration's rotation better than its translation, and few revisits to mend drift. Its
+// skip factors weighing what each registration measured keep it within 1.15 m of the
+// reference (0.93 m); with one fixed sigma for every registration 1.37 m.
+TEST(PipelineShared, AnOpenHallsFarWallsHoldTheRotation) {
+  A1SLAM_REQUIRE_SHARED(path, "carmen/edmonton-corrected.log.gz");
+  Pipeline pipeline{SlamConfig{}};
+  io::LogReader reader(path, io::LogOptions{});
+  while (auto record = reader.next_scan()) pipeline.add_scan(record->scan);
+  pipeline.optimize_all();
+  const eval::ApeResult ape = eval::ape(io::read_trajectory(path), pipeline.trajectory());
+  EXPECT_LE(ape.translation.rmse, 1.15);
+  RecordProperty("ape_rmse", std::to_string(ape.translation.rmse));
+}
+
 }  // namespace
 }  // namespace a1slam

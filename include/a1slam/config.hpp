@@ -97,7 +97,8 @@ void visit_fields(Config& c, Visitor&& v) {
   v("factors.sigma_x", f.sigma_x, "m, fixed sigma along x");
   v("factors.sigma_y", f.sigma_y, "m, fixed sigma along y");
   v("factors.sigma_theta_deg", f.sigma_theta_deg, "deg, fixed sigma of the rotation");
-  v("factors.gicp_scale", f.gicp_scale, "scale from GICP information to 1/m^2");
+  v("factors.gicp_scale", f.gicp_scale,
+    "scale from GICP information (its cost's Hessian) to 1/m^2 (information: gicp)");
   v("factors.min_degeneracy", f.min_degeneracy,
     "registrations less constrained than this add no factor (0..1)");
   v("factors.weak_degeneracy", f.weak_degeneracy,

@@ -19,11 +19,21 @@ enum class SkipInformation : std::uint8_t {
 
 /// How registrations become skip factors.
 struct FactorSettings {
-  SkipInformation information = SkipInformation::fixed;
+  /// What a registration measured, not one sigma for all: how well its far walls hold the
+  /// rotation, how little a corridor holds its length. Against fixed sigmas, from the scans
+  /// alone, medians over five voxel sizes (tools/carmen_perturbed.sh): edmonton 1.39 -> 0.81 m
+  /// APE, intel 0.26 -> 0.22, aces 0.30 -> 0.28, fhw 0.56 -> 0.68; with odometry intel-rawodom
+  /// 0.113 -> 0.096, intel-noisyodom 0.097 -> 0.078.
+  SkipInformation information = SkipInformation::gicp;
   double sigma_x = 0.01;         ///< m, fixed sigma along x of the target keyframe
   double sigma_y = 0.01;         ///< m, fixed sigma along y
   double sigma_theta_deg = 1.0;  ///< deg, fixed sigma of the rotation
-  double gicp_scale = 1e-4;      ///< scale from GICP information (regularised covariances) to 1/m²
+  /// Scale from GICP information (the Hessian of its cost, covariances regularised to
+  /// (1, preprocess.covariance_epsilon)) to 1/m²: 1 takes it as it is, on the real 180-beam
+  /// logs a median of about the fixed sigmas' weight for translation and a fifth of a degree
+  /// for rotation. 1e-4 made every skip factor a hundredth of a loop factor: aces 0.46 m,
+  /// fhw 1.04 m APE at the default voxel size.
+  double gicp_scale = 1.0;
   double min_degeneracy = 0.01;  ///< registrations less constrained than this add no factor
   /// Beside odometry, a registration constrained less than this in some direction weighs
   /// there only degeneracy / weak_degeneracy of its information: the fixed sigmas claim a
