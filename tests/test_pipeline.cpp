@@ -452,5 +452,28 @@ TEST(PipelineShared, AnOpenHallsFarWallsHoldTheRotation) {
   RecordProperty("ape_rmse", std::to_string(ape.translation.rmse));
 }
 
+// Fhw from the scans alone: a spin on the spot at 476 s loses about 60° of heading, which
+// closures 150 scans later undo. Where the map bends is where the front end was unsure (a
+// weak link: one registration or none); with two registrations weak too, it shifted by 3.5 m
+// at scan 22 (two registrations, both right) and APE was 1.12 m. Elsewhere closures move a
+// step by up to 1.7 m at every voxel size.
+TEST(PipelineShared, ClosuresBendTheMapWhereTheFrontEndWasUnsure) {
+  A1SLAM_REQUIRE_SHARED(path, "carmen/fhw-corrected.log.gz");
+  Pipeline pipeline{SlamConfig{}};
+  io::LogReader reader(path, io::LogOptions{});
+  while (auto record = reader.next_scan()) pipeline.add_scan(record->scan);
+  pipeline.optimize_all();
+  const Trajectory t = pipeline.trajectory();
+  const auto r = eval::tracking(io::read_trajectory(path), t);
+  const auto worst = std::max_element(
+      r.list.begin(), r.list.end(),
+      [](const auto& a, const auto& b) { return a.translation_error < b.translation_error; });
+  ASSERT_NE(worst, r.list.end());
+  EXPECT_LE(worst->translation_error, 2.0) << "m, at " << worst->t1 << " s";
+  const eval::ApeResult ape = eval::ape(io::read_trajectory(path), t);
+  EXPECT_LE(ape.translation.rmse, 0.9);
+  RecordProperty("ape_rmse", std::to_string(ape.translation.rmse));
+}
+
 }  // namespace
 }  // namespace a1slam

@@ -33,8 +33,12 @@ struct GlobalSettings {
   /// scan; not the run's first keyframes, which had no more to register with): its
   /// sigmas are weak_link_scale times larger, so that closures bend the path there instead of
   /// spreading the error over the whole loop (scale 1: every link alike). Together with place
-  /// closures fhw from scans alone 12.3 -> 0.71 m APE; place closures alone 11.8.
-  int weak_link_registrations = 2;
+  /// closures fhw from scans alone 12.3 -> 0.71 m APE; place closures alone 11.8. Two made a
+  /// hinge of fhw's scan 22 (two registrations, both right), where the closures undoing its
+  /// spin 150 scans later shifted the rest by 3.5 m; one: medians over five voxel sizes intel
+  /// 0.22 -> 0.13 m APE, worst fhw 1.12 -> 0.80, acapulco 0.45 -> 0.28 (none: aces and fhw
+  /// broken by 2-4 m at one size).
+  int weak_link_registrations = 1;
   double weak_link_scale = 20.0;
   /// Solve after closures on a thread of its own, on a snapshot of the kept keyframes, so the
   /// per-scan pose does not wait for it; when it is taken in, every pose, the window and the online
