@@ -359,15 +359,27 @@ TEST(PipelineShared, RealLogWithOdometryWithinAQuarterMetre) {
   RecordProperty("ape_rmse", std::to_string(ape.translation.rmse));
 }
 
+// A whole real log mapped from its scans alone, with the default settings.
+Trajectory mapped_from_scans_alone(const std::filesystem::path& log) {
+  Pipeline pipeline{SlamConfig{}};
+  io::LogReader reader(log, io::LogOptions{});
+  while (auto record = reader.next_scan()) pipeline.add_scan(record->scan);
+  pipeline.optimize_all();
+  return pipeline.trajectory();
+}
+
+// The pair whose translation is furthest off the reference's.
+const eval::TrackingPair& worst_step(const eval::TrackingResult& r) {
+  return *std::max_element(r.list.begin(), r.list.end(), [](const auto& a, const auto& b) {
+    return a.translation_error < b.translation_error;
+  });
+}
+
 // A real log thinned to keyframes (GMapping's result log of freiburg-079), from the scans
 // alone: at most 3 % of consecutive pairs off the reference's motion by 0.1 m or 2°.
 TEST(PipelineShared, ThinnedRealLogTracksFromScansAlone) {
   A1SLAM_REQUIRE_SHARED(path, "carmen/freiburg-079-corrected.log.gz");
-  Pipeline pipeline{SlamConfig{}};
-  io::LogReader reader(path, io::LogOptions{});
-  while (auto record = reader.next_scan()) pipeline.add_scan(record->scan);
-  pipeline.optimize_all();
-  const auto r = eval::tracking(io::read_trajectory(path), pipeline.trajectory());
+  const auto r = eval::tracking(io::read_trajectory(path), mapped_from_scans_alone(path));
   EXPECT_GT(r.pairs, 4700u);
   EXPECT_LE(r.bad_share, 0.03) << r.bad << " of " << r.pairs << " pairs bad";
   RecordProperty("bad_share", std::to_string(r.bad_share));
@@ -430,25 +442,19 @@ TEST(PipelineShared, ACorridorsLengthComesFromItsIsolatedPoints) {
   A1SLAM_REQUIRE_SHARED(path, "carmen/aces-corrected.log.gz");
   const auto r = front_end_tracking(path, 0.04, 62);
   EXPECT_EQ(r.pairs, 61u);
-  const auto worst = std::max_element(
-      r.list.begin(), r.list.end(),
-      [](const auto& a, const auto& b) { return a.translation_error < b.translation_error; });
-  EXPECT_LE(worst->translation_error, 0.3) << "m, at " << worst->t1 << " s";
-  RecordProperty("largest_translation_error_m", std::to_string(worst->translation_error));
+  const auto& worst = worst_step(r);
+  EXPECT_LE(worst.translation_error, 0.3) << "m, at " << worst.t1 << " s";
+  RecordProperty("largest_translation_error_m", std::to_string(worst.translation_error));
 }
 
 // Edmonton's convention centre, from the scans alone: open halls whose far walls hold each
 // registration's rotation better than its translation, and few revisits to mend drift. Its
-// skip factors weighing what each registration measured keep it within 1.15 m of the
-// reference (0.93 m); with one fixed sigma for every registration 1.37 m.
+// skip factors weighing what each registration measured keep it within 1 m of the reference
+// (0.77 m); with one fixed sigma for every registration 1.24 m.
 TEST(PipelineShared, AnOpenHallsFarWallsHoldTheRotation) {
   A1SLAM_REQUIRE_SHARED(path, "carmen/edmonton-corrected.log.gz");
-  Pipeline pipeline{SlamConfig{}};
-  io::LogReader reader(path, io::LogOptions{});
-  while (auto record = reader.next_scan()) pipeline.add_scan(record->scan);
-  pipeline.optimize_all();
-  const eval::ApeResult ape = eval::ape(io::read_trajectory(path), pipeline.trajectory());
-  EXPECT_LE(ape.translation.rmse, 1.15);
+  const eval::ApeResult ape = eval::ape(io::read_trajectory(path), mapped_from_scans_alone(path));
+  EXPECT_LE(ape.translation.rmse, 1.0);
   RecordProperty("ape_rmse", std::to_string(ape.translation.rmse));
 }
 
@@ -459,17 +465,11 @@ TEST(PipelineShared, AnOpenHallsFarWallsHoldTheRotation) {
 // step by up to 1.7 m at every voxel size.
 TEST(PipelineShared, ClosuresBendTheMapWhereTheFrontEndWasUnsure) {
   A1SLAM_REQUIRE_SHARED(path, "carmen/fhw-corrected.log.gz");
-  Pipeline pipeline{SlamConfig{}};
-  io::LogReader reader(path, io::LogOptions{});
-  while (auto record = reader.next_scan()) pipeline.add_scan(record->scan);
-  pipeline.optimize_all();
-  const Trajectory t = pipeline.trajectory();
+  const Trajectory t = mapped_from_scans_alone(path);
   const auto r = eval::tracking(io::read_trajectory(path), t);
-  const auto worst = std::max_element(
-      r.list.begin(), r.list.end(),
-      [](const auto& a, const auto& b) { return a.translation_error < b.translation_error; });
-  ASSERT_NE(worst, r.list.end());
-  EXPECT_LE(worst->translation_error, 2.0) << "m, at " << worst->t1 << " s";
+  ASSERT_FALSE(r.list.empty());
+  const auto& worst = worst_step(r);
+  EXPECT_LE(worst.translation_error, 2.0) << "m, at " << worst.t1 << " s";
   const eval::ApeResult ape = eval::ape(io::read_trajectory(path), t);
   EXPECT_LE(ape.translation.rmse, 0.9);
   RecordProperty("ape_rmse", std::to_string(ape.translation.rmse));
