@@ -482,11 +482,11 @@ PlaceSearch search_from_far_away(LoopSettings settings, double confirming_error,
   PlaceSearch out;
   for (std::size_t i = 0; i < truth.size(); ++i) {
     const bool newest = i + 1 == truth.size(), came_from = i + 1 == blind;
-    const SE2 estimate = newest      ? drifted
-                         : came_from ? drifted * step.inverse()
-                         : i == blind && blind_between
-                             ? drifted * truth[i].between(kBackAtTheCorner).inverse()
-                             : truth[i];
+    const bool faces_cupboard = blind_between && i == blind;
+    const SE2 estimate = newest           ? drifted
+                         : came_from      ? drifted * step.inverse()
+                         : faces_cupboard ? drifted * truth[i].between(kBackAtTheCorner).inverse()
+                                          : truth[i];
     const std::size_t pose = g.add_pose(static_cast<double>(i), estimate, true);
     if (i > 0) {
       Factor skip;
@@ -494,8 +494,8 @@ PlaceSearch search_from_far_away(LoopSettings settings, double confirming_error,
       skip.measurement = g.pose(pose - 1).between(estimate);
       g.add_factor(skip);
     }
-    const Scan raw = i == blind && blind_between ? test::static_scan(cupboard, SE2())
-                                                 : test::static_scan(office, truth[i]);
+    const Scan raw =
+        faces_cupboard ? test::static_scan(cupboard, SE2()) : test::static_scan(office, truth[i]);
     const auto scan = std::make_shared<const PreparedScan>(preprocess(raw, {}));
     out.closures = closer.add(
         g, pose, scan, std::make_shared<const MapScan>(make_map_scan(raw, scan->points)), pose);

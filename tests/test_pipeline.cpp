@@ -465,12 +465,13 @@ TEST(PipelineShared, AnOpenHallsFarWallsHoldTheRotation) {
 // step by up to 1.7 m at every voxel size.
 TEST(PipelineShared, ClosuresBendTheMapWhereTheFrontEndWasUnsure) {
   A1SLAM_REQUIRE_SHARED(path, "carmen/fhw-corrected.log.gz");
+  const Trajectory reference = io::read_trajectory(path);
   const Trajectory t = mapped_from_scans_alone(path);
-  const auto r = eval::tracking(io::read_trajectory(path), t);
+  const auto r = eval::tracking(reference, t);
   ASSERT_FALSE(r.list.empty());
   const auto& worst = worst_step(r);
   EXPECT_LE(worst.translation_error, 2.0) << "m, at " << worst.t1 << " s";
-  const eval::ApeResult ape = eval::ape(io::read_trajectory(path), t);
+  const eval::ApeResult ape = eval::ape(reference, t);
   EXPECT_LE(ape.translation.rmse, 0.9);
   RecordProperty("ape_rmse", std::to_string(ape.translation.rmse));
 }

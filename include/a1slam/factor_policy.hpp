@@ -36,8 +36,8 @@ struct FactorSettings {
   double gicp_scale = 1.0;
   double min_degeneracy = 0.01;  ///< registrations less constrained than this add no factor
   /// Beside odometry, a registration constrained less than this in some direction weighs
-  /// there only degeneracy / weak_degeneracy of its information: the fixed sigmas claim a
-  /// centimetre along a corridor whose scans barely tell, and twelve such factors overrule the
+  /// there only degeneracy / weak_degeneracy of its information: along a corridor whose scans
+  /// barely tell, twelve factors each sure of a centimetre (the fixed sigmas) overrule the
   /// odometry that does (0: only degenerate registrations are loosened, to nothing).
   double weak_degeneracy = 0.2;
   /// m, mean distance of the source points to their target lines above which a registration
