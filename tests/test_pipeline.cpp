@@ -442,6 +442,7 @@ TEST(PipelineShared, ACorridorsLengthComesFromItsIsolatedPoints) {
   A1SLAM_REQUIRE_SHARED(path, "carmen/aces-corrected.log.gz");
   const auto r = front_end_tracking(path, 0.04, 62);
   EXPECT_EQ(r.pairs, 61u);
+  ASSERT_FALSE(r.list.empty());
   const auto& worst = worst_step(r);
   EXPECT_LE(worst.translation_error, 0.3) << "m, at " << worst.t1 << " s";
   RecordProperty("largest_translation_error_m", std::to_string(worst.translation_error));
