@@ -37,8 +37,9 @@ struct SimulateOptions {
 sim::SimulationSettings settings_from(const SimulateOptions& o) {
   sim::SimulationSettings s = sim::preset(o.preset, o.hard, o.aggressive);
   if (!o.world.empty()) {
-    s.world =
-        std::filesystem::exists(o.world) ? io::read_world(o.world) : sim::builtin_world(o.world);
+    // A file is read; anything else (a directory of that name too) is a built-in's name.
+    s.world = std::filesystem::is_regular_file(o.world) ? io::read_world(o.world)
+                                                        : sim::builtin_world(o.world);
   }
   if (!o.shape.empty()) s.path.shape = o.shape;
   if (o.duration > 0.0) s.path.duration = o.duration;

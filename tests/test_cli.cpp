@@ -221,6 +221,9 @@ TEST(Cli, BadInputGivesAClearErrorAndNoCrash) {
       {"eval ape " + (dir / "missing.tum").string() + " " + (dir / "missing.tum").string(),
        "missing.tum: cannot open"},
       {"simulate --preset nowhere -o " + out, "unknown preset 'nowhere'"},
+      // A directory is not a world file: its name is taken for a built-in's.
+      {"simulate --world " + dir.path().string() + " -o " + out,
+       "no such world file, nor a built-in"},
       {"run x.log -o " + out + " -c " + dir.path().string(), ": is a directory"},
       {"run x.log -o " + out + " -c " + (dir / "twice.yaml").string(),
        "twice.yaml:3: duplicate key 'window.size' (first on line 2)"},

@@ -146,8 +146,9 @@ World builtin_world(const std::string& name) {
   if (name == "mocap_room") return mocap_room();
   if (name == "office") return office();
   if (name == "corridor") return corridor();
-  throw std::invalid_argument("unknown world '" + name +
-                              "' (built-ins: mocap_room, office, corridor)");
+  throw std::invalid_argument(
+      "unknown world '" + name +
+      "': no such world file, nor a built-in (mocap_room, office, corridor)");
 }
 
 }  // namespace a1slam::sim
