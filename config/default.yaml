@@ -27,7 +27,7 @@ window:
   size: 12  # keyframes each new scan is registered against
   keyframe_distance: 0  # m moved since the last keyframe to make a new one (0 with keyframe_angle 0: every scan)
   keyframe_angle: 0  # rad turned since the last keyframe to make a new one
-  still_distance: 0.003  # m; a scan this close to the newest keyframe (and within still_angle_deg) stands still: it keeps its pose, but is no keyframe and its factors are not kept (0 and 0: off)
+  still_distance: 0.003  # m; a scan registered this close to the newest keyframe (and within still_angle_deg) stands still: it keeps its pose, but is no keyframe and its factors are not kept (0 and 0: off)
   still_angle_deg: 0.2  # deg, the same for rotation
 
 factors:

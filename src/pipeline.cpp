@@ -358,7 +358,10 @@ void Pipeline::update_window(std::size_t pose, std::size_t first_factor,
                              std::shared_ptr<const PreparedScan> scan, const Scan& raw,
                              ScanResult* out) {
   const SE2 newest = window_.empty() ? SE2() : graph_.pose(window_.keyframes().back().pose);
-  if (!window_.wants_keyframe(graph_.pose(pose), newest)) {
+  // A scan no registration placed is where the motion model guessed, not known to stand
+  // still: it becomes a keyframe, so that the next scans register against what it saw. Held
+  // at the newest keyframe instead, a robot that moved on would never be found again.
+  if (!out->motion_only && !window_.wants_keyframe(graph_.pose(pose), newest)) {
     if (window_.standing_still(graph_.pose(pose), newest)) {
       // Its pose is known now; later solves would only hold it where it is, and a robot
       // standing still for an hour must not fill the graph with them.

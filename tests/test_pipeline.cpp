@@ -3,6 +3,8 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
+#include <random>
 
 #include "a1slam/eval/metrics.hpp"
 #include "a1slam/io/log_reader.hpp"
@@ -228,6 +230,45 @@ TEST(Pipeline, RejectsBadScansWithReasonsAndKeepsGoing) {
   EXPECT_LE(eval::ape(sim.ground_truth, pipeline.trajectory()).translation.rmse, 0.01);
 }
 
+// Sparse scans (one a second, 0.8 m apart), three in a row of which register nowhere (arcs at
+// random ranges, nothing the world has). The scan after them is placed by the motion model
+// alone, predicting no motion since: where the newest keyframe is, but no robot standing still
+// there. It becomes a keyframe, so that the scans after it register against what it saw, and
+// they track as before. (Taken for standing still, it was no keyframe: on freiburg-campus
+// every later scan was searched for at one keyframe, a metre further back each scan, below.)
+TEST(Pipeline, AScanNothingRegistersIsAKeyframeWhereTheMotionModelPutsIt) {
+  sim::SimulationSettings s = sim::preset("office_loop");
+  s.lidar.rate = 1.0;
+  s.lidar.field_of_view_deg = 180.0;
+  s.lidar.beams = 360;
+  s.lidar.range_max = 30.0;
+  s.lidar.motion_distortion = false;
+  s.path.duration = 60.0;
+  sim::SimulatedRun sim = sim::simulate(s);
+  const std::size_t first_lost = 20, after_gap = first_lost + 3;
+  std::mt19937 random(7);
+  std::uniform_real_distribution<double> anywhere(1.0, 15.0);
+  for (std::size_t k = first_lost; k < after_gap; ++k) {
+    std::vector<double>& ranges = sim.scans[k].ranges;
+    for (std::size_t i = 0; i < ranges.size(); ++i)
+      ranges[i] = i % 12 == 0 ? anywhere(random) : ranges[i - 1];
+  }
+  Pipeline pipeline{SlamConfig{}};
+  Trajectory after;
+  for (std::size_t k = 0; k < sim.scans.size(); ++k) {
+    const ScanResult r = pipeline.add_scan(sim.scans[k]);
+    ASSERT_TRUE(r.accepted) << k;
+    if (k >= first_lost && k < after_gap) EXPECT_TRUE(r.motion_only) << k;
+    if (k == after_gap) {
+      EXPECT_TRUE(r.motion_only);
+      EXPECT_TRUE(r.keyframe);
+    }
+    if (k > after_gap) after.push_back(r.timestamp, r.T_world_scan);
+  }
+  const eval::TrackingResult t = eval::tracking(sim.ground_truth, after);
+  EXPECT_LE(t.bad_share, 0.05) << t.bad << " of " << t.pairs << " pairs bad";
+}
+
 TEST(Pipeline, InvalidConfigNamesTheField) {
   SlamConfig config;
   config.window.size = 0;
@@ -401,6 +442,18 @@ eval::TrackingResult front_end_tracking(const std::filesystem::path& log, double
   }
   pipeline.optimize_all();
   return eval::tracking(io::read_trajectory(log), pipeline.trajectory());
+}
+
+// Freiburg's campus, outdoors (keyframes a metre apart, its stamps all 0: taken in order at
+// 10 Hz): at scan 95 a few scans in a row register nowhere, the motion model then predicts no
+// motion, and the next scan, placed at the newest keyframe by the motion model alone, was
+// taken for standing still there. No keyframe after it, every later scan was searched for at
+// that one and the front end never found itself again: 95 % of the pairs bad.
+TEST(PipelineShared, TrackingResumesWhereScansRegisteredNowhere) {
+  A1SLAM_REQUIRE_SHARED(path, "carmen/freiburg-campus-corrected.log.gz");
+  const eval::TrackingResult r = front_end_tracking(path, 0.04, 400);
+  EXPECT_LE(r.bad_share, 0.2) << r.bad << " of " << r.pairs << " pairs bad";
+  RecordProperty("bad_share", std::to_string(r.bad_share));
 }
 
 // No pair's turn more than `max_deg` off the reference's; the largest recorded.

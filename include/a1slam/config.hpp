@@ -88,8 +88,8 @@ void visit_fields(Config& c, Visitor&& v) {
   v("window.keyframe_angle", w.keyframe_angle,
     "rad turned since the last keyframe to make a new one");
   v("window.still_distance", w.still_distance,
-    "m; a scan this close to the newest keyframe (and within still_angle_deg) stands still: it "
-    "keeps its pose, but is no keyframe and its factors are not kept (0 and 0: off)");
+    "m; a scan registered this close to the newest keyframe (and within still_angle_deg) stands "
+    "still: it keeps its pose, but is no keyframe and its factors are not kept (0 and 0: off)");
   v("window.still_angle_deg", w.still_angle_deg, "deg, the same for rotation");
   auto& f = c.factors;
   v("factors.information", f.information,

@@ -232,8 +232,8 @@ class Pipeline {
   /// The newest pose of the current session, if it has one.
   std::optional<std::size_t> last_session_pose() const;
   void solve_window(std::size_t pose);
-  /// Makes the scan a keyframe when it is due; drops its factors (from `first_factor` on) when
-  /// it stands still.
+  /// Makes the scan a keyframe when it is due, or when no registration placed it; drops its
+  /// factors (from `first_factor` on) when it stands still.
   void update_window(std::size_t pose, std::size_t first_factor,
                      std::shared_ptr<const PreparedScan> scan, const Scan& raw, ScanResult* out);
   /// Keeps the keyframe beyond the window when it is due, and searches for its loop closures

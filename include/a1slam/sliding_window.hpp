@@ -17,8 +17,10 @@ struct WindowSettings {
   double keyframe_angle = 0.0;  ///< rad turned since the last keyframe to make a new one
   /// A scan within both of these of the newest keyframe is standing still: it keeps its pose but
   /// is no keyframe, and its factors are not kept (a robot standing still for an hour adds
-  /// nothing but poses). m and deg; 0 and 0: off. Tight: a robot creeping or pausing in its
-  /// gait is not standing (at 1 cm and 0.5° the office run's APE grew from 0.041 to 0.051 m).
+  /// nothing but poses). Not a scan no registration placed (Pipeline: the motion model's guess
+  /// tells nothing of where it is; freiburg-campus from the scans alone lost track for good). m and
+  /// deg; 0 and 0: off. Tight: a robot creeping or pausing in its gait is not standing (at 1 cm and
+  /// 0.5° the office run's APE grew from 0.041 to 0.051 m).
   double still_distance = 0.003;
   double still_angle_deg = 0.2;
 };
