@@ -86,6 +86,8 @@ frontend:
   translation_cost: 0.02  # the same per squared metre moved from the predicted position
   velocity_registrations: 3  # a scan making at least this many skip factors measures the velocity: where every registration of a later one is degenerate (a corridor), its pose follows that velocity along the direction they leave free (0: never)
   max_registration_turn_deg: 45  # deg; a registration turning further from its initial guess slid into another minimum and is not used (180: no bound)
+  agreement_distance: 0.1  # m; choosing between registrations of the window, what counts is how many skip factors put the scan within this ...
+  agreement_angle_deg: 3  # ... and these deg of one another
 
 correlative:
   resolution: 0.05  # m, finest cell of the correlative matcher's likelihood grid
@@ -138,7 +140,8 @@ loop:
   place_confirm_distance: 0.3  # ... m from where the closure and the path put it ...
   place_confirm_angle_deg: 3  # ... and deg
   place_min_degeneracy: 0.01  # 0..1; a place closure less constrained than loop.min_degeneracy but not than this keeps the directions it constrains (a corridor: its heading and side)
-  place_max_turn_per_m: 2  # deg a place closure may turn the estimate per m between the two along the graph (at least loop.angular_window_deg)
+  place_max_turn_per_m: 2  # deg a place closure may turn the estimate per m between the two along the graph (at least loop.angular_window_deg) ...
+  place_max_shift_share: 0.1  # ... nor move it further than its turn's lever over that distance plus this share of it (a corridor's axis left out)
 
 global:
   loop_kernel_width: 3  # sigmas of a loop factor's error at which Dynamic Covariance Scaling starts to weigh it down

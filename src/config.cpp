@@ -92,6 +92,8 @@ void SlamConfig::validate() const {
   require(frontend.velocity_registrations >= 0, "frontend.velocity_registrations", "must be >= 0");
   require(positive(frontend.max_registration_turn_deg), "frontend.max_registration_turn_deg",
           "must be > 0");
+  require(positive(frontend.agreement_distance), "frontend.agreement_distance", "must be > 0");
+  require(positive(frontend.agreement_angle_deg), "frontend.agreement_angle_deg", "must be > 0");
   // The front end's searches: the correlative settings with its costs (checked there).
   a1slam::validate(frontend.search_settings(correlative));
   a1slam::validate(loop);

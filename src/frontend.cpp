@@ -74,8 +74,7 @@ FrontEndResult FrontEnd::register_scan(const Scan& raw, std::shared_ptr<const Pr
       settings_.correlative && !policy_.most_usable(best.registrations)) {
     // Most of the window disagrees with an anchor GICP trusted: the wide search decides.
     FrontEndResult searched = attempt(raw, scan, predicted, Correlative::always);
-    if (policy_.usable(searched.registrations) > policy_.usable(best.registrations))
-      best = std::move(searched);
+    if (agreeing(searched.registrations) > agreeing(best.registrations)) best = std::move(searched);
   }
   if (best.anchor != Anchor::none && !policy_.most_usable(best.registrations)) {
     // Most of the window disagrees with the anchor: it found a wrong minimum. Register the
@@ -86,8 +85,7 @@ FrontEndResult FrontEnd::register_scan(const Scan& raw, std::shared_ptr<const Pr
     plain.registrations = register_window(*scan, predicted.pose, false);
     refuse_implausible(predicted, &plain.registrations);
     plain.correlative = best.correlative;
-    if (policy_.usable(plain.registrations) > policy_.usable(best.registrations))
-      best = std::move(plain);
+    if (agreeing(plain.registrations) > agreeing(best.registrations)) best = std::move(plain);
   }
   std::optional<Eigen::Vector3d> sweep = sweep_correction(best);
   if (!policy_.most_usable(best.registrations) ||
@@ -168,6 +166,16 @@ FrontEndResult FrontEnd::attempt(const Scan& raw, std::shared_ptr<const Prepared
       register_window(*result.scan, result.prediction.pose, anchored.has_value());
   refuse_implausible(predicted, &result.registrations);
   return result;
+}
+
+std::size_t FrontEnd::agreeing(const std::vector<RegistrationResult>& registrations) const {
+  std::vector<SE2> placed;
+  const auto& keyframes = window_.keyframes();
+  for (std::size_t i = 0; i < registrations.size(); ++i)
+    if (policy_.judge(registrations[i]) == RegistrationOutcome::factor)
+      placed.push_back(graph_.pose(keyframes[i].pose) * registrations[i].T_target_source);
+  return most_within(placed, settings_.agreement_distance,
+                     settings_.agreement_angle_deg * kRadPerDeg);
 }
 
 double FrontEnd::since_last_pose(const Scan& raw) const {
@@ -380,7 +388,7 @@ void FrontEnd::try_turn_rates(const Scan& raw, const Prediction& predicted,
   // faster or slower since the last scan, and keep the hypothesis that the most of the window
   // agrees with (on a tie the one nearest the prediction: breaking ties by fitness instead
   // chose wrong turns on the 5 Hz aggressive presets).
-  std::size_t most = policy_.usable(best->registrations);
+  std::size_t most = agreeing(best->registrations);
   for (int k = 1; k <= motion_.turn_rate_steps; ++k) {
     for (const int sign : {1, -1}) {
       const double offset = sign * k * motion_.turn_rate_step;
@@ -388,9 +396,9 @@ void FrontEnd::try_turn_rates(const Scan& raw, const Prediction& predicted,
       trial.twist.z() += offset;
       trial.pose = predicted.pose * SE2(0.0, 0.0, offset * dt);
       FrontEndResult candidate = attempt(raw, prepare(raw, trial), trial, Correlative::never);
-      const std::size_t usable = policy_.usable(candidate.registrations);
-      if (usable <= most) continue;
-      most = usable;
+      const std::size_t agree = agreeing(candidate.registrations);
+      if (agree <= most) continue;
+      most = agree;
       candidate.turn_hypothesis = true;
       candidate.correlative = best->correlative;
       *best = std::move(candidate);

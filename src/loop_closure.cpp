@@ -79,6 +79,7 @@ void validate(const LoopSettings& s) {
   require(positive(s.place_confirm_distance), "place_confirm_distance", "must be > 0");
   require(positive(s.place_confirm_angle_deg), "place_confirm_angle_deg", "must be > 0");
   require(positive(s.place_max_turn_per_m), "place_max_turn_per_m", "must be > 0");
+  require(s.place_max_shift_share >= 0.0, "place_max_shift_share", "must be >= 0");
   require(share(s.place_min_degeneracy), "place_min_degeneracy", "must be in 0..1");
 }
 
@@ -409,6 +410,16 @@ LoopVerdict LoopCloser::verify(const Candidate& candidate, std::size_t newest_po
     const double most =
         std::max(settings_.angular_window_deg, settings_.place_max_turn_per_m * candidate.along);
     if (turn > most * kRadPerDeg) return reject(LoopRejection::implausible);
+    // In the candidate's frame; a corridor's axis, which the closure will not hold, left out.
+    Eigen::Vector2d shift = r.T_target_source.translation() - estimated.translation();
+    if (corridor) {
+      const Eigen::Vector2d axis = r.least_constrained.head<2>().normalized();
+      shift -= axis * axis.dot(shift);
+    }
+    const double lever = 2.0 * std::sin(0.5 * turn);
+    const double most_shift = std::max(settings_.place_linear_window,
+                                       (lever + settings_.place_max_shift_share) * candidate.along);
+    if (shift.norm() > most_shift) return reject(LoopRejection::implausible);
     if (!confirmed(candidate, grid, r.T_target_source)) return reject(LoopRejection::unconfirmed);
   }
   LoopClosure closure;

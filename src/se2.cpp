@@ -1,5 +1,6 @@
 #include "a1slam/se2.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <numbers>
 #include <stdexcept>
@@ -144,6 +145,19 @@ SE2 SE2::interpolate(const SE2& a, const SE2& b, double s) {
 
 bool SE2::is_finite() const {
   return std::isfinite(x_) && std::isfinite(y_) && std::isfinite(theta_);
+}
+
+std::size_t most_within(const std::vector<SE2>& poses, double distance, double angle) {
+  std::size_t most = 0;
+  for (const SE2& centre : poses) {
+    const auto near = [&](const SE2& pose) {
+      const SE2 offset = centre.between(pose);
+      return offset.translation().norm() <= distance && std::abs(offset.theta()) <= angle;
+    };
+    most =
+        std::max(most, static_cast<std::size_t>(std::count_if(poses.begin(), poses.end(), near)));
+  }
+  return most;
 }
 
 }  // namespace a1slam

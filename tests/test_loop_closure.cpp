@@ -546,6 +546,15 @@ TEST(LoopCloser, APlaceSearchFindsWhereTheRobotIsBeyondEveryRadius) {
   EXPECT_FALSE(search_from_far_away(lenient, 0.0, -2.55).closures.empty())
       << "the same closure, allowed to turn that far";
 
+  // Moved 10.4 m after about 33 m along the graph, turned 14°: within the turn's lever over
+  // that distance (8 m) and a tenth of it; with no share for drift without turning, a
+  // look-alike.
+  LoopSettings turned_only;
+  turned_only.place_max_shift_share = 0.0;
+  const PlaceSearch moved = search_from_far_away(turned_only, 0.0);
+  EXPECT_TRUE(moved.closures.empty());
+  EXPECT_GE(moved.stats.rejected.at(LoopRejection::implausible), 1u);
+
   LoopSettings never;
   never.place_search_every = 0.0;
   const PlaceSearch radius_alone = search_from_far_away(never, 0.0);

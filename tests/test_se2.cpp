@@ -133,5 +133,22 @@ TEST(SE2, InterpolateWrapsTheShortWay) {
   expect_near(SE2::interpolate(a, b, 1.0), b);
 }
 
+TEST(SE2, MostWithinCountsTheLargestAgreeingGroup) {
+  EXPECT_EQ(most_within({}, 0.1, 0.05), 0u);
+  // Three within 0.1 m and 3° of the first, four scattered over metres and tens of degrees.
+  const double deg = kRadPerDeg;
+  const std::vector<SE2> poses = {SE2(1.0, 0.0, 25 * deg),    SE2(1.05, 0.02, 26 * deg),
+                                  SE2(0.96, -0.03, 23 * deg), SE2(1.0, 0.5, -19 * deg),
+                                  SE2(2.0, 0.0, -4 * deg),    SE2(0.3, 0.3, 17 * deg),
+                                  SE2(1.0, 0.0, -14 * deg)};
+  EXPECT_EQ(most_within(poses, 0.1, 3 * deg), 3u);
+  EXPECT_EQ(most_within(poses, 0.1, 1.5 * deg), 2u) << "23° is 2° from 25°, 3° from 26°";
+  EXPECT_EQ(most_within(poses, 0.01, 3 * deg), 1u) << "each agrees with itself";
+  // Agreement is in the pose's frame: a turn about a far origin is not a small offset.
+  EXPECT_EQ(most_within({SE2(10.0, 0.0, 0.0), SE2(10.0 * std::cos(deg), 10.0 * std::sin(deg), deg)},
+                        0.1, 3 * deg),
+            1u);
+}
+
 }  // namespace
 }  // namespace a1slam

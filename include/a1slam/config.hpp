@@ -197,6 +197,10 @@ void visit_fields(Config& c, Visitor&& v) {
   v("frontend.max_registration_turn_deg", fe.max_registration_turn_deg,
     "deg; a registration turning further from its initial guess slid into another minimum and is "
     "not used (180: no bound)");
+  v("frontend.agreement_distance", fe.agreement_distance,
+    "m; choosing between registrations of the window, what counts is how many skip factors put "
+    "the scan within this ...");
+  v("frontend.agreement_angle_deg", fe.agreement_angle_deg, "... and these deg of one another");
   auto& cm = c.correlative;
   v("correlative.resolution", cm.resolution,
     "m, finest cell of the correlative matcher's likelihood grid");
@@ -299,7 +303,10 @@ void visit_fields(Config& c, Visitor&& v) {
     "the directions it constrains (a corridor: its heading and side)");
   v("loop.place_max_turn_per_m", l.place_max_turn_per_m,
     "deg a place closure may turn the estimate per m between the two along the graph (at "
-    "least loop.angular_window_deg)");
+    "least loop.angular_window_deg) ...");
+  v("loop.place_max_shift_share", l.place_max_shift_share,
+    "... nor move it further than its turn's lever over that distance plus this share of it (a "
+    "corridor's axis left out)");
   auto& gl = c.global;
   v("global.loop_kernel_width", gl.loop_kernel_width,
     "sigmas of a loop factor's error at which Dynamic Covariance Scaling starts to weigh it down");

@@ -62,6 +62,13 @@ struct FrontEndSettings {
   /// scans alone, every one of the 22 window registrations that turned more than 45° was
   /// wrong against the reference, as were 3 of the 4 that turned 36–45°; 180: no bound.
   double max_registration_turn_deg = 45.0;
+  /// m and deg: where the front end chooses between registrations of the window (from the
+  /// anchor, from the plain prediction, from a turn-rate hypothesis), what counts is how many
+  /// of the skip factors put the scan within these of one another, not how many there are:
+  /// scattered ones agree on no pose. On aces from the scans alone at voxel 0.038, the plain
+  /// prediction's 4 factors, 36° apart, beat the anchor's 1 at the reference's turn.
+  double agreement_distance = 0.1;
+  double agreement_angle_deg = 3.0;
 
   /// The correlative matcher's settings for the front end's searches: `base` with these costs.
   CorrelativeSettings search_settings(const CorrelativeSettings& base) const;
@@ -162,6 +169,9 @@ class FrontEnd {
   /// moves its pose along that registration's least constrained direction to `predicted`'s.
   /// Returns whether it did.
   bool hold_free_direction(const Prediction& predicted, FrontEndResult* result) const;
+  /// The most of the skip factors `registrations` make that put the scan within the agreement
+  /// bounds of one of them.
+  std::size_t agreeing(const std::vector<RegistrationResult>& registrations) const;
   /// Seconds from the graph's last pose to the scan (the graph is not empty).
   double since_last_pose(const Scan& raw) const;
 

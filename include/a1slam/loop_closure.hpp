@@ -104,6 +104,14 @@ struct LoopSettings {
   /// orientation is likelier than drift that fast. From the scans alone on aces a false one
   /// turned 159° after 46 m; fhw's true one turns 126° after 105 m (1: rejected too).
   double place_max_turn_per_m = 2.0;
+  /// ... nor move it further than its turn's lever over that distance (2 sin(turn / 2) × the
+  /// distance: all of the heading's drift at its start) plus this share of the distance, the
+  /// corridor's axis left out of a corridor's closure: a look-alike far away is likelier than
+  /// drift that far with so little turn. From the scans alone on aces a false one (a corridor
+  /// across the building, seen the other way round) moved the estimate 38.5 m after 118 m
+  /// turning it 6.4° (bound 25.1 m); the true ones measured on aces and fhw moved it 15–63 m
+  /// after 67–177 m turning it 22–106°, within a third of their bound.
+  double place_max_shift_share = 0.1;
   /// ... but a place closure down to this degeneracy keeps the directions it constrains (its
   /// factor holds nothing along the least constrained one): a corridor seen again tells the
   /// heading and the side, not where along it. Near candidates are too many to take so (down
@@ -121,7 +129,7 @@ enum class LoopRejection : std::uint8_t {
   poor_fit,     ///< above loop.max_fitness
   degenerate,   ///< below loop.min_degeneracy (a corridor; loop.place_min_degeneracy for a place)
   unconfirmed,  ///< a place closure the keyframe before did not confirm (loop.place_confirm_*)
-  implausible,  ///< a place closure turning the estimate faster than loop.place_max_turn_per_m
+  implausible,  ///< a place closure turning or moving the estimate further than drift could
 };
 const char* to_string(LoopRejection rejection);
 

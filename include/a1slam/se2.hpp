@@ -7,6 +7,8 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cstddef>
+#include <vector>
 
 namespace a1slam {
 
@@ -90,5 +92,9 @@ class SE2 {
   double cos_ = 1.0;
   double sin_ = 0.0;
 };
+
+/// The most of `poses` within `distance` (m) and `angle` (rad) of one of them, itself counted:
+/// how many agree on one pose (0 when there are none).
+std::size_t most_within(const std::vector<SE2>& poses, double distance, double angle);
 
 }  // namespace a1slam
