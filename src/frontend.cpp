@@ -183,9 +183,8 @@ double FrontEnd::since_last_pose(const Scan& raw) const {
 }
 
 bool FrontEnd::trusted(const SE2& registered, const SE2& predicted) const {
-  const SE2 correction = predicted.between(registered);
-  return correction.translation().norm() <= settings_.trusted_correction &&
-         std::abs(correction.theta()) <= settings_.trusted_correction_deg * kRadPerDeg;
+  return predicted.between(registered)
+      .within(settings_.trusted_correction, settings_.trusted_correction_deg * kRadPerDeg);
 }
 
 RegistrationResult FrontEnd::register_newest(const PreparedScan& scan, const SE2& from) const {

@@ -218,8 +218,7 @@ std::vector<LoopClosure> LoopCloser::count(const PoseGraph& graph, const LoopSea
   const auto agreed = [&](const LoopClosure& c) {
     const SE2 off =
         c.factor.measurement.between(graph.pose(c.factor.from).between(graph.pose(c.factor.to)));
-    return off.translation().norm() <= settings_.settled_translation &&
-           std::abs(off.theta()) <= settings_.settled_rotation_deg * kRadPerDeg;
+    return off.within(settings_.settled_translation, settings_.settled_rotation_deg * kRadPerDeg);
   };
   if (!accepted.empty() && std::all_of(accepted.begin(), accepted.end(), agreed))
     travel_at_search_ +=
@@ -244,9 +243,8 @@ bool LoopCloser::confirmed(const Candidate& candidate, const CorrelativeTarget& 
     const CorrelativeMatch m =
         match(place, earlier->points_in(), expected, {0, 1.0});  // the best alone
     if (!m.found) continue;  // it saw nothing of the place: the next one back decides
-    const SE2 off = expected.between(m.T_target_source);
-    return off.translation().norm() <= settings_.place_confirm_distance &&
-           std::abs(off.theta()) <= settings_.place_confirm_angle_deg * kRadPerDeg;
+    return expected.between(m.T_target_source)
+        .within(settings_.place_confirm_distance, settings_.place_confirm_angle_deg * kRadPerDeg);
   }
   return false;
 }

@@ -150,10 +150,7 @@ bool SE2::is_finite() const {
 std::size_t most_within(const std::vector<SE2>& poses, double distance, double angle) {
   std::size_t most = 0;
   for (const SE2& centre : poses) {
-    const auto near = [&](const SE2& pose) {
-      const SE2 offset = centre.between(pose);
-      return offset.translation().norm() <= distance && std::abs(offset.theta()) <= angle;
-    };
+    const auto near = [&](const SE2& pose) { return centre.between(pose).within(distance, angle); };
     most =
         std::max(most, static_cast<std::size_t>(std::count_if(poses.begin(), poses.end(), near)));
   }

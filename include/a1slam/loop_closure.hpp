@@ -110,7 +110,7 @@ struct LoopSettings {
   /// drift that far with so little turn. From the scans alone on aces a false one (a corridor
   /// across the building, seen the other way round) moved the estimate 38.5 m after 118 m
   /// turning it 6.4° (bound 25.1 m); the true ones measured on aces and fhw moved it 15–63 m
-  /// after 67–177 m turning it 22–106°, within a third of their bound.
+  /// after 67–174 m turning it 22–106°, within a third of their bound.
   double place_max_shift_share = 0.1;
   /// ... but a place closure down to this degeneracy keeps the directions it constrains (its
   /// factor holds nothing along the least constrained one): a corridor seen again tells the

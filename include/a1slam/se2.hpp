@@ -7,6 +7,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <cstddef>
 #include <vector>
 
@@ -80,6 +81,10 @@ class SE2 {
   static SE2 interpolate(const SE2& a, const SE2& b, double s);
 
   bool is_finite() const;
+  /// Whether this offset moves at most `distance` (m) and turns at most `angle` (rad).
+  bool within(double distance, double angle) const {
+    return translation().norm() <= distance && std::abs(theta_) <= angle;
+  }
 
  private:
   /// `cos_theta`, `sin_theta` must be those of `theta` (already normalised).
