@@ -117,7 +117,7 @@ loop:
   settled_rotation_deg: 0.25  # ... deg, and this close in rotation
   max_candidates: 2  # candidates verified per search, nearest first
   submap_keyframes: 5  # kept keyframes either side of a candidate rasterised into its submap
-  min_score: 0.5  # 0..1, correlative score a closure needs
+  min_score: 0.5  # 0..1, correlative score a closure needs (and a place closure's confirming keyframe)
   max_ambiguity: 0.9  # a clearly different pose scoring above this share of the best: the closure is rejected
   min_inlier_ratio: 0.5  # share of the scan's points GICP must match in the submap
   max_fitness: 0.04  # m, GICP mean point-to-line distance a closure may have

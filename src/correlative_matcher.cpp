@@ -360,7 +360,8 @@ std::vector<Eigen::Vector2d> thinned(const std::vector<Eigen::Vector2d>& points,
 
 template <class Find>
 CorrelativeMatch run(const CorrelativeTarget& target, const std::vector<Eigen::Vector2d>& source,
-                     const SE2& prior, const RivalSearch& rivals, const Find& find) {
+                     const SE2& prior, const RivalSearch& rivals, double min_score,
+                     const Find& find) {
   const CorrelativeSettings& s = target.settings();
   CorrelativeMatch result;
   result.T_target_source = prior;
@@ -369,7 +370,7 @@ CorrelativeMatch run(const CorrelativeTarget& target, const std::vector<Eigen::V
   Search search(target, points, prior);
   result.angles = search.angles();
   const auto floor = static_cast<std::uint32_t>(
-      std::max(0.0, std::ceil(s.min_score * 255.0 * static_cast<double>(points.size())) - 1.0));
+      std::max(0.0, std::ceil(min_score * 255.0 * static_cast<double>(points.size())) - 1.0));
   const std::optional<Candidate> best = find(search, floor, AnyPose{});
   if (best) {
     result.found = true;
@@ -543,8 +544,9 @@ std::uint8_t CorrelativeTarget::value(int level, int x, int y) const {
 }
 
 CorrelativeMatch match(const CorrelativeTarget& target, const std::vector<Eigen::Vector2d>& source,
-                       const SE2& prior, const RivalSearch& rivals) {
-  return run(target, source, prior, rivals,
+                       const SE2& prior, const RivalSearch& rivals,
+                       std::optional<double> min_score) {
+  return run(target, source, prior, rivals, min_score.value_or(target.settings().min_score),
              [](Search& search, std::uint32_t floor, const auto& allowed) {
                return search.branch_and_bound(floor, allowed);
              });
@@ -553,7 +555,7 @@ CorrelativeMatch match(const CorrelativeTarget& target, const std::vector<Eigen:
 CorrelativeMatch match_exhaustive(const CorrelativeTarget& target,
                                   const std::vector<Eigen::Vector2d>& source, const SE2& prior,
                                   const RivalSearch& rivals) {
-  return run(target, source, prior, rivals,
+  return run(target, source, prior, rivals, target.settings().min_score,
              [](Search& search, std::uint32_t floor, const auto& allowed) {
                return search.exhaustive(floor, allowed);
              });

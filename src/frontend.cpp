@@ -85,7 +85,7 @@ FrontEndResult FrontEnd::register_scan(const Scan& raw, std::shared_ptr<const Pr
     plain.registrations = register_window(*scan, predicted.pose, false);
     refuse_implausible(predicted, &plain.registrations);
     plain.correlative = best.correlative;
-    if (agreeing(plain.registrations) > agreeing(best.registrations)) best = std::move(plain);
+    if (plain_replaces(best, plain.registrations)) best = std::move(plain);
   }
   std::optional<Eigen::Vector3d> sweep = sweep_correction(best);
   if (!policy_.most_usable(best.registrations) ||
@@ -168,13 +168,39 @@ FrontEndResult FrontEnd::attempt(const Scan& raw, std::shared_ptr<const Prepared
   return result;
 }
 
-std::size_t FrontEnd::agreeing(const std::vector<RegistrationResult>& registrations) const {
-  std::vector<SE2> placed;
+bool FrontEnd::plain_replaces(const FrontEndResult& anchored,
+                              const std::vector<RegistrationResult>& plain) const {
+  const std::size_t most = agreeing(plain);
+  if (most <= agreeing(anchored.registrations)) return false;
+  // Where the wide search's anchor makes a factor with the newest keyframe, and the newest's
+  // registration from the plain prediction lands on it too, two ways agree on the pose: the
+  // plain registrations replace the anchored ones only if their largest agreeing group is there.
+  // On fhw (scan 250, in a corridor round a corner) seven older keyframes agreed on a pose
+  // 1.5 m along it, and the closures found later locked the error in.
+  const RegistrationResult& newest = plain.back();
+  if (anchored.anchor != Anchor::correlative ||
+      policy_.judge(anchored.registrations.back()) != RegistrationOutcome::factor ||
+      policy_.judge(newest) != RegistrationOutcome::factor)
+    return true;
+  const SE2& anchor = anchored.prediction.pose;
+  const double distance = settings_.agreement_distance;
+  const double angle = settings_.agreement_angle_deg * kRadPerDeg;
+  const SE2 newest_placed = graph_.pose(window_.keyframes().back().pose) * newest.T_target_source;
+  if (!anchor.between(newest_placed).within(distance, angle)) return true;
+  return count_within(placed(plain), anchor, distance, angle) == most;
+}
+
+std::vector<SE2> FrontEnd::placed(const std::vector<RegistrationResult>& registrations) const {
+  std::vector<SE2> poses;
   const auto& keyframes = window_.keyframes();
   for (std::size_t i = 0; i < registrations.size(); ++i)
     if (policy_.judge(registrations[i]) == RegistrationOutcome::factor)
-      placed.push_back(graph_.pose(keyframes[i].pose) * registrations[i].T_target_source);
-  return most_within(placed, settings_.agreement_distance,
+      poses.push_back(graph_.pose(keyframes[i].pose) * registrations[i].T_target_source);
+  return poses;
+}
+
+std::size_t FrontEnd::agreeing(const std::vector<RegistrationResult>& registrations) const {
+  return most_within(placed(registrations), settings_.agreement_distance,
                      settings_.agreement_angle_deg * kRadPerDeg);
 }
 

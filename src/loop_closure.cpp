@@ -240,8 +240,10 @@ bool LoopCloser::confirmed(const Candidate& candidate, const CorrelativeTarget& 
                            const SE2& T_place_newest) const {
   for (const auto& [earlier, T_newest_earlier] : candidate.earlier) {
     const SE2 expected = T_place_newest * T_newest_earlier;
+    // The best alone, searched where the path puts it, as a near candidate is: a near
+    // closure's score will do.
     const CorrelativeMatch m =
-        match(place, earlier->points_in(), expected, {0, 1.0});  // the best alone
+        match(place, earlier->points_in(), expected, {0, 1.0}, settings_.min_score);
     if (!m.found) continue;  // it saw nothing of the place: the next one back decides
     return expected.between(m.T_target_source)
         .within(settings_.place_confirm_distance, settings_.place_confirm_angle_deg * kRadPerDeg);

@@ -147,13 +147,16 @@ bool SE2::is_finite() const {
   return std::isfinite(x_) && std::isfinite(y_) && std::isfinite(theta_);
 }
 
+std::size_t count_within(const std::vector<SE2>& poses, const SE2& centre, double distance,
+                         double angle) {
+  const auto near = [&](const SE2& pose) { return centre.between(pose).within(distance, angle); };
+  return static_cast<std::size_t>(std::count_if(poses.begin(), poses.end(), near));
+}
+
 std::size_t most_within(const std::vector<SE2>& poses, double distance, double angle) {
   std::size_t most = 0;
-  for (const SE2& centre : poses) {
-    const auto near = [&](const SE2& pose) { return centre.between(pose).within(distance, angle); };
-    most =
-        std::max(most, static_cast<std::size_t>(std::count_if(poses.begin(), poses.end(), near)));
-  }
+  for (const SE2& centre : poses)
+    most = std::max(most, count_within(poses, centre, distance, angle));
   return most;
 }
 

@@ -455,6 +455,8 @@ TEST(LoopCloser, SearchesFurtherFromScansAloneAndNearerAlongClosures) {
 // the corner again, but estimated 10 m away in the bottom corridor, beyond every radius, and
 // turned by `heading_drift` (rad). A place search at every search. With `blind_between`, a
 // keyframe 3.2 m before the newest saw nothing of the place (it faced a cupboard's inside).
+// `people` stand within 1.5 m of the keyframe 3.5 m before the newest when it scans, where the
+// place saw nobody.
 struct PlaceSearch {
   std::vector<LoopClosure> closures;  ///< accepted for the newest
   LoopStats stats;
@@ -462,7 +464,8 @@ struct PlaceSearch {
 const SE2 kCornerPlace(-9.0, 5.0, 0.0);       // the first kept keyframe
 const SE2 kBackAtTheCorner(-8.6, 4.7, 3.05);  // where the newest truly is
 PlaceSearch search_from_far_away(LoopSettings settings, double confirming_error,
-                                 double heading_drift = 0.25, bool blind_between = false) {
+                                 double heading_drift = 0.25, bool blind_between = false,
+                                 int people = 0) {
   if (settings.place_search_every > 0.0) settings.place_search_every = 1.0;  // at every search
   const Parallel parallel;
   LoopCloser closer(settings, {}, {}, {}, 3.0, parallel);
@@ -473,6 +476,13 @@ PlaceSearch search_from_far_away(LoopSettings settings, double confirming_error,
   for (int i = 0; i <= 32; ++i) truth.push_back(kCornerPlace * SE2(0.5 * i, 0.0, 0.0));
   const SE2 confirming = kBackAtTheCorner * SE2(-3.5, 0.0, 0.0);  // came from there
   truth.push_back(confirming);
+  sim::World crowded = office;
+  for (int k = 0; k < people; ++k) {
+    const double bearing = (k + 0.5) / people * 2.6 - 1.3;  // rad, ahead of it
+    const double range = 1.0 + 0.5 * (k % 2);
+    crowded.circles.push_back(
+        {confirming * Eigen::Vector2d(range * std::cos(bearing), range * std::sin(bearing)), 0.2});
+  }
   const std::size_t blind = truth.size();
   if (blind_between) truth.push_back(kBackAtTheCorner * SE2(-3.2, 0.0, 0.0));
   truth.push_back(kBackAtTheCorner);
@@ -494,8 +504,9 @@ PlaceSearch search_from_far_away(LoopSettings settings, double confirming_error,
       skip.measurement = g.pose(pose - 1).between(estimate);
       g.add_factor(skip);
     }
-    const Scan raw =
-        faces_cupboard ? test::static_scan(cupboard, SE2()) : test::static_scan(office, truth[i]);
+    const Scan raw = faces_cupboard ? test::static_scan(cupboard, SE2())
+                     : came_from    ? test::static_scan(crowded, truth[i])
+                                    : test::static_scan(office, truth[i]);
     const auto scan = std::make_shared<const PreparedScan>(preprocess(raw, {}));
     out.closures = closer.add(
         g, pose, scan, std::make_shared<const MapScan>(make_map_scan(raw, scan->points)), pose);
@@ -536,6 +547,19 @@ TEST(LoopCloser, APlaceSearchFindsWhereTheRobotIsBeyondEveryRadius) {
   const PlaceSearch past_blind = search_from_far_away({}, 0.0, 0.25, true);
   EXPECT_FALSE(past_blind.closures.empty());
   EXPECT_TRUE(search_from_far_away({}, 0.6, 0.25, true).closures.empty());
+
+  // People around the keyframe it came from hide part of the place from it: matched where the
+  // path puts it, as a near candidate is, with a near closure's score it confirms; held to a
+  // place's score it sees nothing of the place and nothing before it decides.
+  LoopSettings as_a_place;
+  as_a_place.min_score = as_a_place.place_min_score;
+  EXPECT_FALSE(search_from_far_away(as_a_place, 0.0).closures.empty()) << "nobody in the way";
+  const PlaceSearch crowded = search_from_far_away({}, 0.0, 0.25, false, 6);
+  EXPECT_FALSE(crowded.closures.empty());
+  EXPECT_EQ(crowded.stats.rejected.count(LoopRejection::unconfirmed), 0u);
+  EXPECT_TRUE(search_from_far_away(as_a_place, 0.0, 0.25, false, 6).closures.empty());
+  EXPECT_TRUE(search_from_far_away({}, 0.6, 0.25, false, 6).closures.empty())
+      << "and the path between still has to be right";
 
   // Turned 146° after 33 m along the graph: faster than drift (2°/m), a look-alike.
   const PlaceSearch spun = search_from_far_away({}, 0.0, -2.55);

@@ -258,7 +258,9 @@ TEST(Pipeline, AScanNothingRegistersIsAKeyframeWhereTheMotionModelPutsIt) {
   for (std::size_t k = 0; k < sim.scans.size(); ++k) {
     const ScanResult r = pipeline.add_scan(sim.scans[k]);
     ASSERT_TRUE(r.accepted) << k;
-    if (k >= first_lost && k < after_gap) EXPECT_TRUE(r.motion_only) << k;
+    if (k >= first_lost && k < after_gap) {
+      EXPECT_TRUE(r.motion_only) << k;
+    }
     if (k == after_gap) {
       EXPECT_TRUE(r.motion_only);
       EXPECT_TRUE(r.keyframe);
@@ -501,6 +503,24 @@ TEST(PipelineShared, ACorridorsLengthComesFromItsIsolatedPoints) {
   RecordProperty("largest_translation_error_m", std::to_string(worst.translation_error));
 }
 
+// Fhw's scan at 1334.85 s, turning a corner into a corridor: the wide search and the newest
+// keyframe's registration from the plain prediction put it where the reference does, but
+// every other registration there is degenerate, and from the plain prediction seven older
+// keyframes agreed on a pose 1.5 m along the corridor; theirs replaced the anchored ones (the
+// closures found later locked the error in: 0.59 m APE). Now the two that agree keep it.
+TEST(PipelineShared, TheNewestKeyframeConfirmingTheWideSearchKeepsItsPose) {
+  A1SLAM_REQUIRE_SHARED(path, "carmen/fhw-corrected.log.gz");
+  const auto r = front_end_tracking(path, 0.04, 262);
+  EXPECT_EQ(r.pairs, 261u);
+  std::size_t checked = 0;
+  for (const auto& pair : r.list) {
+    if (pair.t1 < 1320.0) continue;
+    ++checked;
+    EXPECT_LE(pair.translation_error, 0.15) << "m, at " << pair.t1 << " s";
+  }
+  EXPECT_GE(checked, 10u);
+}
+
 // Edmonton's convention centre, from the scans alone: open halls whose far walls hold each
 // registration's rotation better than its translation, and few revisits to mend drift. Its
 // skip factors weighing what each registration measured keep it within 1 m of the reference
@@ -516,7 +536,8 @@ TEST(PipelineShared, AnOpenHallsFarWallsHoldTheRotation) {
 // closures 150 scans later undo. Where the map bends is where the front end was unsure (a
 // weak link: one registration or none); with two registrations weak too, it shifted by 3.5 m
 // at scan 22 (two registrations, both right) and APE was 1.12 m. Elsewhere closures move a
-// step by up to 1.7 m at every voxel size.
+// step by up to 1.7 m at every voxel size. Within 0.3 m (0.18 m) since a corridor's scan the
+// wide search and the newest keyframe agree on keeps its pose (0.59 m before).
 TEST(PipelineShared, ClosuresBendTheMapWhereTheFrontEndWasUnsure) {
   A1SLAM_REQUIRE_SHARED(path, "carmen/fhw-corrected.log.gz");
   const Trajectory reference = io::read_trajectory(path);
@@ -526,7 +547,7 @@ TEST(PipelineShared, ClosuresBendTheMapWhereTheFrontEndWasUnsure) {
   const auto& worst = worst_step(r);
   EXPECT_LE(worst.translation_error, 2.0) << "m, at " << worst.t1 << " s";
   const eval::ApeResult ape = eval::ape(reference, t);
-  EXPECT_LE(ape.translation.rmse, 0.9);
+  EXPECT_LE(ape.translation.rmse, 0.3);
   RecordProperty("ape_rmse", std::to_string(ape.translation.rmse));
 }
 

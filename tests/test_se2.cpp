@@ -144,6 +144,9 @@ TEST(SE2, MostWithinCountsTheLargestAgreeingGroup) {
   EXPECT_EQ(most_within(poses, 0.1, 3 * deg), 3u);
   EXPECT_EQ(most_within(poses, 0.1, 1.5 * deg), 2u) << "23° is 2° from 25°, 3° from 26°";
   EXPECT_EQ(most_within(poses, 0.01, 3 * deg), 1u) << "each agrees with itself";
+  // Around a pose not among them: the three, or none when it is turned away.
+  EXPECT_EQ(count_within(poses, SE2(1.0, 0.0, 24.5 * deg), 0.1, 3 * deg), 3u);
+  EXPECT_EQ(count_within(poses, SE2(1.0, 0.0, 0.0), 0.1, 3 * deg), 0u);
   // Agreement is in the pose's frame: a turn about a far origin is not a small offset.
   EXPECT_EQ(most_within({SE2(10.0, 0.0, 0.0), SE2(10.0 * std::cos(deg), 10.0 * std::sin(deg), deg)},
                         0.1, 3 * deg),

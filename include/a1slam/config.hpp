@@ -253,7 +253,8 @@ void visit_fields(Config& c, Visitor&& v) {
   v("loop.max_candidates", l.max_candidates, "candidates verified per search, nearest first");
   v("loop.submap_keyframes", l.submap_keyframes,
     "kept keyframes either side of a candidate rasterised into its submap");
-  v("loop.min_score", l.min_score, "0..1, correlative score a closure needs");
+  v("loop.min_score", l.min_score,
+    "0..1, correlative score a closure needs (and a place closure's confirming keyframe)");
   v("loop.max_ambiguity", l.max_ambiguity,
     "a clearly different pose scoring above this share of the best: the closure is rejected");
   v("loop.min_inlier_ratio", l.min_inlier_ratio,

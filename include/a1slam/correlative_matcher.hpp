@@ -8,6 +8,7 @@
 #include <Eigen/Core>
 #include <cstdint>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "a1slam/se2.hpp"
@@ -120,8 +121,10 @@ void validate(const CorrelativeSettings& settings);
 /// Searches the window around `prior` = T_target_source for the pose that best lays
 /// `source` (source frame, m) onto the target, by branch and bound: the same best score as
 /// match_exhaustive; and for the clearly different poses after it that `rivals` asks for.
+/// `min_score`, when given, instead of the target's settings': one grid, several bars.
 CorrelativeMatch match(const CorrelativeTarget& target, const std::vector<Eigen::Vector2d>& source,
-                       const SE2& prior, const RivalSearch& rivals = {});
+                       const SE2& prior, const RivalSearch& rivals = {},
+                       std::optional<double> min_score = std::nullopt);
 
 /// The same search scoring every pose of the window at the finest level (for tests and
 /// benchmarks: the reference the branch and bound must equal).

@@ -169,9 +169,16 @@ class FrontEnd {
   /// moves its pose along that registration's least constrained direction to `predicted`'s.
   /// Returns whether it did.
   bool hold_free_direction(const Prediction& predicted, FrontEndResult* result) const;
+  /// Where the skip factors `registrations` would make put the scan.
+  std::vector<SE2> placed(const std::vector<RegistrationResult>& registrations) const;
   /// The most of the skip factors `registrations` make that put the scan within the agreement
   /// bounds of one of them.
   std::size_t agreeing(const std::vector<RegistrationResult>& registrations) const;
+  /// Whether the window's registrations from the plain prediction, `plain`, replace the
+  /// anchored ones of `anchored`: more of them agree, and unless the newest keyframe's
+  /// confirms a correlative anchor, where it says.
+  bool plain_replaces(const FrontEndResult& anchored,
+                      const std::vector<RegistrationResult>& plain) const;
   /// Seconds from the graph's last pose to the scan (the graph is not empty).
   double since_last_pose(const Scan& raw) const;
 

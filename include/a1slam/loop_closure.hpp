@@ -95,7 +95,12 @@ struct LoopSettings {
   /// symmetric office all nine accepted unconfirmed were false). A keyframe that matches the
   /// place nowhere (it looked elsewhere: on fhw, 3 m back, turned 109° away) can neither
   /// confirm nor deny: the next kept one back decides, up to twice this travel. Without that,
-  /// the closure that mends fhw's spin was found or lost by chance.
+  /// the closure that mends fhw's spin was found or lost by chance. A confirming keyframe is
+  /// searched where the path puts it, as a near candidate is, and matches with loop.min_score:
+  /// coming into the place it sees part of it (on fhw, before the spin's mending closure, the
+  /// keyframes 3–6 m back scored 0.37–0.73 within 0.14 m and 1° of where the path put them;
+  /// held to loop.place_min_score none confirmed, and at two voxel sizes in five the closure
+  /// was lost: 9 m APE).
   double place_confirm_travel = 3.0;
   double place_confirm_distance = 0.3;  ///< m
   double place_confirm_angle_deg = 3.0;

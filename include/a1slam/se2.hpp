@@ -98,6 +98,9 @@ class SE2 {
   double sin_ = 0.0;
 };
 
+/// How many of `poses` are within `distance` (m) and `angle` (rad) of `centre`.
+std::size_t count_within(const std::vector<SE2>& poses, const SE2& centre, double distance,
+                         double angle);
 /// The most of `poses` within `distance` (m) and `angle` (rad) of one of them, itself counted:
 /// how many agree on one pose (0 when there are none).
 std::size_t most_within(const std::vector<SE2>& poses, double distance, double angle);
