@@ -170,7 +170,10 @@ FrontEndResult FrontEnd::attempt(const Scan& raw, std::shared_ptr<const Prepared
 
 bool FrontEnd::plain_replaces(const FrontEndResult& anchored,
                               const std::vector<RegistrationResult>& plain) const {
-  const std::size_t most = agreeing(plain);
+  const double distance = settings_.agreement_distance;
+  const double angle = settings_.agreement_angle_deg * kRadPerDeg;
+  const std::vector<SE2> plain_placed = placed(plain);
+  const std::size_t most = most_within(plain_placed, distance, angle);
   if (most <= agreeing(anchored.registrations)) return false;
   // Where the wide search's anchor makes a factor with the newest keyframe, and the newest's
   // registration from the plain prediction lands on it too, two ways agree on the pose: the
@@ -183,11 +186,9 @@ bool FrontEnd::plain_replaces(const FrontEndResult& anchored,
       policy_.judge(newest) != RegistrationOutcome::factor)
     return true;
   const SE2& anchor = anchored.prediction.pose;
-  const double distance = settings_.agreement_distance;
-  const double angle = settings_.agreement_angle_deg * kRadPerDeg;
   const SE2 newest_placed = graph_.pose(window_.keyframes().back().pose) * newest.T_target_source;
   if (!anchor.between(newest_placed).within(distance, angle)) return true;
-  return count_within(placed(plain), anchor, distance, angle) == most;
+  return count_within(plain_placed, anchor, distance, angle) == most;
 }
 
 std::vector<SE2> FrontEnd::placed(const std::vector<RegistrationResult>& registrations) const {
