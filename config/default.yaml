@@ -78,7 +78,7 @@ motion:
 frontend:
   correlative: true  # use the correlative matcher where GICP alone does not hold (failed, or moved further than trusted)
   trusted_correction: 0.3  # m; an anchor registration moving the prediction further is checked by the correlative matcher
-  trusted_correction_deg: 10  # deg, the same for rotation
+  trusted_correction_deg: 10  # deg, the same for rotation (and a scan turned further from a velocity extrapolated is not held to it along a corridor: frontend.velocity_registrations)
   max_ambiguity: 1  # a correlative match whose clearly different rival scores above this share of its score is not used (0..1)
   submap_keyframes: 12  # newest window keyframes rasterised into the correlative matcher's target
   target_gap_fill: 1.5  # m; gaps up to this long along a wall between a keyframe's points are filled in that target (a wall seen at a grazing angle; 0: off)

@@ -119,6 +119,13 @@ bool FrontEnd::hold_free_direction(const Prediction& predicted, FrontEndResult* 
   const SE2 modelled = keyframe_pose.between(predicted.pose);
   const Eigen::Vector3d offset(modelled.x() - registered.x(), modelled.y() - registered.y(),
                                normalize_angle(modelled.theta() - registered.theta()));
+  // A scan turned further from the extrapolated velocity than the prediction is trusted: the
+  // motion changed, and the velocity measured before it says nothing of how far the robot went
+  // (intel, 366.8 s: it slowed to spin in a corridor, and held to its walking speed the spin
+  // was placed 0.8 m on). Odometry measures the step itself, turn or not.
+  if (!predicted.odometry_step &&
+      std::abs(offset.z()) > settings_.trusted_correction_deg * kRadPerDeg)
+    return false;
   const Eigen::Vector3d& free = newest.least_constrained;
   const Eigen::Vector3d held =
       Eigen::Vector3d(registered.x(), registered.y(), registered.theta()) + free * free.dot(offset);

@@ -521,6 +521,23 @@ TEST(PipelineShared, TheNewestKeyframeConfirmingTheWideSearchKeepsItsPose) {
   EXPECT_GE(checked, 10u);
 }
 
+// Intel, 360-395 s, from the scans alone: the robot walks a corridor, slows down, spins on the
+// spot and walks on. The first scan of the spin registers degenerately everywhere; held along
+// the corridor to the walking speed measured before, it was placed 0.8 m on, and the spin and
+// the step out of it with it (1.7 m off). A scan turned further than the prediction is trusted
+// keeps where the wide search and GICP put it: every step within 0.35 m (0.29 m).
+TEST(PipelineShared, AScanThatTurnedWhereTheVelocityDidNotIsNotHeldToIt) {
+  A1SLAM_REQUIRE_SHARED(path, "carmen/intel-corrected.log.gz");
+  const auto r = front_end_tracking(path, 0.04, 115);
+  std::size_t checked = 0;
+  for (const auto& pair : r.list) {
+    if (pair.t1 < 360.0 || pair.t1 > 395.0) continue;
+    ++checked;
+    EXPECT_LE(pair.translation_error, 0.35) << "m, at " << pair.t1 << " s";
+  }
+  EXPECT_GE(checked, 15u);
+}
+
 // Edmonton's convention centre, from the scans alone: open halls whose far walls hold each
 // registration's rotation better than its translation, and few revisits to mend drift. Its
 // skip factors weighing what each registration measured keep it within 1 m of the reference

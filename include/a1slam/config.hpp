@@ -176,7 +176,9 @@ void visit_fields(Config& c, Visitor&& v) {
   v("frontend.trusted_correction", fe.trusted_correction,
     "m; an anchor registration moving the prediction further is checked by the correlative "
     "matcher");
-  v("frontend.trusted_correction_deg", fe.trusted_correction_deg, "deg, the same for rotation");
+  v("frontend.trusted_correction_deg", fe.trusted_correction_deg,
+    "deg, the same for rotation (and a scan turned further from a velocity extrapolated is not "
+    "held to it along a corridor: frontend.velocity_registrations)");
   v("frontend.max_ambiguity", fe.max_ambiguity,
     "a correlative match whose clearly different rival scores above this share of its score is not "
     "used (0..1)");

@@ -166,7 +166,8 @@ class FrontEnd {
   /// with it.
   void deskew_as_measured(const Eigen::Vector3d& correction, FrontEndResult* result) const;
   /// When no registration of `result` makes a factor and the newest keyframe's is degenerate,
-  /// moves its pose along that registration's least constrained direction to `predicted`'s.
+  /// moves its pose along that registration's least constrained direction to `predicted`'s
+  /// (unless the scan turned further than trusted from a prediction odometry did not measure).
   /// Returns whether it did.
   bool hold_free_direction(const Prediction& predicted, FrontEndResult* result) const;
   /// Where the skip factors `registrations` would make put the scan.
