@@ -10,42 +10,21 @@ fields' relative motion is compared with the corrected laser poses': translation
 error (median, 90th percentile, max), the share beyond 0.1 m or 2 deg, and the error as a share
 of the step. This is what motion.odometry_search_* must cover.
 """
-import gzip
 import math
 import sys
 
 import numpy as np
 
-
-def flaser_poses(path):
-    """(timestamp, laser pose, odometry pose) of each FLASER line."""
-    rows = []
-    with gzip.open(path, "rt") if path.endswith(".gz") else open(path) as f:
-        for line in f:
-            fields = line.split()
-            if not fields or fields[0] != "FLASER":
-                continue
-            rest = fields[2 + int(fields[1]):]
-            rows.append((float(rest[6]), [float(x) for x in rest[0:3]],
-                         [float(x) for x in rest[3:6]]))
-    return rows
-
-
-def between(a, b):
-    """Relative pose a^-1 b of (x, y, theta)."""
-    dx, dy = b[0] - a[0], b[1] - a[1]
-    c, s = math.cos(a[2]), math.sin(a[2])
-    turn = math.atan2(math.sin(b[2] - a[2]), math.cos(b[2] - a[2]))
-    return [c * dx + s * dy, -s * dx + c * dy, turn]
+from carmen_log import between, flaser_lines
 
 
 def main():
     if len(sys.argv) != 3:
         sys.exit(__doc__)
-    odometry = flaser_poses(sys.argv[1])
-    reference = {round(t, 4): laser for t, laser, _ in flaser_poses(sys.argv[2])}
+    odometry = [(t, o) for t, _, _, o in flaser_lines(sys.argv[1])]
+    reference = {round(t, 4): laser for t, _, laser, _ in flaser_lines(sys.argv[2])}
     rows = []
-    for (t0, _, o0), (t1, _, o1) in zip(odometry, odometry[1:]):
+    for (t0, o0), (t1, o1) in zip(odometry, odometry[1:]):
         r0, r1 = reference.get(round(t0, 4)), reference.get(round(t1, 4))
         if r0 is None or r1 is None:
             continue

@@ -1,4 +1,4 @@
-#!/usr/bin/env python3
+#!/usr/bin/python3
 """Which relative pose lays a bad pair's two scans closer: ours or the reference's.
 
 `a1slam eval tracking` counts a consecutive pair as bad when its relative motion differs from
@@ -17,29 +17,14 @@ LOG: a CARMEN log whose FLASER poses are the reference; TRAJECTORY: a run's traj
 Standard library only.
 """
 import argparse
-import gzip
 import math
 from collections import defaultdict
+
+from carmen_log import between, flaser_lines
 
 CAP = 0.3  # m: a point further than this from the other scan counts as this far
 CLOSE = 0.05  # m: a point this close matches
 MAX_RANGE = 40.0  # m: beyond it (and at the logs' 80 m "no return") a beam is left out
-
-
-def read_log(path):
-    """{time: (ranges, reference pose)} of the FLASER lines, as a1slam's reader times them."""
-    opener = gzip.open if path.endswith(".gz") else open
-    scans = {}
-    with opener(path, "rt") as f:
-        for line in f:
-            fields = line.split()
-            if not fields or fields[0] != "FLASER":
-                continue
-            n = int(fields[1])
-            ranges = [float(r) for r in fields[2:2 + n]]
-            pose = tuple(float(v) for v in fields[n + 2:n + 5])
-            scans[round(float(fields[n + 8]), 2)] = (ranges, pose)
-    return scans
 
 
 def read_tum(path):
@@ -58,12 +43,6 @@ def points(ranges):
     step = math.pi / (len(ranges) - len(ranges) % 2)
     return [(r * math.cos(-0.5 * math.pi + i * step), r * math.sin(-0.5 * math.pi + i * step))
             for i, r in enumerate(ranges) if 0.05 < r < MAX_RANGE]
-
-
-def between(a, b):
-    dx, dy = b[0] - a[0], b[1] - a[1]
-    c, s = math.cos(a[2]), math.sin(a[2])
-    return (c * dx + s * dy, -s * dx + c * dy, math.remainder(b[2] - a[2], 2 * math.pi))
 
 
 def closeness(target, source, relative):
@@ -93,7 +72,9 @@ def main():
     parser.add_argument("--max-translation", type=float, default=0.1)
     parser.add_argument("--max-rotation-deg", type=float, default=2.0)
     args = parser.parse_args()
-    scans, estimate = read_log(args.log), read_tum(args.trajectory)
+    # {time: (ranges, reference pose)}, times as a1slam's reader has them
+    scans = {round(t, 2): (ranges, laser) for t, ranges, laser, _ in flaser_lines(args.log)}
+    estimate = read_tum(args.trajectory)
     times = sorted(t for t in estimate if t in scans)
     pairs = {"bad": [0, 0], "all": [0, 0]}  # [pairs, laid closer by ours]
     print("t1 -> t2 (s) | error (m, deg) | reference: mean (m), share | ours: mean (m), share")
