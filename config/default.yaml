@@ -82,6 +82,8 @@ frontend:
   max_ambiguity: 1  # a correlative match whose clearly different rival scores above this share of its score is not used (0..1)
   submap_keyframes: 12  # newest window keyframes rasterised into the correlative matcher's target
   target_gap_fill: 1.5  # m; gaps up to this long along a wall between a keyframe's points are filled in that target (a wall seen at a grazing angle; 0: off)
+  normal_balance_weight: 4  # where one surface direction holds normal_balance_share of a scan's points (a corridor), the correlative matcher counts points facing rarer directions (its far end) up to this many times (1: off)
+  normal_balance_share: 0.5  # share of a scan's points (0..1) one surface direction must hold to be balanced so
   turn_cost: 0.05  # correlative score (0..1) taken off per squared radian turned from the prediction: of near-equal matches the least turned wins
   translation_cost: 0.02  # the same per squared metre moved from the predicted position
   velocity_registrations: 3  # a scan making at least this many skip factors measures the velocity: where every registration of a later one is degenerate (a corridor), its pose follows that velocity along the direction they leave free (0: never)

@@ -89,6 +89,10 @@ void SlamConfig::validate() const {
   require(frontend.submap_keyframes >= 1, "frontend.submap_keyframes", "must be >= 1");
   require(frontend.target_gap_fill >= 0.0 && frontend.target_gap_fill <= 10.0,
           "frontend.target_gap_fill", "must be between 0 and 10");
+  require(frontend.normal_balance_weight >= 1 && frontend.normal_balance_weight <= 16,
+          "frontend.normal_balance_weight", "must be between 1 and 16");
+  require(frontend.normal_balance_share >= 0.0 && frontend.normal_balance_share <= 1.0,
+          "frontend.normal_balance_share", "must be in [0, 1]");
   require(frontend.velocity_registrations >= 0, "frontend.velocity_registrations", "must be >= 0");
   require(positive(frontend.max_registration_turn_deg), "frontend.max_registration_turn_deg",
           "must be > 0");

@@ -341,31 +341,37 @@ void nearer_row(std::int16_t* row, const std::vector<double>& dx2, double dy2, d
 }
 
 // One point per square of two cells (the first seen): finer points only repeat what the
-// grid can tell apart, and each costs a lookup per candidate.
-std::vector<Eigen::Vector2d> thinned(const std::vector<Eigen::Vector2d>& points, double cell) {
+// grid can tell apart, and each costs a lookup per candidate. A point that counts several
+// times (`weights`) is repeated: the score stays a mean over the points searched.
+std::vector<Eigen::Vector2d> thinned(const std::vector<Eigen::Vector2d>& points,
+                                     const std::vector<std::uint8_t>& weights, double cell) {
+  if (!weights.empty() && weights.size() != points.size())
+    throw std::invalid_argument("correlative match: " + std::to_string(weights.size()) +
+                                " weights for " + std::to_string(points.size()) + " points");
   std::unordered_set<std::uint64_t> seen;
   seen.reserve(points.size());
   std::vector<Eigen::Vector2d> out;
   out.reserve(points.size());
-  for (const auto& p : points) {
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector2d& p = points[i];
     if (!p.allFinite() || !(p.cwiseAbs().maxCoeff() < 1e6)) continue;
     const auto ix = static_cast<std::int64_t>(std::floor(p.x() / cell));
     const auto iy = static_cast<std::int64_t>(std::floor(p.y() / cell));
     const std::uint64_t key =
         (static_cast<std::uint64_t>(ix) << 32) ^ static_cast<std::uint32_t>(iy);
-    if (seen.insert(key).second) out.push_back(p);
+    if (seen.insert(key).second) out.insert(out.end(), weights.empty() ? 1 : weights[i], p);
   }
   return out;
 }
 
 template <class Find>
 CorrelativeMatch run(const CorrelativeTarget& target, const std::vector<Eigen::Vector2d>& source,
-                     const SE2& prior, const RivalSearch& rivals, double min_score,
-                     const Find& find) {
+                     const std::vector<std::uint8_t>& weights, const SE2& prior,
+                     const RivalSearch& rivals, double min_score, const Find& find) {
   const CorrelativeSettings& s = target.settings();
   CorrelativeMatch result;
   result.T_target_source = prior;
-  const std::vector<Eigen::Vector2d> points = thinned(source, 2.0 * s.resolution);
+  const std::vector<Eigen::Vector2d> points = thinned(source, weights, 2.0 * s.resolution);
   if (points.empty()) return result;
   Search search(target, points, prior);
   result.angles = search.angles();
@@ -544,9 +550,10 @@ std::uint8_t CorrelativeTarget::value(int level, int x, int y) const {
 }
 
 CorrelativeMatch match(const CorrelativeTarget& target, const std::vector<Eigen::Vector2d>& source,
-                       const SE2& prior, const RivalSearch& rivals,
-                       std::optional<double> min_score) {
-  return run(target, source, prior, rivals, min_score.value_or(target.settings().min_score),
+                       const SE2& prior, const RivalSearch& rivals, std::optional<double> min_score,
+                       const std::vector<std::uint8_t>& weights) {
+  return run(target, source, weights, prior, rivals,
+             min_score.value_or(target.settings().min_score),
              [](Search& search, std::uint32_t floor, const auto& allowed) {
                return search.branch_and_bound(floor, allowed);
              });
@@ -554,8 +561,9 @@ CorrelativeMatch match(const CorrelativeTarget& target, const std::vector<Eigen:
 
 CorrelativeMatch match_exhaustive(const CorrelativeTarget& target,
                                   const std::vector<Eigen::Vector2d>& source, const SE2& prior,
-                                  const RivalSearch& rivals) {
-  return run(target, source, prior, rivals, target.settings().min_score,
+                                  const RivalSearch& rivals,
+                                  const std::vector<std::uint8_t>& weights) {
+  return run(target, source, weights, prior, rivals, target.settings().min_score,
              [](Search& search, std::uint32_t floor, const auto& allowed) {
                return search.exhaustive(floor, allowed);
              });

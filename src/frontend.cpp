@@ -313,7 +313,9 @@ std::pair<std::optional<SE2>, CorrelativeOutcome> FrontEnd::correlative_pose(
       if ((q - prior.translation()).norm() <= reach) points.push_back(q);
     }
   }
-  const CorrelativeMatch m = match(CorrelativeTarget(points, window), source, prior);
+  const CorrelativeMatch m = match(
+      CorrelativeTarget(points, window), source, prior, {}, std::nullopt,
+      matching_weights(scan, settings_.normal_balance_weight, settings_.normal_balance_share));
   if (!m.found) return {std::nullopt, CorrelativeOutcome::weak};
   if (m.distinct_score > settings_.max_ambiguity * m.score)
     return {std::nullopt, CorrelativeOutcome::ambiguous};

@@ -7,6 +7,7 @@
 #include <cstdint>
 #include <mutex>
 #include <nanoflann.hpp>
+#include <numbers>
 #include <numeric>
 #include <optional>
 
@@ -403,12 +404,51 @@ TimedPoints timed_points(const Scan& scan, const SweepMotion& motion, double ran
   return out;
 }
 
+// The eigenvector of a point's regularised covariance's least eigenvalue (ε): its surface's
+// normal.
+Eigen::Vector2d surface_normal(const PreparedScan& scan, std::size_t i) {
+  return Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(scan.covariances[i]).eigenvectors().col(0);
+}
+
 }  // namespace
 
 std::vector<Eigen::Vector2d> matching_points(const PreparedScan& scan) {
   std::vector<Eigen::Vector2d> points = scan.points;
   points.insert(points.end(), scan.isolated.begin(), scan.isolated.end());
   return points;
+}
+
+std::vector<std::uint8_t> matching_weights(const PreparedScan& scan, int max_weight,
+                                           double dominant_share) {
+  // Surface directions in 30° bins (a normal and its opposite alike); a direction seen by
+  // fewer than three points may be clutter, and is not weighted up.
+  constexpr std::size_t kBins = 6;
+  constexpr std::size_t kFewest = 3;
+  const std::size_t n = scan.size();
+  if (max_weight <= 1 || n == 0) return {};
+  std::vector<std::size_t> bin(n);
+  std::array<std::size_t, kBins> count{};
+  for (std::size_t i = 0; i < n; ++i) {
+    const Eigen::Vector2d normal = surface_normal(scan, i);
+    const double angle = std::atan2(normal.y(), normal.x());
+    const double folded = angle < 0.0 ? angle + std::numbers::pi : angle;  // [0, π]
+    bin[i] = std::min(kBins - 1, static_cast<std::size_t>(folded / std::numbers::pi * kBins));
+    ++count[bin[i]];
+  }
+  const std::size_t dominant = *std::max_element(count.begin(), count.end());
+  const auto seen = static_cast<std::size_t>(
+      std::count_if(count.begin(), count.end(), [](std::size_t c) { return c >= kFewest; }));
+  if (seen < 2 || static_cast<double>(dominant) < dominant_share * static_cast<double>(n))
+    return {};
+  const double share = static_cast<double>(n) / static_cast<double>(seen);  // each direction's
+  std::vector<std::uint8_t> weights(n + scan.isolated.size(), 1);
+  for (std::size_t i = 0; i < n; ++i) {
+    const std::size_t c = count[bin[i]];
+    if (c < kFewest) continue;
+    const double w = std::round(share / static_cast<double>(c));
+    weights[i] = static_cast<std::uint8_t>(std::clamp(w, 1.0, static_cast<double>(max_weight)));
+  }
+  return weights;
 }
 
 std::vector<Eigen::Vector2d> target_points(const PreparedScan& scan, double spacing,
@@ -423,12 +463,7 @@ std::vector<Eigen::Vector2d> target_points(const PreparedScan& scan, double spac
   std::iota(order.begin(), order.end(), std::size_t{0});
   std::sort(order.begin(), order.end(),
             [&bearing](std::size_t a, std::size_t b) { return bearing[a] < bearing[b]; });
-  const auto normal = [&scan](std::size_t i) -> Eigen::Vector2d {
-    // The eigenvector of the regularised covariance's least eigenvalue (ε: the normal).
-    return Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d>(scan.covariances[i])
-        .eigenvectors()
-        .col(0);
-  };
+  const auto normal = [&scan](std::size_t i) { return surface_normal(scan, i); };
   const double across = std::sin(30.0 * kRadPerDeg);  // the most a surface turns from the gap
   for (std::size_t k = 1; k < n; ++k) {
     const std::size_t a = order[k - 1], b = order[k];

@@ -134,6 +134,38 @@ TEST(Cli, ASimultaneousSparseLogIsTrackedAsItSays) {
   EXPECT_LT(ape["translation_m"]["rmse"].get<double>(), 0.05);
 }
 
+// The same sparse scans for ten minutes round the office's ring of corridors (seed 1): each
+// corridor's far end is a few points among its walls' hundreds, and unbalanced the wide
+// search laid scans where the walls overlapped the window most, a step short (4.4 m APE, 15 %
+// bad pairs); balanced by their surfaces' directions (frontend.normal_balance_weight), the
+// far end holds each corridor's length.
+TEST(Cli, ACorridorsFarEndHoldsItsLength) {
+  test::TempDir dir;
+  const std::string sim = (dir / "sim").string();
+  ASSERT_EQ(cli("simulate --preset office_loop --rate 1 --fov 180 --beams 360 --range-max 30 "
+                "--no-distortion --duration 600 --seed 1 -o " +
+                sim)
+                .code,
+            0);
+  const auto scored = [&](const std::string& name, const std::string& args) {
+    const std::string out = (dir / name).string();
+    const Result run = cli("run " + sim + "/scans.log -q -o " + out + args);
+    EXPECT_EQ(run.code, 0) << run.output;
+    const std::string files = sim + "/ground_truth.tum " + out + "/trajectory.tum --json";
+    return std::pair(
+        nlohmann::json::parse(cli("eval ape " + files).output)["translation_m"]["rmse"]
+            .get<double>(),
+        nlohmann::json::parse(cli("eval tracking " + files).output)["bad_share"].get<double>());
+  };
+  const auto [ape, bad] = scored("balanced", "");
+  EXPECT_LT(ape, 0.5);
+  EXPECT_LT(bad, 0.1);
+  const auto [unbalanced_ape, unbalanced_bad] =
+      scored("unbalanced", " --set frontend.normal_balance_weight=1");
+  EXPECT_GT(unbalanced_ape, 2.0) << "the test would not notice the balance missing";
+  EXPECT_GT(unbalanced_bad, 0.12);
+}
+
 // The room is seen again and again: the points of scans 30 s apart lie on each other, as
 // closely with the estimate as with the ground truth.
 TEST(Cli, MapConsistencyOfARunAndOfTheGroundTruth) {

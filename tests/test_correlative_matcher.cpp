@@ -94,8 +94,11 @@ TEST(CorrelativeMatcher, BranchAndBoundEqualsExhaustiveSearch) {
       const SE2 b(0.3 + 0.1 * seed, -0.2 - 0.15 * seed, 0.1 * seed);
       const auto source = scan_points(room, b, 180, 0.01, 10 + seed);
       const SE2 prior(0.05, 0.1, -0.05);
-      const CorrelativeMatch fast = match(target, source, prior, {3, 0.5});
-      const CorrelativeMatch full = match_exhaustive(target, source, prior, {3, 0.5});
+      // Some points counting several times, as matching_weights makes them.
+      std::vector<std::uint8_t> weights(depth == 3 ? source.size() : 0);
+      for (std::size_t i = 0; i < weights.size(); ++i) weights[i] = 1 + i % 4;
+      const CorrelativeMatch fast = match(target, source, prior, {3, 0.5}, std::nullopt, weights);
+      const CorrelativeMatch full = match_exhaustive(target, source, prior, {3, 0.5}, weights);
       ASSERT_TRUE(fast.found && full.found);
       EXPECT_DOUBLE_EQ(fast.score, full.score) << "depth " << depth << " seed " << seed;
       EXPECT_DOUBLE_EQ(fast.distinct_score, full.distinct_score);
@@ -278,6 +281,7 @@ TEST(CorrelativeMatcher, EmptyAndBadInputNeverCrash) {
   EXPECT_FALSE(match(empty, points, SE2()).found);
   const CorrelativeTarget target(points, settings);
   EXPECT_FALSE(match(target, {}, SE2()).found);
+  EXPECT_THROW(match(target, points, SE2(), {}, std::nullopt, {1, 2}), std::invalid_argument);
   EXPECT_FALSE(match(target, points, SE2(1e12, 0, 0)).found);
   std::vector<Eigen::Vector2d> with_nan = points;
   with_nan.push_back({std::nan(""), 0.0});

@@ -205,5 +205,38 @@ TEST(Preprocess, TargetPointsFillAWallSeenAtAGrazingAngleButNoDepthJump) {
   }
 }
 
+// A corridor's far end is a handful of points among hundreds on its walls: they count more,
+// up to the bound, and the walls once. A room's walls face two directions about equally:
+// nothing counts more than once.
+TEST(Preprocess, MatchingWeightsBalanceACorridorsFarEndAgainstItsWalls) {
+  sim::World corridor;
+  corridor.add_box({-3.0, -1.0}, {12.0, 1.0});
+  const PreparedScan p = preprocess(test::static_scan(corridor, SE2(), 720, 0.0, 30.0), {});
+  const std::vector<std::uint8_t> weights = matching_weights(p, 4, 0.5);
+  ASSERT_EQ(weights.size(), matching_points(p).size());
+  std::size_t end_points = 0, wall_points = 0;
+  for (std::size_t i = 0; i < p.size(); ++i) {
+    const bool far_end = p.points[i].x() > 11.9;
+    const bool wall = std::abs(std::abs(p.points[i].y()) - 1.0) < 0.01 && p.points[i].x() < 11.0;
+    if (far_end) {
+      ++end_points;
+      EXPECT_GT(weights[i], 1) << p.points[i].transpose();
+      EXPECT_LE(weights[i], 4);
+    }
+    if (wall) {
+      ++wall_points;
+      EXPECT_EQ(weights[i], 1) << p.points[i].transpose();
+    }
+  }
+  EXPECT_GE(end_points, 10u);
+  EXPECT_GT(wall_points, 10 * end_points);
+  EXPECT_TRUE(matching_weights(p, 1, 0.5).empty());  // 1: off
+
+  sim::World room;
+  room.add_box({-4.0, -4.0}, {4.0, 4.0});
+  const PreparedScan q = preprocess(test::static_scan(room, SE2(0.3, -0.2, 0.0), 720), {});
+  for (const std::uint8_t w : matching_weights(q, 4, 0.5)) EXPECT_EQ(w, 1);
+}
+
 }  // namespace
 }  // namespace a1slam

@@ -16,6 +16,26 @@ def flaser_lines(path):
                    [float(x) for x in rest[0:3]], [float(x) for x in rest[3:6]])
 
 
+def read_tum(path):
+    """{timestamp rounded to 10 ms: (x, y, theta)} of a TUM trajectory."""
+    poses = {}
+    with open(path) as f:
+        for line in f:
+            if line.startswith("#") or not line.strip():
+                continue
+            t, x, y, _, qx, qy, qz, qw = map(float, line.split())
+            poses[round(t, 2)] = (x, y, 2.0 * math.atan2(qz, qw))
+    return poses
+
+
+def scan_points(ranges, max_range):
+    """A FLASER scan's points (x, y) in the laser frame, beams between 0.05 m and max_range."""
+    # 180 or 181 beams over 180 degrees are 1 degree apart, 360 or 361 half a degree.
+    step = math.pi / (len(ranges) - len(ranges) % 2)
+    return [(r * math.cos(-0.5 * math.pi + i * step), r * math.sin(-0.5 * math.pi + i * step))
+            for i, r in enumerate(ranges) if 0.05 < r < max_range]
+
+
 def between(a, b):
     """Relative pose a^-1 b of (x, y, theta)."""
     dx, dy = b[0] - a[0], b[1] - a[1]

@@ -20,29 +20,11 @@ import argparse
 import math
 from collections import defaultdict
 
-from carmen_log import between, flaser_lines
+from carmen_log import between, flaser_lines, read_tum, scan_points
 
 CAP = 0.3  # m: a point further than this from the other scan counts as this far
 CLOSE = 0.05  # m: a point this close matches
 MAX_RANGE = 40.0  # m: beyond it (and at the logs' 80 m "no return") a beam is left out
-
-
-def read_tum(path):
-    poses = {}
-    with open(path) as f:
-        for line in f:
-            if line.startswith("#") or not line.strip():
-                continue
-            t, x, y, _, qx, qy, qz, qw = map(float, line.split())
-            poses[round(t, 2)] = (x, y, 2.0 * math.atan2(qz, qw))
-    return poses
-
-
-def points(ranges):
-    # 180 or 181 beams over 180 degrees are 1 degree apart, 360 or 361 half a degree.
-    step = math.pi / (len(ranges) - len(ranges) % 2)
-    return [(r * math.cos(-0.5 * math.pi + i * step), r * math.sin(-0.5 * math.pi + i * step))
-            for i, r in enumerate(ranges) if 0.05 < r < MAX_RANGE]
 
 
 def closeness(target, source, relative):
@@ -79,7 +61,7 @@ def main():
     pairs = {"bad": [0, 0], "all": [0, 0]}  # [pairs, laid closer by ours]
     print("t1 -> t2 (s) | error (m, deg) | reference: mean (m), share | ours: mean (m), share")
     for t1, t2 in zip(times, times[1:]):
-        target, source = points(scans[t1][0]), points(scans[t2][0])
+        target, source = scan_points(scans[t1][0], MAX_RANGE), scan_points(scans[t2][0], MAX_RANGE)
         if not target or not source:
             continue
         ref = between(scans[t1][1], scans[t2][1])

@@ -187,6 +187,12 @@ void visit_fields(Config& c, Visitor&& v) {
   v("frontend.target_gap_fill", fe.target_gap_fill,
     "m; gaps up to this long along a wall between a keyframe's points are filled in that target (a "
     "wall seen at a grazing angle; 0: off)");
+  v("frontend.normal_balance_weight", fe.normal_balance_weight,
+    "where one surface direction holds normal_balance_share of a scan's points (a corridor), the "
+    "correlative matcher counts points facing rarer directions (its far end) up to this many "
+    "times (1: off)");
+  v("frontend.normal_balance_share", fe.normal_balance_share,
+    "share of a scan's points (0..1) one surface direction must hold to be balanced so");
   v("frontend.turn_cost", fe.turn_cost,
     "correlative score (0..1) taken off per squared radian turned from the prediction: of "
     "near-equal matches the least turned wins");

@@ -122,14 +122,18 @@ void validate(const CorrelativeSettings& settings);
 /// `source` (source frame, m) onto the target, by branch and bound: the same best score as
 /// match_exhaustive; and for the clearly different poses after it that `rivals` asks for.
 /// `min_score`, when given, instead of the target's settings': one grid, several bars.
+/// `weights`, when given (one per source point, e.g. matching_weights), is how many times each
+/// point counts in the score's mean. Throws std::invalid_argument when their sizes differ.
 CorrelativeMatch match(const CorrelativeTarget& target, const std::vector<Eigen::Vector2d>& source,
                        const SE2& prior, const RivalSearch& rivals = {},
-                       std::optional<double> min_score = std::nullopt);
+                       std::optional<double> min_score = std::nullopt,
+                       const std::vector<std::uint8_t>& weights = {});
 
 /// The same search scoring every pose of the window at the finest level (for tests and
 /// benchmarks: the reference the branch and bound must equal).
 CorrelativeMatch match_exhaustive(const CorrelativeTarget& target,
                                   const std::vector<Eigen::Vector2d>& source, const SE2& prior,
-                                  const RivalSearch& rivals = {});
+                                  const RivalSearch& rivals = {},
+                                  const std::vector<std::uint8_t>& weights = {});
 
 }  // namespace a1slam

@@ -40,6 +40,15 @@ struct FrontEndSettings {
   /// (tools/carmen_perturbed.sh), with the isolated points: median APE aces 3.55 -> 0.30 m,
   /// intel 0.32 -> 0.26, acapulco 0.42 -> 0.31, fhw 0.31 -> 0.61 (docs/results.md).
   double target_gap_fill = 1.5;
+  /// Normal-space balancing of the scan's points in the matcher (matching_weights): where
+  /// one surface direction holds at least normal_balance_share of them (a corridor), points
+  /// facing rarer directions count up to this many times (1: off). The simulated
+  /// CARMEN-like office (a scan a second round its ring of corridors, seed 1): 4.36 -> 0.18 m
+  /// APE, 15.0 -> 6.8 % bad pairs; over five voxel sizes the CARMEN logs' median APE within
+  /// 0.03 m of before (acapulco 0.24 -> 0.22, edmonton 0.77 -> 0.80). 8 lost intel at two
+  /// sizes (0.36 m); balancing every scan, not only corridors', fhw (0.27 -> 0.38 m).
+  int normal_balance_weight = 4;
+  double normal_balance_share = 0.5;  ///< 0..1, see normal_balance_weight
   /// Score the correlative matcher takes off per squared radian turned from the prediction:
   /// of near-equal matches (look-alike rooms a quarter turn apart) the least turned wins,
   /// while small turns cost next to nothing (15°: 0.003, 90°: 0.12). Intel from scans alone

@@ -107,6 +107,17 @@ PreparedScan redeskew(const PreparedScan& prepared, const SweepMotion& after);
 /// the isolated ones.
 std::vector<Eigen::Vector2d> matching_points(const PreparedScan& scan);
 
+/// How many times each of matching_points(scan) counts in a correlative match: normal-space
+/// balancing (as Rusinkiewicz and Levoy's normal-space sampling for ICP). Where one direction
+/// of surface holds at least `dominant_share` of the points with a covariance (a corridor's
+/// two walls), points whose surfaces face a rarer direction (the corridor's far end, a door
+/// jamb) count up to `max_weight` times, so that each direction weighs about alike; every
+/// other point, and every point of a scan without such a direction, counts once. Empty when
+/// nothing counts more than once. Unbalanced, a corridor's few end-wall points are outvoted by
+/// the overlap of its side walls, which is largest for the shortest step.
+std::vector<std::uint8_t> matching_weights(const PreparedScan& scan, int max_weight,
+                                           double dominant_share);
+
 /// The points a correlative target is rasterised from: matching_points, and points every
 /// `spacing` along each gap of up to `max_gap` between two points neighbouring in bearing
 /// (from the sensor) whose surfaces (covariances) both run within 30° of the line between
