@@ -463,7 +463,6 @@ std::vector<Eigen::Vector2d> target_points(const PreparedScan& scan, double spac
   std::iota(order.begin(), order.end(), std::size_t{0});
   std::sort(order.begin(), order.end(),
             [&bearing](std::size_t a, std::size_t b) { return bearing[a] < bearing[b]; });
-  const auto normal = [&scan](std::size_t i) { return surface_normal(scan, i); };
   const double across = std::sin(30.0 * kRadPerDeg);  // the most a surface turns from the gap
   for (std::size_t k = 1; k < n; ++k) {
     const std::size_t a = order[k - 1], b = order[k];
@@ -471,7 +470,8 @@ std::vector<Eigen::Vector2d> target_points(const PreparedScan& scan, double spac
     const double length = gap.norm();
     if (length <= spacing || length > max_gap) continue;
     const Eigen::Vector2d along = gap / length;
-    if (std::abs(normal(a).dot(along)) > across || std::abs(normal(b).dot(along)) > across)
+    if (std::abs(surface_normal(scan, a).dot(along)) > across ||
+        std::abs(surface_normal(scan, b).dot(along)) > across)
       continue;
     const int steps = static_cast<int>(std::ceil(length / spacing));
     for (int s = 1; s < steps; ++s) points.push_back(scan.points[a] + gap * (double(s) / steps));

@@ -61,7 +61,8 @@ def main():
     pairs = {"bad": [0, 0], "all": [0, 0]}  # [pairs, laid closer by ours]
     print("t1 -> t2 (s) | error (m, deg) | reference: mean (m), share | ours: mean (m), share")
     for t1, t2 in zip(times, times[1:]):
-        target, source = scan_points(scans[t1][0], MAX_RANGE), scan_points(scans[t2][0], MAX_RANGE)
+        target = scan_points(scans[t1][0], MAX_RANGE)
+        source = scan_points(scans[t2][0], MAX_RANGE)
         if not target or not source:
             continue
         ref = between(scans[t1][1], scans[t2][1])

@@ -54,9 +54,12 @@ def main():
     bounds = [-math.inf] + edges + [math.inf]
     for stretch in sorted(sums):
         c, s, n = sums[stretch]
-        print(f"{bounds[stretch]:g} to {bounds[stretch + 1]:g} s: walls at "
-              f"{math.degrees(math.atan2(s, c)) / 4.0:6.2f} deg (strength {math.hypot(c, s) / n:.2f}, "
-              f"{n} pieces)")
+        span = f"{bounds[stretch]:g} to {bounds[stretch + 1]:g} s"
+        if n == 0:
+            print(f"{span}: no surface pieces")
+            continue
+        print(f"{span}: walls at {math.degrees(math.atan2(s, c)) / 4.0:6.2f} deg "
+              f"(strength {math.hypot(c, s) / n:.2f}, {n} pieces)")
 
 
 if __name__ == "__main__":
