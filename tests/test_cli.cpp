@@ -134,12 +134,32 @@ TEST(Cli, ASimultaneousSparseLogIsTrackedAsItSays) {
   EXPECT_LT(ape["translation_m"]["rmse"].get<double>(), 0.05);
 }
 
-// The same sparse scans for ten minutes round the office's ring of corridors (seed 1): each
-// corridor's far end is a few points among its walls' hundreds, and unbalanced the wide
-// search laid scans where the walls overlapped the window most, a step short (4.4 m APE, 15 %
-// bad pairs); balanced by their surfaces' directions (frontend.normal_balance_weight), the
-// far end holds each corridor's length.
-TEST(Cli, ACorridorsFarEndHoldsItsLength) {
+// Ten minutes of sparse scans round the office's ring of corridors, from a wheeled robot (no
+// gait): every step within the bounds (measured: 0.0081 m APE, none of 599 pairs bad; the same
+// on seeds 1-6).
+TEST(Cli, ASparseLogRoundTheOfficeIsTracked) {
+  test::TempDir dir;
+  const std::string sim = (dir / "sim").string(), out = (dir / "out").string();
+  ASSERT_EQ(cli("simulate --preset office_loop --rate 1 --fov 180 --beams 360 --range-max 30 "
+                "--no-distortion --no-gait --duration 600 --seed 3 -o " +
+                sim)
+                .code,
+            0);
+  const Result run = cli("run " + sim + "/scans.log -q -o " + out);
+  ASSERT_EQ(run.code, 0) << run.output;
+  const std::string files = sim + "/ground_truth.tum " + out + "/trajectory.tum --json";
+  const auto ape = nlohmann::json::parse(cli("eval ape " + files).output);
+  EXPECT_LT(ape["translation_m"]["rmse"].get<double>(), 0.03);
+  const auto tracking = nlohmann::json::parse(cli("eval tracking " + files).output);
+  EXPECT_EQ(tracking["bad"].get<int>(), 0);
+}
+
+// The same with the A1's gait (seed 1): its pitch, sampled once a second, tilts every scan
+// alike, and the floor shows as a wall 10-11 m ahead that moves with the robot. Unbalanced,
+// that line outvotes the corridors' pillars and door jambs in the wide search (4.4 m APE, 15 %
+// bad pairs, steps lost whole); balanced by their surfaces' directions
+// (frontend.normal_balance_weight), the pillars, facing every way, hold each step.
+TEST(Cli, ACorridorsPillarsOutvoteAFloorLineMovingWithTheRobot) {
   test::TempDir dir;
   const std::string sim = (dir / "sim").string();
   ASSERT_EQ(cli("simulate --preset office_loop --rate 1 --fov 180 --beams 360 --range-max 30 "

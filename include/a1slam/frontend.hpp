@@ -42,10 +42,12 @@ struct FrontEndSettings {
   double target_gap_fill = 1.5;
   /// Normal-space balancing of the scan's points in the matcher (matching_weights): where
   /// one surface direction holds at least normal_balance_share of them (a corridor), points
-  /// facing rarer directions count up to this many times (1: off). The simulated
-  /// CARMEN-like office (a scan a second round its ring of corridors, seed 1): 4.36 -> 0.18 m
-  /// APE, 15.0 -> 6.8 % bad pairs; over five voxel sizes the CARMEN logs' median APE within
-  /// 0.03 m of before (acapulco 0.24 -> 0.22, edmonton 0.77 -> 0.80). 8 lost intel at two
+  /// facing rarer directions count up to this many times (1: off). The simulated office at a
+  /// scan a second with the A1's gait (seed 1, where the pitch tilts every scan alike and the
+  /// floor shows as a wall ~11 m ahead that moves with the robot): its pillars outvote that
+  /// line, 4.36 -> 0.18 m APE, 15.0 -> 6.8 % bad pairs (seed 3, whose floor line lies in the
+  /// rarer direction itself, still stalls); over five voxel sizes the CARMEN logs' median APE
+  /// within 0.03 m of before (acapulco 0.24 -> 0.22, edmonton 0.77 -> 0.80). 8 lost intel at two
   /// sizes (0.36 m); balancing every scan, not only corridors', fhw (0.27 -> 0.38 m).
   int normal_balance_weight = 4;
   double normal_balance_share = 0.5;  ///< 0..1, see normal_balance_weight

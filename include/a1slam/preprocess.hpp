@@ -113,8 +113,8 @@ std::vector<Eigen::Vector2d> matching_points(const PreparedScan& scan);
 /// two walls), points whose surfaces face a rarer direction (the corridor's far end, a door
 /// jamb) count up to `max_weight` times, so that each direction weighs about alike; every
 /// other point, and every point of a scan without such a direction, counts once. Empty when
-/// nothing counts more than once. Unbalanced, a corridor's few end-wall points are outvoted by
-/// the overlap of its side walls, which is largest for the shortest step.
+/// nothing counts more than once. Unbalanced, a corridor's few points that fix its length (a
+/// pillar, a door jamb, its far end) are outvoted by its side walls, which fix nothing along it.
 std::vector<std::uint8_t> matching_weights(const PreparedScan& scan, int max_weight,
                                            double dominant_share);
 
