@@ -157,6 +157,54 @@ TEST(Localization, AKidnappingIsDetectedAndRecoveredWithinTenScans) {
   EXPECT_EQ(localizer.stats().searches, 1u);  // the first search after the loss found it
 }
 
+// The lidar blinded for two seconds (20 scans with no return): tracking is lost. With odometry
+// the pose is dead-reckoned meanwhile, and the first scan that sees again is tracked where it
+// reckoned to, between two whole-map searches; without odometry that scan waits for the next
+// search.
+TEST(Localization, WithOdometryALossIsTakenUpWhereItDeadReckonedTo) {
+  const MappedWorld& mapped = mocap_room_map();
+  sim::SimulatedRun run = sim::simulate(sim::preset("a1_2"));
+  const std::size_t blind_from = 50, blind_to = 70;
+  for (std::size_t i = blind_from; i < blind_to; ++i)
+    std::fill(run.scans[i].ranges.begin(), run.scans[i].ranges.end(), 0.0);
+  const double moved = (run.ground_truth[blind_to].pose.translation() -
+                        run.ground_truth[blind_from - 1].pose.translation())
+                           .norm();
+  ASSERT_GT(moved, 0.3);
+  const SE2 start = mapped.T_world_map.inverse() * run.ground_truth[0].pose;
+  const auto error = [&](const LocalizationResult& r) {
+    return ((mapped.T_world_map * r.pose).translation() -
+            run.ground_truth.interpolate(r.time)->translation())
+        .norm();
+  };
+  SlamConfig config;
+  config.motion.use_odometry = true;
+  Localizer with_odometry(mapped.map, config, start);
+  double max_error_after = 0.0;
+  for (std::size_t i = 0; i < run.scans.size(); ++i) {
+    const LocalizationResult r = with_odometry.add_scan(run.scans[i], run.odometry[i].pose);
+    if (i < blind_from) {
+      ASSERT_EQ(r.status, LocalizationStatus::tracked) << i;
+    } else if (i < blind_to) {
+      ASSERT_NE(r.status, LocalizationStatus::tracked) << i;
+    } else {
+      ASSERT_EQ(r.status, LocalizationStatus::tracked) << i;
+      EXPECT_FALSE(r.searched) << i;
+      max_error_after = std::max(max_error_after, error(r));
+    }
+  }
+  fmt::print("blinded over {:.2f} m; max error after {:.4f} m\n", moved, max_error_after);
+  EXPECT_LT(max_error_after, 0.03);
+  EXPECT_EQ(with_odometry.stats().relocalized, 1u);
+  EXPECT_EQ(with_odometry.stats().found, 0u);  // no search placed it
+
+  Localizer without(mapped.map, SlamConfig{}, start);
+  for (std::size_t i = 0; i <= blind_to; ++i) {
+    const LocalizationResult r = without.add_scan(run.scans[i]);
+    if (i == blind_to) EXPECT_EQ(r.status, LocalizationStatus::lost);
+  }
+}
+
 // The office's corridor ring, where a single scan rarely tells one stretch of corridor from
 // another: from an unknown start at five places around the ring, the search's best pose and
 // its rival are followed until one matches the scan clearly better.
@@ -200,10 +248,10 @@ TEST(Localization, ScansOfAnotherWorldAreNeverFound) {
 
 // Intel's log with its noisy odometry split at its middle scan: the first half mapped, the
 // second localized in it, odometry predicting both. Of the second half's scans within 1 m of
-// the first half's reference path, at least 70 % are localized within 0.1 m of the
-// reference, placed through the first half's alignment: 80 % (176 of 220). With a submap of
-// the 6 keyframes nearest the prediction 52 %: these scans, a metre or more apart, see
-// further than those.
+// the first half's reference path, at least 80 % are localized within 0.1 m of the
+// reference, placed through the first half's alignment: 88 % (194 of 220; 80 % before a loss
+// was taken up where the odometry dead-reckoned to). With a submap of the 6 keyframes nearest
+// the prediction 52 %: these scans, a metre or more apart, see further than those.
 TEST(LocalizationShared, ARealLogsSecondHalfIsLocalizedInItsFirst) {
   A1SLAM_REQUIRE_SHARED(path, "carmen/intel-noisyodom.log.gz");
   A1SLAM_REQUIRE_SHARED(reference_path, "carmen/intel-corrected.log.gz");
@@ -236,7 +284,7 @@ TEST(LocalizationShared, ARealLogsSecondHalfIsLocalizedInItsFirst) {
     if (((T_reference_map * r.pose).translation() - truth->translation()).norm() <= 0.1) ++within;
   }
   EXPECT_GT(near, 150u);
-  EXPECT_GE(static_cast<double>(within), 0.7 * static_cast<double>(near))
+  EXPECT_GE(static_cast<double>(within), 0.8 * static_cast<double>(near))
       << within << " of " << near << " scans near the first half's path within 0.1 m";
   RecordProperty("share_within_0_1_m",
                  std::to_string(static_cast<double>(within) / static_cast<double>(near)));

@@ -82,7 +82,9 @@ struct LocalizationMap {
 };
 
 enum class LocalizationStatus : std::uint8_t {
-  tracked,    ///< registered against the saved keyframes near the prediction
+  /// registered against the saved keyframes near the prediction (while lost, with odometry:
+  /// near the pose dead-reckoned from the last one placed)
+  tracked,
   found,      ///< placed by a search of the whole map (the start, or after tracking was lost)
   predicted,  ///< registration failed: the motion model's pose
   lost,       ///< no pose: the whole-map search found nothing certain (or did not run)
@@ -103,8 +105,10 @@ struct LocalizationResult {
 /// Counts over a localization run.
 struct LocalizationStats {
   std::size_t scans = 0, tracked = 0, found = 0, predicted = 0, lost = 0, skipped = 0;
-  std::size_t searches = 0;     ///< whole-map searches run
-  std::size_t relocalized = 0;  ///< found again after tracking had been lost (kidnappings)
+  std::size_t searches = 0;  ///< whole-map searches run
+  /// placed again after tracking had been lost (kidnappings): by a search, or with odometry
+  /// registered where it dead-reckoned to
+  std::size_t relocalized = 0;
 };
 
 class Localizer {
@@ -144,6 +148,13 @@ class Localizer {
   /// `searched`: the scan as the search saw it (not deskewed), for the hypotheses it made.
   std::optional<RegistrationResult> follow_hypotheses(const Scan& scan,
                                                       const PreparedScan& searched);
+  /// The scan deskewed by `prediction`'s twist and registered near its pose (again as
+  /// measured, when good); `result`'s registration set when there is one.
+  std::optional<RegistrationResult> register_predicted(const Scan& scan,
+                                                       const Prediction& prediction,
+                                                       LocalizationResult* result);
+  /// Placed again after a loss (a search's match, or a dead-reckoned registration).
+  void regained();
   bool good(const std::optional<RegistrationResult>& registration) const;
   void remember(double time, const SE2& pose, const std::optional<SE2>& odometry, bool registered);
   void count(LocalizationStatus status);
