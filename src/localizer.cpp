@@ -150,7 +150,8 @@ Localizer::Localizer(LocalizationMap map, const SlamConfig& config, std::optiona
       gicp_(config.gicp),
       parallel_(config.threads),
       motion_(config.motion, config.prior),
-      max_gap_(config.motion.max_gap) {
+      max_gap_(config.motion.max_gap),
+      use_odometry_(config.motion.use_odometry) {
   config.validate();
   if (map_.size() == 0) throw std::invalid_argument("the map to localize in has no keyframes");
   // The whole map as one correlative target, searched around its centre far enough to
@@ -350,8 +351,11 @@ std::optional<RegistrationResult> Localizer::follow_hypotheses(const Scan& scan,
   return std::nullopt;  // truly ambiguous, or no close match: searched again
 }
 
-LocalizationResult Localizer::add_scan(const Scan& scan, const std::optional<SE2>& odometry) {
+LocalizationResult Localizer::add_scan(const Scan& scan, const std::optional<SE2>& given) {
   const auto start = std::chrono::steady_clock::now();
+  // As in mapping, a log's odometry only when asked for: a corrected CARMEN log's odometry
+  // fields are its reference poses.
+  const std::optional<SE2> odometry = use_odometry_ ? given : std::nullopt;
   LocalizationResult result;
   result.time = scan.timestamp;
   if (!std::isfinite(scan.timestamp) ||

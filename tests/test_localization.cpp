@@ -160,7 +160,8 @@ TEST(Localization, AKidnappingIsDetectedAndRecoveredWithinTenScans) {
 // The lidar blinded for two seconds (20 scans with no return): tracking is lost. With odometry
 // the pose is dead-reckoned meanwhile, and the first scan that sees again is tracked where it
 // reckoned to, between two whole-map searches; without odometry that scan waits for the next
-// search.
+// search. Without motion.use_odometry the odometry given is ignored (here one walking off at
+// 5 m/s: a corrected CARMEN log's odometry is its reference).
 TEST(Localization, WithOdometryALossIsTakenUpWhereItDeadReckonedTo) {
   const MappedWorld& mapped = mocap_room_map();
   sim::SimulatedRun run = sim::simulate(sim::preset("a1_2"));
@@ -200,8 +201,13 @@ TEST(Localization, WithOdometryALossIsTakenUpWhereItDeadReckonedTo) {
 
   Localizer without(mapped.map, SlamConfig{}, start);
   for (std::size_t i = 0; i <= blind_to; ++i) {
-    const LocalizationResult r = without.add_scan(run.scans[i]);
-    if (i == blind_to) EXPECT_EQ(r.status, LocalizationStatus::lost);
+    const SE2 walking_off(0.5 * static_cast<double>(i), 0.0, 0.0);
+    const LocalizationResult r = without.add_scan(run.scans[i], walking_off);
+    if (i < blind_from) {
+      ASSERT_EQ(r.status, LocalizationStatus::tracked) << i;
+    } else if (i == blind_to) {
+      EXPECT_EQ(r.status, LocalizationStatus::lost);
+    }
   }
 }
 

@@ -120,7 +120,8 @@ class Localizer {
             std::optional<SE2> initial = std::nullopt);
   ~Localizer();
 
-  /// Localizes one scan; `odometry` as for Pipeline::add_scan (used with motion.use_odometry).
+  /// Localizes one scan; `odometry` as for Pipeline::add_scan (used with motion.use_odometry,
+  /// ignored without).
   LocalizationResult add_scan(const Scan& scan, const std::optional<SE2>& odometry = std::nullopt);
   /// A gyro sample, as for Pipeline::add_imu.
   void add_imu(double time, double yaw_rate);
@@ -165,8 +166,9 @@ class Localizer {
   GicpSettings gicp_;
   Parallel parallel_;
   MotionModel motion_;
-  double max_gap_;    // s, motion.max_gap: beyond it a hypothesis's velocity is not carried on
-  PoseGraph recent_;  // the last poses, for the motion model's prediction
+  double max_gap_;     // s, motion.max_gap: beyond it a hypothesis's velocity is not carried on
+  bool use_odometry_;  // motion.use_odometry: the odometry given to add_scan is used
+  PoseGraph recent_;   // the last poses, for the motion model's prediction
   std::unique_ptr<CorrelativeTarget> whole_map_;
   Eigen::Vector2d map_centre_ = Eigen::Vector2d::Zero();
   std::unique_ptr<Submap> submap_;   // the target of the last registration, reused while it fits
