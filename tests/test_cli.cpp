@@ -134,24 +134,44 @@ TEST(Cli, ASimultaneousSparseLogIsTrackedAsItSays) {
   EXPECT_LT(ape["translation_m"]["rmse"].get<double>(), 0.05);
 }
 
-// Ten minutes of sparse scans round the office's ring of corridors, from a wheeled robot (no
-// gait): every step within the bounds (measured: 0.0081 m APE, none of 599 pairs bad; the same
-// on seeds 1-6).
-TEST(Cli, ASparseLogRoundTheOfficeIsTracked) {
-  test::TempDir dir;
-  const std::string sim = (dir / "sim").string(), out = (dir / "out").string();
-  ASSERT_EQ(cli("simulate --preset office_loop --rate 1 --fov 180 --beams 360 --range-max 30 "
-                "--no-distortion --no-gait --duration 600 --seed 3 -o " +
-                sim)
-                .code,
-            0);
-  const Result run = cli("run " + sim + "/scans.log -q -o " + out);
-  ASSERT_EQ(run.code, 0) << run.output;
+// Ten minutes of the CARMEN-like office (a scan a second round its ring of corridors, 180°
+// ahead, beams at once, 30 m), simulated with `args` into `dir`/sim: that directory.
+std::string simulate_sparse_office(const test::TempDir& dir, const std::string& args) {
+  const std::string sim = (dir / "sim").string();
+  const Result simulated =
+      cli("simulate --preset office_loop --rate 1 --fov 180 --beams 360 --range-max 30 "
+          "--no-distortion --duration 600 " +
+          args + " -o " + sim);
+  EXPECT_EQ(simulated.code, 0) << simulated.output;
+  return sim;
+}
+
+struct Scored {
+  double ape = 0.0;  ///< m, translation rmse
+  int bad = 0;       ///< consecutive pairs outside eval tracking's default bounds
+  double bad_share = 0.0;
+};
+
+// `a1slam run` on the simulated log in `sim` with `args`, into `out`, scored against its
+// ground truth.
+Scored run_and_score(const std::string& sim, const std::string& out, const std::string& args) {
+  const Result run = cli("run " + sim + "/scans.log -q -o " + out + args);
+  EXPECT_EQ(run.code, 0) << run.output;
   const std::string files = sim + "/ground_truth.tum " + out + "/trajectory.tum --json";
   const auto ape = nlohmann::json::parse(cli("eval ape " + files).output);
-  EXPECT_LT(ape["translation_m"]["rmse"].get<double>(), 0.03);
   const auto tracking = nlohmann::json::parse(cli("eval tracking " + files).output);
-  EXPECT_EQ(tracking["bad"].get<int>(), 0);
+  return {ape["translation_m"]["rmse"].get<double>(), tracking["bad"].get<int>(),
+          tracking["bad_share"].get<double>()};
+}
+
+// The office from a wheeled robot (no gait): every step within the bounds (measured: 0.0081 m
+// APE, none of 599 pairs bad; the same on seeds 1-6).
+TEST(Cli, ASparseLogRoundTheOfficeIsTracked) {
+  test::TempDir dir;
+  const std::string sim = simulate_sparse_office(dir, "--no-gait --seed 3");
+  const Scored scored = run_and_score(sim, (dir / "out").string(), "");
+  EXPECT_LT(scored.ape, 0.03);
+  EXPECT_EQ(scored.bad, 0);
 }
 
 // The same with the A1's gait (seed 1): its pitch, sampled once a second, tilts every scan
@@ -161,29 +181,14 @@ TEST(Cli, ASparseLogRoundTheOfficeIsTracked) {
 // (frontend.normal_balance_weight), the pillars, facing every way, hold each step.
 TEST(Cli, ACorridorsPillarsOutvoteAFloorLineMovingWithTheRobot) {
   test::TempDir dir;
-  const std::string sim = (dir / "sim").string();
-  ASSERT_EQ(cli("simulate --preset office_loop --rate 1 --fov 180 --beams 360 --range-max 30 "
-                "--no-distortion --duration 600 --seed 1 -o " +
-                sim)
-                .code,
-            0);
-  const auto scored = [&](const std::string& name, const std::string& args) {
-    const std::string out = (dir / name).string();
-    const Result run = cli("run " + sim + "/scans.log -q -o " + out + args);
-    EXPECT_EQ(run.code, 0) << run.output;
-    const std::string files = sim + "/ground_truth.tum " + out + "/trajectory.tum --json";
-    return std::pair(
-        nlohmann::json::parse(cli("eval ape " + files).output)["translation_m"]["rmse"]
-            .get<double>(),
-        nlohmann::json::parse(cli("eval tracking " + files).output)["bad_share"].get<double>());
-  };
-  const auto [ape, bad] = scored("balanced", "");
-  EXPECT_LT(ape, 0.5);
-  EXPECT_LT(bad, 0.1);
-  const auto [unbalanced_ape, unbalanced_bad] =
-      scored("unbalanced", " --set frontend.normal_balance_weight=1");
-  EXPECT_GT(unbalanced_ape, 2.0) << "the test would not notice the balance missing";
-  EXPECT_GT(unbalanced_bad, 0.12);
+  const std::string sim = simulate_sparse_office(dir, "--seed 1");
+  const Scored balanced = run_and_score(sim, (dir / "balanced").string(), "");
+  EXPECT_LT(balanced.ape, 0.5);
+  EXPECT_LT(balanced.bad_share, 0.1);
+  const Scored unbalanced =
+      run_and_score(sim, (dir / "unbalanced").string(), " --set frontend.normal_balance_weight=1");
+  EXPECT_GT(unbalanced.ape, 2.0) << "the test would not notice the balance missing";
+  EXPECT_GT(unbalanced.bad_share, 0.12);
 }
 
 // The room is seen again and again: the points of scans 30 s apart lie on each other, as
